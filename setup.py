@@ -1,0 +1,34 @@
+"""ament_python build of frames_kin (colcon, or pip for the offline core and tools)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'frames_kin'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+        ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
+    ],
+    install_requires=['setuptools', 'numpy', 'pyyaml', 'rosbags'],
+    zip_safe=True,
+    maintainer='frames_kin developers',
+    maintainer_email='frames-kin@example.org',
+    description='Attitude integration and frame transforms for ROS 2.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest', 'hypothesis', 'scipy']},
+    entry_points={
+        'console_scripts': [
+            'attitude_node = frames_kin.ros.node:main',
+            'frames-kin-replay = frames_kin.tools.replay:main',
+            'frames-kin-simulate = frames_kin.tools.simulate:main',
+            'frames-kin-play = frames_kin.tools.play:main',
+            'frames-kin-demo = frames_kin.tools.demo:main',
+        ],
+    },
+)
