@@ -1,0 +1,1 @@
+"""Pure maths core (no rclpy, no rosbags): see docs/conventions.md."""

@@ -1,0 +1,520 @@
+"""Attitude propagation: stamped body-rate samples (p, q, r in rad/s, frd) -> ``q_frd_ned``.
+
+``AttitudeIntegrator`` is the one code path the node and the bag tools share. Each call to
+``update`` either accepts a sample (and advances the attitude to its stamp) or rejects it
+with a reason; a rejected sample never changes the attitude. Counts by reason are in
+``counts``. Methods (``IntegratorConfig.integrator``):
+
+- ``magnus4`` (default): causal 4th-order Magnus step on the cubic through the last four
+  rate samples (no look-ahead); exact for constant rate, handles coning (commutator term).
+- ``exp``: exact exponential step with the previous rate held over dt (zero-order hold).
+- ``rk4``: classical RK4 on q' = 1/2 q (x) w, w linear between samples, renormalised.
+- ``euler``: first-order q += 1/2 q (x) w dt, renormalised.
+- ``dcm``: first-order R_frd_ned += -~w R_frd_ned dt, Gram-Schmidt every N steps (deck).
+- ``euler_angles``: first-order Euler-rate kinematics; inside the gimbal-lock band it steps
+  the quaternion instead (counted as ``euler_angles_switched``) and resumes after.
+"""
+from dataclasses import dataclass, field, fields
+import math
+
+from .errors import ConfigError, InvalidInputError, StationarityError
+from .euler import (EULER_RATE_MIN_COS_PITCH, euler321_from_quaternion, euler321_rates,
+                    quaternion_from_euler321)
+from .kinematics import body_rate_relative_to_ned
+from .quaternion import matrix_from_quaternion, quaternion_from_matrix
+
+METHODS = ('magnus4', 'exp', 'rk4', 'euler', 'dcm', 'euler_angles')
+INITIAL_SOURCES = ('euler', 'quaternion', 'accelerometer')
+#: Rejection reasons, in the order they are checked.
+REJECT_REASONS = ('no_rates', 'non_finite', 'zero_stamp', 'duplicate_stamp', 'backwards_stamp',
+                  'saturated')
+#: Events that are not rejections.
+EVENTS = ('time_jump_reset', 'gap_restart', 'moving_start', 'euler_angles_switched')
+
+
+@dataclass(frozen=True)
+class IntegratorConfig:
+    """Every integrator option; the names are the ROS parameter names (config/params.yaml).
+
+    Units: rad/s for rates, s for durations, degrees only where the name says ``_deg``.
+    """
+
+    integrator: str = 'magnus4'
+    initial_attitude_source: str = 'euler'
+    initial_euler_deg: tuple = (0.0, 0.0, 0.0)       # roll, pitch, yaw of frd in ned
+    initial_quaternion: tuple = (1.0, 0.0, 0.0, 0.0)  # w, x, y, z of q_frd_ned
+    leveling_duration: float = 0.5                  # s of accelerometer averaging
+    gyro_bias: tuple = (0.0, 0.0, 0.0)               # rad/s, subtracted from every rate
+    bias_estimation_duration: float = 0.0            # s at rest to average the bias; 0 = off
+    stationarity_max_std: float = 0.02               # rad/s per axis over the rest period
+    moving_start: str = 'retry'                      # 'retry' the rest period or 'raise'
+    earth_rate: bool = False
+    latitude_deg: float = 0.0
+    constant_dt: float = 0.0                         # s; 0 = dt from the stamps
+    max_dt: float = 0.5                              # s; a longer gap restarts integration
+    time_jump_threshold: float = 1.0                 # s backwards -> reset (bag loop)
+    max_rate: float = 35.0                           # rad/s on any axis -> saturated
+    dcm_orthonormalize_every: int = 10               # steps, for integrator 'dcm'
+
+    def __post_init__(self):
+        """Validate every field; raise ConfigError naming the offending one."""
+        def bad(name, why):
+            raise ConfigError(f'integrator parameter {name!r} = {getattr(self, name)!r}: {why}')
+        if self.integrator not in METHODS:
+            bad('integrator', f'unknown method; choose one of {", ".join(METHODS)}')
+        if self.initial_attitude_source not in INITIAL_SOURCES:
+            bad('initial_attitude_source', f'choose one of {", ".join(INITIAL_SOURCES)}')
+        for name, n in (('initial_euler_deg', 3), ('initial_quaternion', 4), ('gyro_bias', 3)):
+            v = getattr(self, name)
+            try:
+                ok = len(v) == n and all(math.isfinite(float(x)) for x in v)
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                bad(name, f'must be {n} finite numbers')
+            object.__setattr__(self, name, tuple(float(x) for x in v))
+        qn = math.sqrt(sum(x * x for x in self.initial_quaternion))
+        if abs(qn - 1.0) > 1e-3:
+            bad('initial_quaternion', f'norm {qn:.6g} is not within 1e-3 of 1')
+        for name in ('leveling_duration', 'bias_estimation_duration', 'constant_dt'):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
+                bad(name, 'must be finite and >= 0')
+        for name in ('max_dt', 'time_jump_threshold', 'max_rate', 'stationarity_max_std'):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0.0):
+                bad(name, 'must be finite and > 0')
+        if not -90.0 <= self.latitude_deg <= 90.0:
+            bad('latitude_deg', 'must be in [-90, 90]')
+        if self.moving_start not in ('retry', 'raise'):
+            bad('moving_start', "must be 'retry' or 'raise'")
+        if int(self.dcm_orthonormalize_every) < 1:
+            bad('dcm_orthonormalize_every', 'must be >= 1')
+        if self.initial_attitude_source == 'accelerometer' and self.leveling_duration <= 0.0:
+            bad('leveling_duration', 'must be > 0 when levelling from the accelerometer')
+
+    @classmethod
+    def from_dict(cls, d):
+        """Build from a parameter dict (unknown keys ignored, so node params can be passed)."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()
+                      if k in names})
+
+    def initial_q(self):
+        """The configured initial ``q_frd_ned`` (from Euler degrees or the quaternion)."""
+        if self.initial_attitude_source == 'quaternion':
+            w, x, y, z = self.initial_quaternion
+            n = math.sqrt(w * w + x * x + y * y + z * z)
+            return (w / n, x / n, y / n, z / n)
+        r, p, y = (math.radians(a) for a in self.initial_euler_deg)
+        return quaternion_from_euler321(r, p, y)
+
+
+def level_from_accel(f_frd, yaw=0.0):
+    """``q_frd_ned`` levelled from a mean specific force (m/s^2, frd, +g up at rest).
+
+    At rest ``f_frd = R_frd_ned (0, 0, -g)``: roll = atan2(-fy, -fz),
+    pitch = atan2(fx, hypot(fy, fz)); yaw (rad) is given.
+    """
+    fx, fy, fz = f_frd
+    if not math.hypot(fx, fy, fz) > 1.0:
+        raise InvalidInputError(f'level_from_accel: specific force {f_frd!r} is too small to '
+                                'level from (need |f| > 1 m/s^2)')
+    return quaternion_from_euler321(math.atan2(-fy, -fz), math.atan2(fx, math.hypot(fy, fz)), yaw)
+
+
+@dataclass
+class _Rest:
+    """Running sums over the initial rest period (bias and levelling)."""
+
+    t0: int = 0
+    n: int = 0
+    s: list = field(default_factory=lambda: [0.0] * 3)
+    s2: list = field(default_factory=lambda: [0.0] * 3)
+    na: int = 0
+    a: list = field(default_factory=lambda: [0.0] * 3)
+
+
+class AttitudeIntegrator:
+    """Stateful propagator of ``q_frd_ned`` from stamped gyro samples (see module doc).
+
+    Not thread-safe by itself: the node guards it with a lock and publishes snapshots.
+    """
+
+    def __init__(self, config=None):
+        """Create with an ``IntegratorConfig`` (defaults when None)."""
+        self.config = config if config is not None else IntegratorConfig()
+        self.counts = {k: 0 for k in ('accepted',) + REJECT_REASONS + EVENTS}
+        self.last_message = ''
+        self._configure()
+        self.reset()
+
+    def _configure(self):
+        c = self.config
+        self._method = c.integrator
+        self._lat = math.radians(c.latitude_deg)
+        self._cdt = c.constant_dt
+        self._max_dt_ns = c.max_dt * 1e9
+        self._jump_ns = c.time_jump_threshold * 1e9
+        self._max_rate = c.max_rate
+        self._bias_window_ns = c.bias_estimation_duration * 1e9
+        self._level_window_ns = (c.leveling_duration * 1e9
+                                 if c.initial_attitude_source == 'accelerometer' else 0.0)
+        self._init_window_ns = max(self._bias_window_ns, self._level_window_ns)
+        self._ortho_every = int(c.dcm_orthonormalize_every)
+
+    def reset(self, q_frd_ned=None):
+        """Back to the initial attitude (or ``q_frd_ned``) with no history; bias re-estimated."""
+        c = self.config
+        self.q = tuple(q_frd_ned) if q_frd_ned is not None else c.initial_q()
+        self.bias = c.gyro_bias
+        self.stamp_ns = None         # stamp of the last accepted sample
+        self.last_dt = 0.0
+        self._hist = []              # recent (t_s, wx, wy, wz) bias-corrected, for magnus4/rk4
+        self._R = None               # DCM state for 'dcm'
+        self._eul = None             # Euler-angle state for 'euler_angles'
+        self._steps = 0
+        self._rest = _Rest() if self._init_window_ns > 0.0 else None
+        self.initialized = self._rest is None
+
+    def set_attitude(self, q_frd_ned):
+        """Replace the attitude now, keeping bias and stamps (the set-attitude service)."""
+        self.q = tuple(q_frd_ned)
+        self._R = None
+        self._eul = None
+
+    # -- the per-sample path --------------------------------------------------------------
+
+    def update(self, stamp_ns, rate, accel=None, rates_valid=True):
+        """Feed one sample: stamp (int ns), body rate (p, q, r) rad/s, optional specific force.
+
+        Returns ``'accepted'``, ``'initializing'`` (accepted, rest period running),
+        ``'time_jump_reset'`` / ``'gap_restart'`` (accepted as a new start), or the
+        rejection reason (one of ``REJECT_REASONS``).
+        """
+        counts = self.counts
+        if not rates_valid:
+            counts['no_rates'] += 1
+            return 'no_rates'
+        wx, wy, wz = rate
+        if not abs(wx) + abs(wy) + abs(wz) < math.inf:
+            counts['non_finite'] += 1
+            return 'non_finite'
+        if stamp_ns <= 0:
+            counts['zero_stamp'] += 1
+            return 'zero_stamp'
+        last = self.stamp_ns
+        event = None
+        if last is not None:
+            if stamp_ns == last:
+                counts['duplicate_stamp'] += 1
+                return 'duplicate_stamp'
+            if stamp_ns < last:
+                if last - stamp_ns <= self._jump_ns:
+                    counts['backwards_stamp'] += 1
+                    return 'backwards_stamp'
+                self.reset()
+                counts['time_jump_reset'] += 1
+                self.last_message = (f'time jumped back {(last - stamp_ns) * 1e-9:.3f} s: reset to '
+                                     'the initial attitude')
+                event = 'time_jump_reset'
+                last = None
+        mr = self._max_rate
+        if abs(wx) > mr or abs(wy) > mr or abs(wz) > mr:
+            counts['saturated'] += 1
+            return 'saturated'
+        if last is not None and stamp_ns - last > self._max_dt_ns and self._cdt == 0.0:
+            counts['gap_restart'] += 1
+            self.last_message = (f'gap of {(stamp_ns - last) * 1e-9:.3f} s > max_dt: integration '
+                                 'restarted at this sample')
+            self._hist = []
+            event = 'gap_restart'
+            last = None
+        counts['accepted'] += 1
+        if not self.initialized:
+            self.stamp_ns = stamp_ns
+            status = self._rest_sample(stamp_ns, wx, wy, wz, accel)
+            return event or status
+        b = self.bias
+        wx -= b[0]
+        wy -= b[1]
+        wz -= b[2]
+        if self.config.earth_rate:
+            wx, wy, wz = body_rate_relative_to_ned((wx, wy, wz), self.q, self._lat)
+        if last is None:
+            self.stamp_ns = stamp_ns
+            self._hist = [(stamp_ns * 1e-9, wx, wy, wz)]
+            self.last_dt = 0.0
+            return event or 'accepted'
+        dt = self._cdt if self._cdt > 0.0 else (stamp_ns - last) * 1e-9
+        self._step(stamp_ns, dt, wx, wy, wz)
+        self.stamp_ns = stamp_ns
+        self.last_dt = dt
+        return event or 'accepted'
+
+    def _rest_sample(self, stamp_ns, wx, wy, wz, accel):
+        r = self._rest
+        if r.n == 0:
+            r.t0 = stamp_ns
+        r.n += 1
+        for i, w in enumerate((wx, wy, wz)):
+            r.s[i] += w
+            r.s2[i] += w * w
+        if accel is not None and all(math.isfinite(a) for a in accel):
+            r.na += 1
+            for i in range(3):
+                r.a[i] += accel[i]
+        if stamp_ns - r.t0 < self._init_window_ns:
+            return 'initializing'
+        return self._finish_rest(stamp_ns, wx, wy, wz)
+
+    def _finish_rest(self, stamp_ns, wx, wy, wz):
+        c = self.config
+        r = self._rest
+        mean = [s / r.n for s in r.s]
+        std = [math.sqrt(max(s2 / r.n - m * m, 0.0)) for s2, m in zip(r.s2, mean)]
+        if self._bias_window_ns > 0.0:
+            if max(std) > c.stationarity_max_std or r.n < 2:
+                msg = (f'moving start: gyro std over the {c.bias_estimation_duration:g} s rest '
+                       f'period is {max(std):.4g} rad/s > stationarity_max_std '
+                       f'{c.stationarity_max_std:g} rad/s; keep the IMU still at start or set '
+                       'bias_estimation_duration to 0')
+                self.counts['moving_start'] += 1
+                self.last_message = msg
+                if c.moving_start == 'raise':
+                    raise StationarityError(msg)
+                self._rest = _Rest()
+                return 'initializing'
+            self.bias = tuple(mean)
+        if c.initial_attitude_source == 'accelerometer':
+            if r.na == 0:
+                raise StationarityError('initial_attitude_source is accelerometer but no '
+                                        'finite accelerometer samples arrived in the rest period')
+            yaw = math.radians(c.initial_euler_deg[2])
+            self.q = level_from_accel([a / r.na for a in r.a], yaw)
+        self.initialized = True
+        self._rest = None
+        # The last rest sample is the first integration node.
+        b = self.bias
+        w = (wx - b[0], wy - b[1], wz - b[2])
+        if c.earth_rate:
+            w = body_rate_relative_to_ned(w, self.q, self._lat)
+        self._hist = [(stamp_ns * 1e-9, w[0], w[1], w[2])]
+        self.stamp_ns = stamp_ns
+        return 'accepted'
+
+    def _step(self, stamp_ns, dt, wx, wy, wz):
+        m = self._method
+        t = stamp_ns * 1e-9 if self._cdt == 0.0 else self._hist[-1][0] + dt
+        hist = self._hist
+        if m == 'magnus4':
+            hist.append((t, wx, wy, wz))
+            if len(hist) > 4:
+                del hist[0]
+                phi = _magnus_increment(hist)
+                self.q = _q_times_exp(self.q, phi[0], phi[1], phi[2])
+            else:
+                # Start-up: re-integrate every interval so far from the first node with the
+                # polynomial through all nodes, so the first steps are 4th order too.
+                if len(hist) == 2:
+                    self._q_start = self.q
+                q = self._q_start
+                for i in range(len(hist) - 1):
+                    phi = _poly_increment(hist, i)
+                    q = _q_times_exp(q, phi[0], phi[1], phi[2])
+                self.q = q
+            return
+        _, px, py, pz = hist[-1]          # the previous sample's rate, held over dt
+        hist[-1] = (t, wx, wy, wz)
+        if m == 'exp':
+            self.q = _q_times_exp(self.q, px * dt, py * dt, pz * dt)
+        elif m == 'rk4':
+            self.q = _rk4(self.q, (px, py, pz), (wx, wy, wz), dt)
+        elif m == 'euler':
+            w, x, y, z = self.q
+            h = 0.5 * dt
+            q = (w - h * (x * px + y * py + z * pz), x + h * (w * px + y * pz - z * py),
+                 y + h * (w * py - x * pz + z * px), z + h * (w * pz + x * py - y * px))
+            n = math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+            self.q = (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+        elif m == 'dcm':
+            self._dcm_step(px, py, pz, dt)
+        else:
+            self._euler_angles_step(px, py, pz, dt)
+
+    def _dcm_step(self, px, py, pz, dt):
+        # R_frd_ned rows; dR = -~w R dt, then Gram-Schmidt on the rows every N steps.
+        if self._R is None:
+            M = matrix_from_quaternion(self.q)                     # R_ned_frd
+            self._R = tuple(tuple(M[j][i] for j in range(3)) for i in range(3))
+        (a, b, c), (d, e, f), (g, h, i) = self._R
+        self._R = ((a - (-pz * d + py * g) * dt, b - (-pz * e + py * h) * dt, c - (-pz * f + py * i) * dt),
+                   (d - (pz * a - px * g) * dt, e - (pz * b - px * h) * dt, f - (pz * c - px * i) * dt),
+                   (g - (-py * a + px * d) * dt, h - (-py * b + px * e) * dt, i - (-py * c + px * f) * dt))
+        self._steps += 1
+        if self._steps % self._ortho_every == 0:
+            self._R = _gram_schmidt_rows(self._R)
+        R = self._R
+        self.q = quaternion_from_matrix(((R[0][0], R[1][0], R[2][0]), (R[0][1], R[1][1], R[2][1]),
+                                         (R[0][2], R[1][2], R[2][2])), check=False)
+
+    def _euler_angles_step(self, px, py, pz, dt):
+        if self._eul is None:
+            self._eul = euler321_from_quaternion(self.q)
+        roll, pitch, yaw = self._eul
+        if abs(math.cos(pitch)) < 10.0 * EULER_RATE_MIN_COS_PITCH:
+            self.counts['euler_angles_switched'] += 1
+            self.last_message = ('euler_angles: pitch within the gimbal-lock band; stepping the '
+                                 'quaternion there instead')
+            self.q = _q_times_exp(self.q, px * dt, py * dt, pz * dt)
+            self._eul = euler321_from_quaternion(self.q)
+            return
+        dr, dp, dy = euler321_rates(roll, pitch, px, py, pz)
+        self._eul = (roll + dr * dt, pitch + dp * dt, yaw + dy * dt)
+        self.q = quaternion_from_euler321(*self._eul)
+
+    # -- introspection --------------------------------------------------------------------
+
+    @property
+    def euler321(self):
+        """(roll, pitch, yaw) rad of the current ``q_frd_ned``."""
+        return euler321_from_quaternion(self.q)
+
+    @property
+    def rejected(self):
+        """Total rejected samples (every reason)."""
+        return sum(self.counts[k] for k in REJECT_REASONS)
+
+    @property
+    def angular_velocity(self):
+        """Latest bias-corrected body rate ``w_frd_ned`` (rad/s, frd), (0, 0, 0) before any."""
+        return tuple(self._hist[-1][1:]) if self._hist else (0.0, 0.0, 0.0)
+
+
+def _q_times_exp(q, rx, ry, rz):
+    """``q (x) exp(rv)`` for a rotation vector rv (rad), renormalised."""
+    t2 = rx * rx + ry * ry + rz * rz
+    if t2 < 1e-8:
+        c = 1.0 - t2 / 8.0 + t2 * t2 / 384.0
+        s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0
+    else:
+        t = math.sqrt(t2)
+        c = math.cos(0.5 * t)
+        s = math.sin(0.5 * t) / t
+    bx, by, bz = s * rx, s * ry, s * rz
+    w, x, y, z = q
+    nw = w * c - x * bx - y * by - z * bz
+    nx = w * bx + x * c + y * bz - z * by
+    ny = w * by - x * bz + y * c + z * bx
+    nz = w * bz + x * by - y * bx + z * c
+    n = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    return (nw * n, nx * n, ny * n, nz * n)
+
+
+def _magnus_increment(hist):
+    """Rotation vector over the last interval of ``hist`` (2 to 4 nodes (t, wx, wy, wz)).
+
+    The rate is the polynomial through the nodes; with C_i = c_i h^(i+1) its monomial
+    coefficients about the interval start, Omega1 = sum C_i/(i+1) and
+    Omega2 = 1/2 sum_{i<j} (j-i)/((i+1)(j+1)(i+j+2)) C_i x C_j (exact for the polynomial).
+    """
+    n = len(hist)
+    t1, ax, ay, az = hist[-2]            # interval start
+    t2, bx, by, bz = hist[-1]            # interval end
+    h = t2 - t1
+    ih = 1.0 / h
+    # divided differences, nodes in the order: start, end, then older ones
+    d1x, d1y, d1z = (bx - ax) * ih, (by - ay) * ih, (bz - az) * ih
+    if n == 2:
+        C0 = (ax * h, ay * h, az * h)
+        C1 = (d1x * h * h, d1y * h * h, d1z * h * h)
+        I = (C0[0] + 0.5 * C1[0], C0[1] + 0.5 * C1[1], C0[2] + 0.5 * C1[2])
+        k = 1.0 / 12.0                   # 1/2 * 1/6
+        return (I[0] + k * (C0[1] * C1[2] - C0[2] * C1[1]),
+                I[1] + k * (C0[2] * C1[0] - C0[0] * C1[2]),
+                I[2] + k * (C0[0] * C1[1] - C0[1] * C1[0]))
+    t0, cx, cy, cz = hist[-3]
+    u1 = t0 - t1                         # < 0
+    r02 = 1.0 / (u1 - h)
+    # f[start, end, older] (second divided difference)
+    e12x, e12y, e12z = (cx - bx) * r02, (cy - by) * r02, (cz - bz) * r02
+    iu1 = 1.0 / u1
+    f2x, f2y, f2z = (e12x - d1x) * iu1, (e12y - d1y) * iu1, (e12z - d1z) * iu1
+    if n == 3:
+        f3x = f3y = f3z = 0.0
+        u0 = 0.0
+    else:
+        tm, dx, dy, dz = hist[-4]
+        u0 = tm - t1
+        r23 = 1.0 / (u0 - u1)
+        r13 = 1.0 / (u0 - h)
+        iu0 = 1.0 / u0
+        g2x = ((dx - cx) * r23 - e12x) * r13
+        g2y = ((dy - cy) * r23 - e12y) * r13
+        g2z = ((dz - cz) * r23 - e12z) * r13
+        f3x, f3y, f3z = (g2x - f2x) * iu0, (g2y - f2y) * iu0, (g2z - f2z) * iu0
+    # p(u) = a + d1 u + f2 u (u - h) + f3 u (u - h)(u - u1): monomial coefficients
+    hh = h * h
+    c2k = -(h + u1)
+    C0 = (ax * h, ay * h, az * h)
+    C1 = ((d1x - h * f2x + h * u1 * f3x) * hh, (d1y - h * f2y + h * u1 * f3y) * hh,
+          (d1z - h * f2z + h * u1 * f3z) * hh)
+    h3 = hh * h
+    C2 = ((f2x + c2k * f3x) * h3, (f2y + c2k * f3y) * h3, (f2z + c2k * f3z) * h3)
+    h4 = h3 * h
+    C3 = (f3x * h4, f3y * h4, f3z * h4)
+    I = (C0[0] + C1[0] / 2.0 + C2[0] / 3.0 + C3[0] / 4.0,
+         C0[1] + C1[1] / 2.0 + C2[1] / 3.0 + C3[1] / 4.0,
+         C0[2] + C1[2] / 2.0 + C2[2] / 3.0 + C3[2] / 4.0)
+    # 1/2 [C0 x (C1/6 + C2/6 + 3 C3/20) + C1 x (C2/30 + C3/24) + C2 x C3/84]
+    Ax, Ay, Az = (C1[0] + C2[0]) / 12.0 + 0.075 * C3[0], (C1[1] + C2[1]) / 12.0 + 0.075 * C3[1], \
+        (C1[2] + C2[2]) / 12.0 + 0.075 * C3[2]
+    Bx, By, Bz = C2[0] / 60.0 + C3[0] / 48.0, C2[1] / 60.0 + C3[1] / 48.0, C2[2] / 60.0 + C3[2] / 48.0
+    k = 1.0 / 168.0
+    return (I[0] + C0[1] * Az - C0[2] * Ay + C1[1] * Bz - C1[2] * By + k * (C2[1] * C3[2] - C2[2] * C3[1]),
+            I[1] + C0[2] * Ax - C0[0] * Az + C1[2] * Bx - C1[0] * Bz + k * (C2[2] * C3[0] - C2[0] * C3[2]),
+            I[2] + C0[0] * Ay - C0[1] * Ax + C1[0] * By - C1[1] * Bx + k * (C2[0] * C3[1] - C2[1] * C3[0]))
+
+
+def _gram_schmidt_rows(R):
+    """Gram-Schmidt on the rows of a 3x3 tuple (R_frd_ned's rows are frd axes in ned)."""
+    r1, r2 = R[0], R[1]
+    n1 = math.sqrt(r1[0] ** 2 + r1[1] ** 2 + r1[2] ** 2)
+    r1 = (r1[0] / n1, r1[1] / n1, r1[2] / n1)
+    d = r1[0] * r2[0] + r1[1] * r2[1] + r1[2] * r2[2]
+    r2 = (r2[0] - d * r1[0], r2[1] - d * r1[1], r2[2] - d * r1[2])
+    n2 = math.sqrt(r2[0] ** 2 + r2[1] ** 2 + r2[2] ** 2)
+    r2 = (r2[0] / n2, r2[1] / n2, r2[2] / n2)
+    r3 = (r1[1] * r2[2] - r1[2] * r2[1], r1[2] * r2[0] - r1[0] * r2[2], r1[0] * r2[1] - r1[1] * r2[0])
+    return (r1, r2, r3)
+
+
+def _poly_increment(nodes, i):
+    """Magnus rotation vector over [t_i, t_i+1] for the polynomial through all ``nodes``."""
+    import numpy as np
+    t = np.array([n[0] for n in nodes])
+    w = np.array([n[1:] for n in nodes])
+    h = t[i + 1] - t[i]
+    tau = (t - t[i]) / h
+    V = np.vander(tau, len(nodes), increasing=True)
+    C = np.linalg.solve(V, w) * h                    # C_k = c_k h^(k+1)
+    phi = sum(C[k] / (k + 1) for k in range(len(nodes)))
+    for a in range(len(nodes)):
+        for b in range(a + 1, len(nodes)):
+            phi = phi + 0.5 * (b - a) / ((a + 1) * (b + 1) * (a + b + 2)) * np.cross(C[a], C[b])
+    return tuple(float(x) for x in phi)
+
+
+def _rk4(q, w0, w1, dt):
+    """RK4 on q' = 1/2 q (x) w(t), w linear from w0 to w1 over dt; renormalised."""
+    def f(qq, w):
+        a, b, c, d = qq
+        p, r, s = w
+        return (0.5 * (-b * p - c * r - d * s), 0.5 * (a * p + c * s - d * r),
+                0.5 * (a * r - b * s + d * p), 0.5 * (a * s + b * r - c * p))
+    wm = (0.5 * (w0[0] + w1[0]), 0.5 * (w0[1] + w1[1]), 0.5 * (w0[2] + w1[2]))
+    k1 = f(q, w0)
+    k2 = f(tuple(q[i] + 0.5 * dt * k1[i] for i in range(4)), wm)
+    k3 = f(tuple(q[i] + 0.5 * dt * k2[i] for i in range(4)), wm)
+    k4 = f(tuple(q[i] + dt * k3[i] for i in range(4)), w1)
+    out = [q[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in range(4)]
+    n = math.sqrt(sum(c * c for c in out))
+    return tuple(c / n for c in out)

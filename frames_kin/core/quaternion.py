@@ -1,0 +1,334 @@
+"""Quaternions / Euler parameters: Hamilton product, scalar first ``(w, x, y, z)``.
+
+An attitude ``q_b_a`` (orientation of frame b in frame a) rotates b-coordinates into
+a-coordinates: ``u_a = q_b_a (x) u_b (x) q_b_a*``; its matrix is ``R_a_b``.
+Composition: ``q_c_a = q_b_a (x) q_c_b``.
+
+Every function takes a tuple (fast scalar path, returns tuples) or a numpy array of
+shape (4,) / (N, 4) (batch path, returns arrays). Angles in radians.
+"""
+import math
+
+import numpy as np
+
+from .checks import (check_array, check_matrix, check_quaternion, check_vector,
+                     scalar_quaternion, scalar_vector)
+from .errors import InvalidInputError
+
+__all__ = [
+    'angle_between', 'canonical', 'conjugate', 'identity', 'inverse', 'matrix_from_quaternion',
+    'multiply', 'norm', 'normalize', 'quaternion_exp', 'quaternion_from_matrix',
+    'quaternion_from_rotation_vector', 'quaternion_log', 'rotate_vector',
+    'rotation_vector_from_quaternion', 'slerp',
+]
+
+IDENTITY = (1.0, 0.0, 0.0, 0.0)
+
+
+def identity():
+    """The identity quaternion (1, 0, 0, 0)."""
+    return IDENTITY
+
+
+def _is_scalar(a):
+    return type(a) is tuple or type(a) is list
+
+
+def multiply(p, q):
+    """Hamilton product ``p (x) q`` (no unit-norm requirement)."""
+    if _is_scalar(p) and _is_scalar(q):
+        pw, px, py, pz = p
+        qw, qx, qy, qz = q
+        return (pw * qw - px * qx - py * qy - pz * qz,
+                pw * qx + px * qw + py * qz - pz * qy,
+                pw * qy - px * qz + py * qw + pz * qx,
+                pw * qz + px * qy - py * qx + pz * qw)
+    p = check_array(p, (4,), 'multiply', 'p')
+    q = check_array(q, (4,), 'multiply', 'q')
+    return _mul_np(p, q)
+
+
+def _mul_np(p, q):
+    pw, px, py, pz = np.moveaxis(p, -1, 0)
+    qw, qx, qy, qz = np.moveaxis(q, -1, 0)
+    return np.stack([pw * qw - px * qx - py * qy - pz * qz,
+                     pw * qx + px * qw + py * qz - pz * qy,
+                     pw * qy - px * qz + py * qw + pz * qx,
+                     pw * qz + px * qy - py * qx + pz * qw], axis=-1)
+
+
+def conjugate(q):
+    """``q*`` = (w, -x, -y, -z)."""
+    if _is_scalar(q):
+        w, x, y, z = q
+        return (w, -x, -y, -z)
+    q = check_array(q, (4,), 'conjugate', 'q')
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def norm(q):
+    """``|q| = sqrt(q* q)``."""
+    if _is_scalar(q):
+        w, x, y, z = q
+        return math.sqrt(w * w + x * x + y * y + z * z)
+    q = check_array(q, (4,), 'norm', 'q')
+    return np.sqrt(np.sum(q * q, axis=-1))
+
+
+def inverse(q):
+    """``q^-1 = q* / |q|^2``; raises for the zero quaternion."""
+    if _is_scalar(q):
+        w, x, y, z = q
+        n2 = w * w + x * x + y * y + z * z
+        if not n2 > 0.0:
+            raise InvalidInputError(f'inverse: q = {q!r} has no inverse (zero norm)')
+        return (w / n2, -x / n2, -y / n2, -z / n2)
+    q = check_array(q, (4,), 'inverse', 'q')
+    n2 = np.sum(q * q, axis=-1)
+    if np.any(n2 == 0.0):
+        raise InvalidInputError('inverse: a zero quaternion has no inverse')
+    return conjugate(q) / n2[..., None]
+
+
+def normalize(q):
+    """``q / |q|``; raises for zero or non-finite q."""
+    if _is_scalar(q):
+        w, x, y, z = q
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        if not 0.0 < n < math.inf:
+            raise InvalidInputError(f'normalize: q = {q!r} cannot be normalised')
+        return (w / n, x / n, y / n, z / n)
+    q = check_array(q, (4,), 'normalize', 'q')
+    n = np.sqrt(np.sum(q * q, axis=-1))
+    if np.any(n == 0.0):
+        raise InvalidInputError('normalize: a zero quaternion cannot be normalised')
+    return q / n[..., None]
+
+
+def canonical(q):
+    """The representative of ``{q, -q}`` with w >= 0 (first non-zero component positive)."""
+    if _is_scalar(q):
+        for c in q:
+            if c != 0.0:
+                return tuple(q) if c > 0.0 else tuple(-v for v in q)
+        return tuple(q)
+    q = check_array(q, (4,), 'canonical', 'q')
+    idx = np.argmax(q != 0.0, axis=-1)
+    lead = np.take_along_axis(q.reshape(-1, 4), idx.reshape(-1, 1), axis=1).reshape(q.shape[:-1])
+    return np.where((lead < 0.0)[..., None], -q, q)
+
+
+def rotate_vector(q, v):
+    """Active rotation ``q (x) v (x) q*``: for ``q_b_a`` maps ``v_b`` to ``v_a``.
+
+    Uses v' = v + 2w (u x v) + 2 u x (u x v) (u = vector part): 15 mul + 15 add.
+    """
+    if _is_scalar(q) and _is_scalar(v):
+        w, x, y, z = scalar_quaternion(q, 'rotate_vector')
+        vx, vy, vz = scalar_vector(v, 'rotate_vector', 'v')
+        tx = 2.0 * (y * vz - z * vy)
+        ty = 2.0 * (z * vx - x * vz)
+        tz = 2.0 * (x * vy - y * vx)
+        return (vx + w * tx + y * tz - z * ty,
+                vy + w * ty + z * tx - x * tz,
+                vz + w * tz + x * ty - y * tx)
+    q = check_quaternion(q, 'rotate_vector')
+    v = check_vector(v, 'rotate_vector', 'v')
+    u = q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + q[..., :1] * t + np.cross(u, t)
+
+
+def matrix_from_quaternion(q):
+    """Rotation matrix of a unit quaternion: ``q_b_a`` -> ``R_a_b`` (rows as tuples)."""
+    if _is_scalar(q):
+        w, x, y, z = scalar_quaternion(q, 'matrix_from_quaternion')
+        xx, yy, zz = x * x, y * y, z * z
+        xy, xz, yz = x * y, x * z, y * z
+        wx, wy, wz = w * x, w * y, w * z
+        return ((1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy)),
+                (2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx)),
+                (2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)))
+    q = check_quaternion(q, 'matrix_from_quaternion')
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    out[..., 0, 1] = 2.0 * (x * y - w * z)
+    out[..., 0, 2] = 2.0 * (x * z + w * y)
+    out[..., 1, 0] = 2.0 * (x * y + w * z)
+    out[..., 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    out[..., 1, 2] = 2.0 * (y * z - w * x)
+    out[..., 2, 0] = 2.0 * (x * z - w * y)
+    out[..., 2, 1] = 2.0 * (y * z + w * x)
+    out[..., 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return out
+
+
+def quaternion_from_matrix(R, *, check=True):
+    """Unit quaternion (w >= 0) of ``R_a_b`` -> ``q_b_a``; robust for every rotation.
+
+    Shepperd's method: start from the largest of (trace, r11, r22, r33), so 180-degree
+    rotations (w = 0, where the seed's 1/(4 eps4) formula fails) are exact too.
+    """
+    if _is_scalar(R):
+        try:
+            (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = R
+        except (TypeError, ValueError):
+            raise InvalidInputError(f'quaternion_from_matrix: R must be 3x3, got {R!r}') from None
+        if check:
+            check_matrix(np.array(R, dtype=float), 'quaternion_from_matrix')
+        tr = r11 + r22 + r33
+        if tr >= r11 and tr >= r22 and tr >= r33:
+            s = 2.0 * math.sqrt(1.0 + tr)
+            q = (0.25 * s, (r32 - r23) / s, (r13 - r31) / s, (r21 - r12) / s)
+        elif r11 >= r22 and r11 >= r33:
+            s = 2.0 * math.sqrt(1.0 + r11 - r22 - r33)
+            q = ((r32 - r23) / s, 0.25 * s, (r12 + r21) / s, (r13 + r31) / s)
+        elif r22 >= r33:
+            s = 2.0 * math.sqrt(1.0 + r22 - r11 - r33)
+            q = ((r13 - r31) / s, (r12 + r21) / s, 0.25 * s, (r23 + r32) / s)
+        else:
+            s = 2.0 * math.sqrt(1.0 + r33 - r11 - r22)
+            q = ((r21 - r12) / s, (r13 + r31) / s, (r23 + r32) / s, 0.25 * s)
+        w, x, y, z = q
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        if w < 0.0:
+            n = -n
+        return (w / n, x / n, y / n, z / n)
+    R = check_matrix(R, 'quaternion_from_matrix') if check else np.asarray(R, dtype=float)
+    single = R.ndim == 2
+    Rb = R.reshape(-1, 3, 3)
+    d = np.stack([Rb[:, 0, 0] + Rb[:, 1, 1] + Rb[:, 2, 2],
+                  Rb[:, 0, 0], Rb[:, 1, 1], Rb[:, 2, 2]], axis=1)
+    k = np.argmax(d, axis=1)
+    q = np.empty((Rb.shape[0], 4))
+    r = Rb
+    for case in range(4):
+        m = k == case
+        if not np.any(m):
+            continue
+        rr = r[m]
+        if case == 0:
+            s = 2.0 * np.sqrt(1.0 + d[m, 0])
+            q[m] = np.stack([0.25 * s, (rr[:, 2, 1] - rr[:, 1, 2]) / s,
+                             (rr[:, 0, 2] - rr[:, 2, 0]) / s, (rr[:, 1, 0] - rr[:, 0, 1]) / s], 1)
+        elif case == 1:
+            s = 2.0 * np.sqrt(1.0 + rr[:, 0, 0] - rr[:, 1, 1] - rr[:, 2, 2])
+            q[m] = np.stack([(rr[:, 2, 1] - rr[:, 1, 2]) / s, 0.25 * s,
+                             (rr[:, 0, 1] + rr[:, 1, 0]) / s, (rr[:, 0, 2] + rr[:, 2, 0]) / s], 1)
+        elif case == 2:
+            s = 2.0 * np.sqrt(1.0 + rr[:, 1, 1] - rr[:, 0, 0] - rr[:, 2, 2])
+            q[m] = np.stack([(rr[:, 0, 2] - rr[:, 2, 0]) / s, (rr[:, 0, 1] + rr[:, 1, 0]) / s,
+                             0.25 * s, (rr[:, 1, 2] + rr[:, 2, 1]) / s], 1)
+        else:
+            s = 2.0 * np.sqrt(1.0 + rr[:, 2, 2] - rr[:, 0, 0] - rr[:, 1, 1])
+            q[m] = np.stack([(rr[:, 1, 0] - rr[:, 0, 1]) / s, (rr[:, 0, 2] + rr[:, 2, 0]) / s,
+                             (rr[:, 1, 2] + rr[:, 2, 1]) / s, 0.25 * s], 1)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 0] < 0.0] *= -1.0
+    return q[0] if single else q
+
+
+def quaternion_from_rotation_vector(rv):
+    """``exp`` of a rotation vector (rad): angle |rv| about rv/|rv| -> unit quaternion.
+
+    ``(cos(|rv|/2), sin(|rv|/2) rv/|rv|)``, with a Taylor series near zero.
+    """
+    if _is_scalar(rv):
+        x, y, z = rv
+        t2 = x * x + y * y + z * z
+        if t2 < 1e-8:
+            # Series to O(t^6): exact to rounding for |rv| < 1e-4.
+            w = 1.0 - t2 / 8.0 + t2 * t2 / 384.0
+            s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0
+        else:
+            t = math.sqrt(t2)
+            w = math.cos(0.5 * t)
+            s = math.sin(0.5 * t) / t
+        return (w, s * x, s * y, s * z)
+    rv = check_vector(rv, 'quaternion_from_rotation_vector', 'rv')
+    t2 = np.sum(rv * rv, axis=-1)
+    t = np.sqrt(t2)
+    small = t2 < 1e-8
+    with np.errstate(invalid='ignore', divide='ignore'):
+        s = np.where(small, 0.5 - t2 / 48.0 + t2 * t2 / 3840.0, np.sin(0.5 * t) / t)
+    w = np.where(small, 1.0 - t2 / 8.0 + t2 * t2 / 384.0, np.cos(0.5 * t))
+    return np.concatenate([w[..., None], s[..., None] * rv], axis=-1)
+
+
+def rotation_vector_from_quaternion(q):
+    """``log`` map: unit quaternion -> rotation vector (rad), angle in [0, pi]."""
+    if _is_scalar(q):
+        w, x, y, z = scalar_quaternion(q, 'rotation_vector_from_quaternion')
+        if w < 0.0:
+            w, x, y, z = -w, -x, -y, -z
+        s = math.sqrt(x * x + y * y + z * z)
+        if s < 1e-8:
+            k = 2.0 / w * (1.0 + s * s / (6.0 * w * w))
+        else:
+            k = 2.0 * math.atan2(s, w) / s
+        return (k * x, k * y, k * z)
+    q = check_quaternion(q, 'rotation_vector_from_quaternion')
+    q = np.where((q[..., :1] < 0.0), -q, q)
+    w = q[..., 0]
+    v = q[..., 1:]
+    s = np.linalg.norm(v, axis=-1)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        k = np.where(s < 1e-8, 2.0 / w * (1.0 + s * s / (6.0 * w * w)), 2.0 * np.arctan2(s, w) / s)
+    return k[..., None] * v
+
+
+def quaternion_exp(q):
+    """Exponential of a general quaternion: ``e^w (cos|v|, sin|v| v/|v|)``."""
+    w, x, y, z = (float(c) for c in check_array(q, (4,), 'quaternion_exp', 'q'))
+    n = math.sqrt(x * x + y * y + z * z)
+    e = math.exp(w)
+    s = e * (math.sin(n) / n if n > 1e-8 else 1.0 - n * n / 6.0)
+    return (e * math.cos(n), s * x, s * y, s * z)
+
+
+def quaternion_log(q):
+    """Logarithm of a non-zero quaternion: ``(ln|q|, acos(w/|q|) v/|v|)``."""
+    w, x, y, z = (float(c) for c in check_array(q, (4,), 'quaternion_log', 'q'))
+    qn = math.sqrt(w * w + x * x + y * y + z * z)
+    if qn == 0.0:
+        raise InvalidInputError('quaternion_log: the zero quaternion has no logarithm')
+    n = math.sqrt(x * x + y * y + z * z)
+    a = math.atan2(n, w)
+    k = a / n if n > 1e-12 else 1.0 / qn
+    return (math.log(qn), k * x, k * y, k * z)
+
+
+def slerp(q0, q1, t):
+    """Spherical linear interpolation on the short arc; t in [0, 1] (0 -> q0, 1 -> q1).
+
+    Returns a tuple for scalar t and tuple inputs, an (N, 4) array for array t.
+    """
+    a = scalar_quaternion(q0, 'slerp', 'q0')
+    b = scalar_quaternion(q1, 'slerp', 'q1')
+    d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+    if d < 0.0:
+        b = (-b[0], -b[1], -b[2], -b[3])
+        d = -d
+    # Relative rotation r = a* b, then a (x) r^t via its rotation vector: exact at small angles.
+    r = multiply(conjugate(a), b)
+    rv = rotation_vector_from_quaternion(r)
+    if np.ndim(t) == 0:
+        t = float(t)
+        return multiply(a, quaternion_from_rotation_vector((t * rv[0], t * rv[1], t * rv[2])))
+    t = np.asarray(t, dtype=float)
+    steps = quaternion_from_rotation_vector(t[:, None] * np.asarray(rv))
+    return _mul_np(np.asarray(a)[None, :], steps)
+
+
+def angle_between(q1, q2):
+    """Sign-invariant attitude distance (rad, in [0, pi]): ``2 atan2(|v|, |w|)`` of q1* q2."""
+    if _is_scalar(q1) and _is_scalar(q2):
+        a = scalar_quaternion(q1, 'angle_between', 'q1')
+        b = scalar_quaternion(q2, 'angle_between', 'q2')
+        w, x, y, z = multiply(conjugate(a), b)
+        return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
+    a = check_quaternion(q1, 'angle_between', 'q1')
+    b = check_quaternion(q2, 'angle_between', 'q2')
+    r = _mul_np(a * np.array([1.0, -1.0, -1.0, -1.0]), b)
+    return 2.0 * np.arctan2(np.linalg.norm(r[..., 1:], axis=-1), np.abs(r[..., 0]))

@@ -1,0 +1,1 @@
+"""frames_kin.ros."""
