@@ -222,20 +222,20 @@ def euler321_from_matrix(R_ned_frd):
 
 
 def _euler321_near_lock(m01, m02, m11, m12, m21, m22, ct, pitch):
-    # In R_frd_ned terms (r_ij = m_ji): D = phi - psi = atan2(r21 - r32, r22 + r31),
-    # S = phi + psi = atan2(-(r21 + r32), r22 - r31).
-    D = math.atan2(m01 - m12, m11 + m02)
+    # In R_frd_ned terms (r_ij = m_ji): near +90 deg D = phi - psi = atan2(r21 - r32, r22 + r31)
+    # and near -90 deg S = phi + psi = atan2(-(r21 + r32), r22 - r31) use O(1) elements; phi
+    # itself from r23, r33 (size cos(pitch)) is as accurate as the matrix can tell.
+    if pitch > 0.0:
+        D = math.atan2(m01 - m12, m11 + m02)
+        if ct < _LOCK:
+            return _wrap(D), pitch, 0.0
+        roll = math.atan2(m21, m22)
+        return roll, pitch, _wrap(roll - D)
     S = math.atan2(-(m01 + m12), m11 - m02)
     if ct < _LOCK:
-        if pitch > 0.0:
-            return _wrap(D), pitch, 0.0
         return _wrap(S), pitch, 0.0
-    roll = 0.5 * (S + D)
-    yaw = 0.5 * (S - D)
-    if m21 * math.sin(roll) + m22 * math.cos(roll) < 0.0:
-        roll += math.pi
-        yaw += math.pi
-    return _wrap(roll), pitch, _wrap(yaw)
+    roll = math.atan2(m21, m22)
+    return roll, pitch, _wrap(S - roll)
 
 
 def matrix_from_euler321(roll, pitch, yaw):

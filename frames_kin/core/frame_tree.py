@@ -1,0 +1,437 @@
+"""Frame-tree registry in place of tf2: named frames, one parent each, lookups through the
+lowest common ancestor, and the motion of frames so velocities transform too.
+
+An edge stores the *motion of the child in its parent*:
+``q_parent_child`` (w, x, y, z; rotates child coordinates into the parent),
+``p_parent_child`` (m, child origin in parent coordinates),
+``w_child_parent`` (rad/s, child's angular velocity relative to the parent, in child
+coordinates, like the gyro's body rates), ``v_parent_child`` (m/s, d/dt of p seen from the
+parent, parent coordinates).
+
+Edge kinds: static; constant-rate (``w``/``v`` given: the edge turns/moves with time from
+its value at ``t_ref_ns``); dynamic (stamped samples in a bounded history; lookups between
+samples interpolate: slerp and linear, outside raise ``ExtrapolationError``).
+Stamps are int nanoseconds; 0 asks for the latest time common to the path's dynamic edges.
+Reads and writes take one lock, so a lookup sees one consistent state.
+"""
+from collections import deque
+import math
+import threading
+
+from .errors import (ConnectivityError, ExtrapolationError, FrameLookupError, FrameTreeError)
+from .quaternion import slerp
+
+__all__ = ['FrameTree', 'Motion']
+
+#: tf2's rule: quaternions further than this from unit norm are rejected.
+QUATERNION_TOLERANCE = 1e-3
+_ZERO = (0.0, 0.0, 0.0)
+_IDENT = (1.0, 0.0, 0.0, 0.0)
+
+
+def _qmul(p, q):
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)
+
+
+def _rot(q, v):
+    w, x, y, z = q
+    vx, vy, vz = v
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz,
+            vz + w * tz + x * ty - y * tx)
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+class Motion:
+    """Pose and velocity of frame b in frame a (all in a's coordinates but ``q``).
+
+    ``q``: q_a_b; ``p``: origin of b in a (m); ``w``: w_b_a in a coordinates (rad/s);
+    ``v``: origin velocity of b seen from a (m/s); ``stamp_ns``: the time it holds for.
+    """
+
+    __slots__ = ('q', 'p', 'w', 'v', 'stamp_ns')
+
+    def __init__(self, q=_IDENT, p=_ZERO, w=_ZERO, v=_ZERO, stamp_ns=0):
+        """Plain tuples; no validation (the tree validates on insert)."""
+        self.q, self.p, self.w, self.v, self.stamp_ns = q, p, w, v, stamp_ns
+
+    def then(self, other):
+        """``M_a_c`` from ``self = M_a_b`` and ``other = M_b_c``."""
+        Rp = _rot(self.q, other.p)
+        return Motion(_qmul(self.q, other.q),
+                      (self.p[0] + Rp[0], self.p[1] + Rp[1], self.p[2] + Rp[2]),
+                      tuple(a + b for a, b in zip(self.w, _rot(self.q, other.w))),
+                      tuple(a + b + c for a, b, c in zip(self.v, _cross(self.w, Rp),
+                                                         _rot(self.q, other.v))),
+                      max(self.stamp_ns, other.stamp_ns))
+
+    def inverse(self):
+        """``M_b_a`` from ``M_a_b``: R^T, -R^T p, -R^T w, -R^T (v - w x p)."""
+        qc = (self.q[0], -self.q[1], -self.q[2], -self.q[3])
+        p = _rot(qc, self.p)
+        w = _rot(qc, self.w)
+        wxp = _cross(self.w, self.p)
+        v = _rot(qc, (self.v[0] - wxp[0], self.v[1] - wxp[1], self.v[2] - wxp[2]))
+        return Motion(qc, (-p[0], -p[1], -p[2]), (-w[0], -w[1], -w[2]),
+                      (-v[0], -v[1], -v[2]), self.stamp_ns)
+
+    def point(self, p_b):
+        """A position: ``p_a = R p_b + p``."""
+        r = _rot(self.q, p_b)
+        return (r[0] + self.p[0], r[1] + self.p[1], r[2] + self.p[2])
+
+    def vector(self, v_b):
+        """A free vector: rotation only."""
+        return _rot(self.q, v_b)
+
+    def velocity(self, v_b, p_b):
+        """Velocity seen from a, in a, of a point at ``p_b`` moving with ``v_b`` seen from b.
+
+        Transport theorem: ``v_a = v + w x (R p_b) + R v_b``.
+        """
+        Rp = _rot(self.q, p_b)
+        Rv = _rot(self.q, v_b)
+        c = _cross(self.w, Rp)
+        return (self.v[0] + c[0] + Rv[0], self.v[1] + c[1] + Rv[1], self.v[2] + c[2] + Rv[2])
+
+
+class _Edge:
+    __slots__ = ('parent', 'kind', 'q', 'p', 'w', 'v', 't_ref', 'hist', 'keep_ns')
+
+    def motion_at(self, t, child):
+        """Motion of the child in the parent at stamp t (ns)."""
+        if self.kind == 'static':
+            return Motion(self.q, self.p, _rot(self.q, self.w), self.v, 0)
+        if self.kind == 'rate':
+            dt = (t - self.t_ref) * 1e-9
+            from .quaternion import quaternion_from_rotation_vector
+            q = _qmul(self.q, quaternion_from_rotation_vector(
+                (self.w[0] * dt, self.w[1] * dt, self.w[2] * dt)))
+            p = tuple(a + b * dt for a, b in zip(self.p, self.v))
+            return Motion(q, p, _rot(q, self.w), self.v, t)
+        h = self.hist
+        if not h:
+            raise ExtrapolationError(f'no data yet for dynamic frame {child!r} '
+                                     f'(parent {self.parent!r})')
+        t_new = h[-1][0]
+        if t == t_new or t == 0:
+            s = h[-1]
+            return Motion(s[1], s[2], _rot(s[1], s[3]), s[4], s[0])
+        t_old = h[0][0]
+        if t > t_new or t < t_old:
+            side = 'future' if t > t_new else 'past'
+            raise ExtrapolationError(
+                f'lookup of {child!r} in {self.parent!r} at {t * 1e-9:.9f} s would extrapolate '
+                f'into the {side}: data from {t_old * 1e-9:.9f} to {t_new * 1e-9:.9f} s')
+        lo, hi = 0, len(h) - 1            # binary search in the time-ordered history
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if h[mid][0] <= t:
+                lo = mid
+            else:
+                hi = mid
+        a, b = h[lo], h[hi]
+        if t == a[0]:
+            return Motion(a[1], a[2], _rot(a[1], a[3]), a[4], t)
+        f = (t - a[0]) / (b[0] - a[0])
+        q = slerp(a[1], b[1], f)
+        lin = [tuple(x + f * (y - x) for x, y in zip(a[i], b[i])) for i in (2, 3, 4)]
+        return Motion(q, lin[0], _rot(q, lin[1]), lin[2], t)
+
+
+class FrameTree:
+    """Named frames in a tree; ``lookup(target, source, stamp_ns)`` like tf2 (target first)."""
+
+    def __init__(self, history_s=10.0):
+        """``history_s``: seconds of samples kept per dynamic edge."""
+        if not (history_s > 0.0 and math.isfinite(history_s)):
+            raise FrameTreeError(f'history_s must be finite and > 0, got {history_s!r}')
+        self._keep_ns = int(history_s * 1e9)
+        self._edges = {}            # child -> _Edge
+        self._roots = set()         # frames that are only parents
+        self._lock = threading.RLock()
+        self._paths = {}            # (target, source) -> (up_target, up_source)
+        self._static_cache = {}     # (target, source) -> Motion for all-static paths
+
+    # -- building ------------------------------------------------------------------------
+
+    def _check_name(self, name, what):
+        if not isinstance(name, str) or not name.strip():
+            raise FrameTreeError(f'{what} frame name must be a non-empty string, got {name!r}')
+        if name.startswith('/'):
+            raise FrameTreeError(f'{what} frame name {name!r} must not start with "/" (tf2 rule)')
+
+    def _check_values(self, child, q, p, w, v):
+        try:
+            q = tuple(float(x) for x in q)
+            p, w, v = (tuple(float(x) for x in a) for a in (p, w, v))
+        except (TypeError, ValueError):
+            raise FrameTreeError(f'edge {child!r}: values must be numbers') from None
+        if len(q) != 4 or len(p) != 3 or len(w) != 3 or len(v) != 3:
+            raise FrameTreeError(f'edge {child!r}: quaternion needs 4 values, translation, '
+                                 'angular and linear velocity 3 each')
+        if not all(math.isfinite(x) for x in q + p + w + v):
+            raise FrameTreeError(f'edge {child!r}: non-finite value in {q + p + w + v}')
+        n = math.sqrt(sum(x * x for x in q))
+        if abs(n - 1.0) > QUATERNION_TOLERANCE:
+            raise FrameTreeError(f'edge {child!r}: quaternion {q} has norm {n:.6g}; it must be '
+                                 f'within {QUATERNION_TOLERANCE:g} of 1')
+        return tuple(x / n for x in q), p, w, v
+
+    def add_frame(self, child, parent, q=_IDENT, p=_ZERO, *, w=None, v=None,
+                  dynamic=False, t_ref_ns=0):
+        """Add the edge ``child`` -> ``parent``.
+
+        Static by default; with ``w`` or ``v`` a constant-rate edge (values at ``t_ref_ns``);
+        ``dynamic=True`` for an edge fed by ``set_dynamic``. Raises FrameTreeError for empty
+        names, a second parent, a duplicate, a cycle or bad values.
+        """
+        self._check_name(child, 'child')
+        self._check_name(parent, 'parent')
+        if child == parent:
+            raise FrameTreeError(f'frame {child!r} cannot be its own parent')
+        q, p, w3, v3 = self._check_values(child, q, p, w or _ZERO, v or _ZERO)
+        with self._lock:
+            if child in self._edges:
+                old = self._edges[child].parent
+                if old == parent:
+                    raise FrameTreeError(f'frame {child!r} already exists (parent {parent!r})')
+                raise FrameTreeError(f'frame {child!r} already has parent {old!r}; a frame has one '
+                                     f'parent (cannot add {parent!r})')
+            a = parent
+            while a in self._edges:
+                a = self._edges[a].parent
+                if a == child:
+                    raise FrameTreeError(f'adding {child!r} -> {parent!r} would close a cycle')
+            if a == child:
+                raise FrameTreeError(f'adding {child!r} -> {parent!r} would close a cycle')
+            e = _Edge()
+            e.parent = parent
+            e.kind = 'dynamic' if dynamic else ('rate' if (w is not None or v is not None) else 'static')
+            e.q, e.p, e.w, e.v, e.t_ref = q, p, w3, v3, int(t_ref_ns)
+            e.hist = deque()
+            e.keep_ns = self._keep_ns
+            self._edges[child] = e
+            self._roots.discard(child)
+            if parent not in self._edges:
+                self._roots.add(parent)
+            self._paths.clear()
+            self._static_cache.clear()
+
+    def set_dynamic(self, child, stamp_ns, q, p=_ZERO, w=_ZERO, v=_ZERO):
+        """Append a stamped sample to a dynamic edge (kept ``history_s``; out-of-order refused).
+
+        Fast path: plain tuples, checked for finiteness and unit norm.
+        """
+        e = self._edges.get(child)
+        if e is None or e.kind != 'dynamic':
+            raise FrameLookupError(f'{child!r} is not a dynamic frame of this tree')
+        qw, qx, qy, qz = q
+        n2 = qw * qw + qx * qx + qy * qy + qz * qz
+        if not abs(n2 - 1.0) <= 2e-3 or not (abs(p[0]) + abs(p[1]) + abs(p[2]) + abs(w[0])
+                                              + abs(w[1]) + abs(w[2]) + abs(v[0]) + abs(v[1])
+                                              + abs(v[2])) < math.inf:
+            q, p, w, v = self._check_values(child, q, p, w, v)
+        with self._lock:
+            h = e.hist
+            if h and stamp_ns <= h[-1][0]:
+                if stamp_ns == h[-1][0]:
+                    h[-1] = (stamp_ns, q, p, w, v)
+                    return
+                raise ExtrapolationError(f'{child!r}: sample at {stamp_ns} ns is older than the '
+                                         f'newest ({h[-1][0]} ns); clear() first after a time jump')
+            h.append((stamp_ns, q, p, w, v))
+            while stamp_ns - h[0][0] > e.keep_ns:
+                h.popleft()
+
+    def clear_history(self, child=None):
+        """Drop the samples of one dynamic edge (or all), e.g. after a time jump."""
+        with self._lock:
+            for name, e in self._edges.items():
+                if e.kind == 'dynamic' and (child is None or name == child):
+                    e.hist.clear()
+
+    # -- queries -------------------------------------------------------------------------
+
+    def frames(self):
+        """Every frame name, sorted."""
+        with self._lock:
+            return sorted(set(self._edges) | self._roots)
+
+    def parent(self, frame):
+        """The parent of ``frame`` ('' for a root); FrameLookupError if unknown."""
+        with self._lock:
+            if frame in self._edges:
+                return self._edges[frame].parent
+            if frame in self._roots:
+                return ''
+        raise self._unknown(frame)
+
+    def has_frame(self, frame):
+        """True if the frame is in the tree."""
+        return frame in self._edges or frame in self._roots
+
+    def _unknown(self, frame):
+        if not isinstance(frame, str) or not frame:
+            return FrameLookupError('frame name is empty')
+        return FrameLookupError(f'frame {frame!r} does not exist; known frames: '
+                                f'{", ".join(self.frames())}')
+
+    def _path(self, target, source):
+        key = (target, source)
+        path = self._paths.get(key)
+        if path is not None:
+            return path
+        for f in (target, source):
+            if f not in self._edges and f not in self._roots:
+                raise self._unknown(f)
+        up_s = [source]
+        while up_s[-1] in self._edges:
+            up_s.append(self._edges[up_s[-1]].parent)
+        up_t = [target]
+        seen = {f: i for i, f in enumerate(up_s)}
+        while up_t[-1] not in seen and up_t[-1] in self._edges:
+            up_t.append(self._edges[up_t[-1]].parent)
+        if up_t[-1] not in seen:
+            raise ConnectivityError(f'frames {target!r} and {source!r} are not connected: their '
+                                    f'roots are {up_t[-1]!r} and {up_s[-1]!r}')
+        lca = up_t[-1]
+        path = (tuple(up_t[:-1]), tuple(up_s[:seen[lca]]), lca)
+        self._paths[key] = path
+        return path
+
+    def lookup(self, target, source, stamp_ns=0):
+        """``M_target_source`` (pose and velocity of source in target) at ``stamp_ns``.
+
+        Raises FrameLookupError, ConnectivityError or ExtrapolationError.
+        """
+        with self._lock:
+            up_t, up_s, _ = self._path(target, source)
+            edges = self._edges
+            cached = self._static_cache.get((target, source))
+            if cached is not None:
+                return cached
+            dyn = [edges[f] for f in up_t + up_s if edges[f].kind == 'dynamic']
+            if stamp_ns == 0 and dyn:
+                for e in dyn:
+                    if not e.hist:
+                        break
+                else:
+                    stamp_ns = min(e.hist[-1][0] for e in dyn)
+            t = stamp_ns
+            if t == 0 and not dyn:
+                t = 0
+            m_s = Motion()
+            for f in up_s:                          # source up to the common ancestor
+                m_s = edges[f].motion_at(t, f).then(m_s)
+            m_t = Motion()
+            for f in up_t:
+                m_t = edges[f].motion_at(t, f).then(m_t)
+            out = m_t.inverse().then(m_s)
+            out.stamp_ns = t
+            if not dyn and all(edges[f].kind == 'static' for f in up_t + up_s):
+                self._static_cache[(target, source)] = out
+            return out
+
+    def transform_point(self, target, source, p_source, stamp_ns=0):
+        """A position in source -> target coordinates (rotation and translation)."""
+        return self.lookup(target, source, stamp_ns).point(p_source)
+
+    def transform_vector(self, target, source, v_source, stamp_ns=0):
+        """A free vector in source -> target coordinates (rotation only)."""
+        return self.lookup(target, source, stamp_ns).vector(v_source)
+
+    def transform_velocity(self, target, source, v_source, p_source, stamp_ns=0):
+        """Velocity of a point (seen from source, in source) -> seen from target, in target."""
+        return self.lookup(target, source, stamp_ns).velocity(v_source, p_source)
+
+    # -- introspection --------------------------------------------------------------------
+
+    def as_dict(self):
+        """``{child: {parent, kind, quaternion_wxyz, translation, ...}}`` (like tf2's YAML)."""
+        with self._lock:
+            out = {}
+            for child, e in sorted(self._edges.items()):
+                d = {'parent': e.parent, 'kind': e.kind}
+                if e.kind == 'dynamic' and e.hist:
+                    s = e.hist[-1]
+                    d.update(quaternion_wxyz=list(s[1]), translation=list(s[2]),
+                             angular_velocity=list(s[3]), velocity=list(s[4]),
+                             most_recent_stamp_ns=s[0], oldest_stamp_ns=e.hist[0][0],
+                             samples=len(e.hist))
+                else:
+                    d.update(quaternion_wxyz=list(e.q), translation=list(e.p))
+                    if e.kind == 'rate':
+                        d.update(angular_velocity=list(e.w), velocity=list(e.v), t_ref_ns=e.t_ref)
+                out[child] = d
+            return out
+
+    def as_yaml(self):
+        """The tree as YAML text (frames sorted)."""
+        import yaml
+        return yaml.safe_dump(self.as_dict(), sort_keys=True, default_flow_style=None)
+
+    def text_tree(self):
+        """A drawing of the tree, one frame a line, children indented under their parent."""
+        with self._lock:
+            kids = {}
+            for c, e in self._edges.items():
+                kids.setdefault(e.parent, []).append(c)
+            lines = []
+
+            def walk(f, prefix, last, top):
+                kind = self._edges[f].kind if f in self._edges else 'root'
+                lines.append(('' if top else prefix + ('`-- ' if last else '|-- ')) + f'{f} ({kind})')
+                ch = sorted(kids.get(f, []))
+                for i, c in enumerate(ch):
+                    walk(c, '' if top else prefix + ('    ' if last else '|   '), i == len(ch) - 1, False)
+            for r in sorted(self._roots):
+                walk(r, '', True, True)
+            return '\n'.join(lines)
+
+    def draw_png(self, path):
+        """Write a picture of the tree (frames as boxes, edges labelled by kind) to ``path``."""
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+        with self._lock:
+            kids = {}
+            for c, e in self._edges.items():
+                kids.setdefault(e.parent, []).append(c)
+            pos, x = {}, [0]
+
+            def place(f, depth):
+                ch = sorted(kids.get(f, []))
+                for c in ch:
+                    place(c, depth + 1)
+                if ch:
+                    pos[f] = (sum(pos[c][0] for c in ch) / len(ch), -depth)
+                else:
+                    pos[f] = (x[0], -depth)
+                    x[0] += 1
+            for r in sorted(self._roots):
+                place(r, 0)
+            fig, ax = plt.subplots(figsize=(max(4, x[0] * 1.6), 1.5 + 1.2 * (1 - min(p[1] for p in pos.values()))))
+            for c, e in self._edges.items():
+                (x0, y0), (x1, y1) = pos[e.parent], pos[c]
+                ax.annotate('', xy=(x1, y1 + 0.15), xytext=(x0, y0 - 0.15),
+                            arrowprops={'arrowstyle': '->', 'color': '0.4'})
+                ax.text((x0 + x1) / 2, (y0 + y1) / 2, e.kind, fontsize=7, color='0.3', ha='center')
+            for f, (px, py) in pos.items():
+                ax.text(px, py, f, ha='center', va='center', fontsize=9,
+                        bbox={'boxstyle': 'round', 'fc': '#dde8f5', 'ec': '#2a5d9f'})
+            ax.set_xlim(-0.8, x[0] - 0.2)
+            ax.set_ylim(min(p[1] for p in pos.values()) - 0.6, 0.6)
+            ax.axis('off')
+            ax.set_title('frames_kin frame tree (arrows: parent -> child)')
+            fig.tight_layout()
+            fig.savefig(path, dpi=110)
+            plt.close(fig)

@@ -1,0 +1,35 @@
+"""Shared test set-up: loopback-only DDS with a domain of this session, the real-data path."""
+import os
+import pathlib
+import random
+
+import pytest
+
+# Every rclpy process of the test session (this one and the nodes it starts) stays on loopback.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(10, 99)))
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+DATA = REPO.parent / 'shared' / 'data' / 'real'
+
+
+def require_data():
+    """The shared real-IMU bags: skip with the reason where absent, fail under CI=true."""
+    if DATA.is_dir():
+        return DATA
+    msg = f'real IMU bags not found at {DATA} (they live in ../shared/data beside the repo)'
+    if os.environ.get('CI') == 'true':
+        pytest.fail(msg)
+    pytest.skip(msg)
+
+
+def require_ros():
+    """rclpy and the built interfaces; under CI=true their absence is a failure."""
+    try:
+        import rclpy  # noqa: F401
+        from frames_kin_interfaces.srv import TransformVector  # noqa: F401
+    except ImportError as exc:
+        msg = f'ROS 2 environment not available ({exc}); run scripts/test.sh'
+        if os.environ.get('CI') == 'true':
+            pytest.fail(msg)
+        pytest.skip(msg)
