@@ -4,13 +4,12 @@ import math
 import numpy as np
 import pytest
 
+from conftest import require_data
 from frames_kin.core import quaternion as Q
 from frames_kin.core.batch import propagate
 from frames_kin.core.errors import ConfigError, StationarityError
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
-
-from conftest import require_data
-from motions import MOTIONS, coning
+from motions import coning, MOTIONS
 
 T0 = 1_000_000_000_000
 

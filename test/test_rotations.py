@@ -294,7 +294,8 @@ def test_point_vs_vector_rules(x):
     T = transform_from(Rotation.from_rotvec(np.array(x[:3]) / 10).as_matrix(), x[3:])
     p1, p2 = np.array([1.0, 2.0, 3.0]), np.array([-1.0, 0.5, 2.0])
     # a free vector is the difference of two points: translation cancels
-    np.testing.assert_allclose(transform_vector(T, p1 - p2), transform_point(T, p1) - transform_point(T, p2), atol=1e-12)
+    np.testing.assert_allclose(transform_vector(T, p1 - p2),
+                               transform_point(T, p1) - transform_point(T, p2), atol=1e-12)
 
 
 # --- errors -----------------------------------------------------------------------------------

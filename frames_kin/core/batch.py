@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .integrator import AttitudeIntegrator, _poly_increment, _q_times_exp
+from .integrator import _poly_increment, _q_times_exp, AttitudeIntegrator
 from .quaternion import _mul_np, quaternion_from_rotation_vector
 
 __all__ = ['propagate']

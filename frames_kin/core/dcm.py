@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .checks import ROTATION_TOLERANCE, check_array, check_matrix, check_vector
+from .checks import check_array, check_matrix, check_vector, ROTATION_TOLERANCE
 from .errors import InvalidInputError, NotRotationMatrixError
 
 __all__ = [

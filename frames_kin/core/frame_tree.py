@@ -236,9 +236,9 @@ class FrameTree:
             raise FrameLookupError(f'{child!r} is not a dynamic frame of this tree')
         qw, qx, qy, qz = q
         n2 = qw * qw + qx * qx + qy * qy + qz * qz
-        if not abs(n2 - 1.0) <= 2e-3 or not (abs(p[0]) + abs(p[1]) + abs(p[2]) + abs(w[0])
-                                              + abs(w[1]) + abs(w[2]) + abs(v[0]) + abs(v[1])
-                                              + abs(v[2])) < math.inf:
+        mag = (abs(p[0]) + abs(p[1]) + abs(p[2]) + abs(w[0]) + abs(w[1]) + abs(w[2])
+               + abs(v[0]) + abs(v[1]) + abs(v[2]))
+        if not abs(n2 - 1.0) <= 2e-3 or not mag < math.inf:
             q, p, w, v = self._check_values(child, q, p, w, v)
         with self._lock:
             h = e.hist

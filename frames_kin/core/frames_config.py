@@ -4,7 +4,7 @@ Every error is a ``ConfigError`` naming the entry (``frames[3] 'imu_link'``) and
 """
 import math
 
-from .earth import R_ecef_ned_quaternion, ecef_from_geodetic
+from .earth import ecef_from_geodetic, R_ecef_ned_quaternion
 from .errors import ConfigError, FramesKinError, InvalidInputError
 from .euler import quaternion_from_euler
 from .frame_tree import FrameTree

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, fields
 import math
 
 from .errors import ConfigError, InvalidInputError, StationarityError
-from .euler import (EULER_RATE_MIN_COS_PITCH, euler321_from_quaternion, euler321_rates,
+from .euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
                     quaternion_from_euler321)
 from .kinematics import body_rate_relative_to_ned
 from .quaternion import matrix_from_quaternion, quaternion_from_matrix
@@ -142,7 +142,7 @@ class AttitudeIntegrator:
     def __init__(self, config=None):
         """Create with an ``IntegratorConfig`` (defaults when None)."""
         self.config = config if config is not None else IntegratorConfig()
-        self.counts = {k: 0 for k in ('accepted',) + REJECT_REASONS + EVENTS}
+        self.counts = dict.fromkeys(('accepted',) + REJECT_REASONS + EVENTS, 0)
         self.last_message = ''
         self._configure()
         self.reset()
@@ -426,11 +426,11 @@ def _magnus_increment(hist):
     if n == 2:
         C0 = (ax * h, ay * h, az * h)
         C1 = (d1x * h * h, d1y * h * h, d1z * h * h)
-        I = (C0[0] + 0.5 * C1[0], C0[1] + 0.5 * C1[1], C0[2] + 0.5 * C1[2])
+        S1 = (C0[0] + 0.5 * C1[0], C0[1] + 0.5 * C1[1], C0[2] + 0.5 * C1[2])
         k = 1.0 / 12.0                   # 1/2 * 1/6
-        return (I[0] + k * (C0[1] * C1[2] - C0[2] * C1[1]),
-                I[1] + k * (C0[2] * C1[0] - C0[0] * C1[2]),
-                I[2] + k * (C0[0] * C1[1] - C0[1] * C1[0]))
+        return (S1[0] + k * (C0[1] * C1[2] - C0[2] * C1[1]),
+                S1[1] + k * (C0[2] * C1[0] - C0[0] * C1[2]),
+                S1[2] + k * (C0[0] * C1[1] - C0[1] * C1[0]))
     t0, cx, cy, cz = hist[-3]
     u1 = t0 - t1                         # < 0
     r02 = 1.0 / (u1 - h)
@@ -461,17 +461,17 @@ def _magnus_increment(hist):
     C2 = ((f2x + c2k * f3x) * h3, (f2y + c2k * f3y) * h3, (f2z + c2k * f3z) * h3)
     h4 = h3 * h
     C3 = (f3x * h4, f3y * h4, f3z * h4)
-    I = (C0[0] + C1[0] / 2.0 + C2[0] / 3.0 + C3[0] / 4.0,
-         C0[1] + C1[1] / 2.0 + C2[1] / 3.0 + C3[1] / 4.0,
-         C0[2] + C1[2] / 2.0 + C2[2] / 3.0 + C3[2] / 4.0)
+    S1 = (C0[0] + C1[0] / 2.0 + C2[0] / 3.0 + C3[0] / 4.0,
+          C0[1] + C1[1] / 2.0 + C2[1] / 3.0 + C3[1] / 4.0,
+          C0[2] + C1[2] / 2.0 + C2[2] / 3.0 + C3[2] / 4.0)
     # 1/2 [C0 x (C1/6 + C2/6 + 3 C3/20) + C1 x (C2/30 + C3/24) + C2 x C3/84]
     Ax, Ay, Az = (C1[0] + C2[0]) / 12.0 + 0.075 * C3[0], (C1[1] + C2[1]) / 12.0 + 0.075 * C3[1], \
         (C1[2] + C2[2]) / 12.0 + 0.075 * C3[2]
     Bx, By, Bz = C2[0] / 60.0 + C3[0] / 48.0, C2[1] / 60.0 + C3[1] / 48.0, C2[2] / 60.0 + C3[2] / 48.0
     k = 1.0 / 168.0
-    return (I[0] + C0[1] * Az - C0[2] * Ay + C1[1] * Bz - C1[2] * By + k * (C2[1] * C3[2] - C2[2] * C3[1]),
-            I[1] + C0[2] * Ax - C0[0] * Az + C1[2] * Bx - C1[0] * Bz + k * (C2[2] * C3[0] - C2[0] * C3[2]),
-            I[2] + C0[0] * Ay - C0[1] * Ax + C1[0] * By - C1[1] * Bx + k * (C2[0] * C3[1] - C2[1] * C3[0]))
+    return (S1[0] + C0[1] * Az - C0[2] * Ay + C1[1] * Bz - C1[2] * By + k * (C2[1] * C3[2] - C2[2] * C3[1]),
+            S1[1] + C0[2] * Ax - C0[0] * Az + C1[2] * Bx - C1[0] * Bz + k * (C2[2] * C3[0] - C2[0] * C3[2]),
+            S1[2] + C0[0] * Ay - C0[1] * Ax + C1[0] * By - C1[1] * Bx + k * (C2[0] * C3[1] - C2[1] * C3[0]))
 
 
 def _gram_schmidt_rows(R):

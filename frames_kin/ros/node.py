@@ -10,29 +10,28 @@ import sys
 import threading
 import time
 
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-from rclpy.clock import JumpThreshold
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-
-from builtin_interfaces.msg import Time as TimeMsg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from sensor_msgs.msg import Imu
 from std_srvs.srv import Trigger
 
 from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
+from .convert import ns_to_stamp, quat_from_msg, quat_to_msg, stamp_to_ns, vec_from_msg, vec_to_msg
+from .params import integrator_config, PARAMETERS
 from ..core.errors import FramesKinError
 from ..core.euler import quaternion_from_euler321
 from ..core.frames_config import load_frames
 from ..core.integrator import AttitudeIntegrator, REJECT_REASONS
-from .convert import ns_to_stamp, quat_from_msg, quat_to_msg, stamp_to_ns, vec_from_msg, vec_to_msg
-from .params import PARAMETERS, integrator_config
 
 PUBLISHED = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart')
 

@@ -21,7 +21,7 @@ PARAMETERS = {
     'bias_estimation_duration': (_D.bias_estimation_duration, 's of rest at start to estimate the bias; 0 = off',
                                  False, (0.0, 600.0)),
     'stationarity_max_std': (_D.stationarity_max_std, 'rad/s: max gyro std accepted as rest', False, (1e-6, 10.0)),
-    'moving_start': (_D.moving_start, "retry | raise when the rest period was not at rest", True, None),
+    'moving_start': (_D.moving_start, 'retry | raise when the rest period was not at rest', True, None),
     'earth_rate': (_D.earth_rate, 'subtract the Earth rate (integrate w_frd_ned, not w_frd_i)', False, None),
     'latitude_deg': (_D.latitude_deg, 'geodetic latitude for the Earth rate, deg', False, (-90.0, 90.0)),
     'constant_dt': (_D.constant_dt, 's per sample; 0 = dt from the stamps', False, (0.0, 10.0)),

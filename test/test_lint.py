@@ -1,0 +1,30 @@
+"""The lint checks ROS users expect of an ament_python package (ament_flake8, ament_pep257),
+and a copyright/licence header check (ament_copyright has no wheel: done here)."""
+import pathlib
+import subprocess
+import sys
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+PATHS = ['frames_kin', 'test', 'launch', 'benchmarks', 'setup.py']
+
+
+def run(module, *args):
+    return subprocess.run([sys.executable, '-m', module, *args], cwd=REPO, capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_flake8():
+    r = run('ament_flake8.main', '--config', 'test/flake8.ini', *[p for p in PATHS if (REPO / p).exists()])
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
+
+
+def test_pep257():
+    r = run('ament_pep257.main', *[p for p in PATHS if (REPO / p).exists()],
+            '--add-ignore', 'D205', 'D209', 'D213', 'D400', 'D401', 'D402', 'D403', 'D406', 'D407', 'D413', 'D415')
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
+
+
+def test_license_declared_and_shipped():
+    xml = (REPO / 'package.xml').read_text()
+    assert '<license>Apache-2.0</license>' in xml
+    assert (REPO / 'LICENSE').read_text().startswith('Apache License')
