@@ -43,7 +43,7 @@ def main(argv=None):
     q0 = q_true[0]
     proc = subprocess.Popen([str(exe), '--ros-args', '-p', 'initial_attitude_source:=quaternion',
                              '-p', f'initial_quaternion:=[{q0[0]}, {q0[1]}, {q0[2]}, {q0[3]}]',
-                             '-p', 'imu_frame:=imu_frd'], stderr=subprocess.PIPE, text=True)
+                             '-p', 'imu_frame:=imu_frd'], stderr=subprocess.DEVNULL)
     rclpy.init()
     node = Node('frames_kin_demo')
     poses = {}
