@@ -4,11 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 # shellcheck disable=SC1091
-. .venv/bin/activate
-set +u
-# shellcheck disable=SC1091
-. install/setup.bash
-set -u
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( (RANDOM % 80) + 10 ))}
+. scripts/env.sh
 exec python -m frames_kin.tools.demo "$@"

@@ -18,7 +18,7 @@ import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu
@@ -324,7 +324,10 @@ def main(args=None):
         print(f'attitude_node: configuration error: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = MultiThreadedExecutor(num_threads=2)
+    # Measured here: MultiThreadedExecutor(2) dropped ~90% of a 100 Hz IMU stream as soon as a
+    # service client was connected; SingleThreadedExecutor delivered 600 of 600. The service
+    # callbacks take microseconds, so one thread never holds the IMU path for long.
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         executor.spin()

@@ -50,6 +50,9 @@ def main(argv=None):
     node.create_subscription(PoseStamped, 'attitude/pose',
                              lambda m: poses.__setitem__(m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
                                                          m.pose.orientation), 1000)
+    diag = []
+    from diagnostic_msgs.msg import DiagnosticArray
+    node.create_subscription(DiagnosticArray, '/diagnostics', diag.append, 10)
     pub = node.create_publisher(Imu, 'imu/data_raw', qos_profile_sensor_data)
     cli = node.create_client(TransformVector, 'transform_vector')
     ok = True
@@ -75,9 +78,13 @@ def main(argv=None):
             while time.monotonic() < tick:
                 rclpy.spin_once(node, timeout_sec=max(0.0, tick - time.monotonic()))
         t_end = time.monotonic() + 3
-        while time.monotonic() < t_end and stamps[-1] not in poses:
+        n_diag = len(diag)
+        while time.monotonic() < t_end and (stamps[-1] not in poses or len(diag) <= n_diag):
             rclpy.spin_once(node, timeout_sec=0.05)
         print(f'demo: sent {len(stamps)} IMU samples at {hz:g} Hz, received {len(poses)} attitudes')
+        if diag:
+            d = {kv.key: kv.value for kv in diag[-1].status[0].values}
+            print('demo: node diagnostics:', {k: d[k] for k in ('received', 'count_accepted', 'rejected')})
         if stamps[-1] not in poses:
             print('demo: the last attitude did not arrive', file=sys.stderr)
             return 1
