@@ -200,7 +200,8 @@ def moving_tree(t_ns):
     """b turns and moves in a; c turns and moves in b (constant-rate edges)."""
     tree = FrameTree()
     tree.add_frame('b', 'a', (0.9, 0.1, -0.3, 0.3), (1.0, -2.0, 0.5), w=(0.3, -0.5, 0.8), v=(0.2, 0.1, -0.4))
-    tree.add_frame('c', 'b', (0.6, -0.4, 0.2, 0.6633249580710799), (0.5, 0.2, -1.0), w=(-1.1, 0.4, 0.2), v=(-0.3, 0.6, 0.1))
+    tree.add_frame('c', 'b', (0.6, -0.4, 0.2, 0.6633249580710799), (0.5, 0.2, -1.0),
+                   w=(-1.1, 0.4, 0.2), v=(-0.3, 0.6, 0.1))
     tree.add_frame('d', 'a', (0.8, 0.0, 0.6, 0.0), (0.0, 1.0, 0.0), w=(0.0, 0.2, -0.7), v=(0.5, 0.0, 0.0))
     return tree
 
@@ -235,6 +236,7 @@ def test_transport_theorem_acceleration_terms_against_finite_differences():
 
     def p_C(t):
         return p_B(t) + R_ab(t) @ p_Cb(t)
+
     def omega(tt):                              # w_b_a in a: (dR/dt) R^T = ~w
         D = (R_ab(tt + h) - R_ab(tt - h)) / (2 * h) @ R_ab(tt).T
         return np.array([D[2, 1], D[0, 2], D[1, 0]])
