@@ -25,6 +25,9 @@ setup(
     entry_points={
         'console_scripts': [
             'attitude_node = frames_kin.ros.node:main',
+            'frames-kin-replay = frames_kin.tools.replay:main',
+            'frames-kin-simulate = frames_kin.tools.simulate:main',
+            'frames-kin-play = frames_kin.tools.play:main',
             'frames-kin-demo = frames_kin.tools.demo:main',
         ],
     },

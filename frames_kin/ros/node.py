@@ -5,7 +5,6 @@ Subscribes ``imu/data_raw``; publishes ``attitude/pose``, ``attitude/euler``, ``
 ``set_attitude``, ``reset_attitude`` and ``list_frames``. See docs/node.md.
 """
 import math
-import os
 import sys
 import threading
 import time
@@ -32,20 +31,9 @@ from ..core.errors import FramesKinError
 from ..core.euler import quaternion_from_euler321
 from ..core.frames_config import load_frames
 from ..core.integrator import AttitudeIntegrator, REJECT_REASONS
+from ..paths import share_file
 
 PUBLISHED = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart')
-
-
-def default_frames_file():
-    """The installed config/frames.yaml (share/frames_kin), else the source tree's."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        p = os.path.join(get_package_share_directory('frames_kin'), 'config', 'frames.yaml')
-        if os.path.exists(p):
-            return p
-    except (ImportError, LookupError):
-        pass
-    return os.path.join(os.path.dirname(__file__), '..', '..', 'config', 'frames.yaml')
 
 
 class AttitudeNode(Node):
@@ -64,7 +52,7 @@ class AttitudeNode(Node):
         self._p = p
         self._lock = threading.Lock()
         self.integrator = AttitudeIntegrator(integrator_config(p))
-        self.tree = load_frames(p['frames_file'] or default_frames_file(), history_s=p['history_s'])
+        self.tree = load_frames(p['frames_file'] or share_file('config', 'frames.yaml'), history_s=p['history_s'])
         for f in (p['world_frame'], p['body_frame']):
             if not self.tree.has_frame(f):
                 raise FramesKinError(f'frame {f!r} (world_frame/body_frame) is not in the frames file')

@@ -1,0 +1,224 @@
+"""Reading and writing the bags of the tools with rosbags (no ROS install needed).
+
+``sensor_msgs/Imu`` is decoded in bulk when every message has the same CDR layout (one
+frame id): the 37 doubles after the header sit at a fixed offset, so one numpy view reads
+them all; otherwise each message goes through rosbags' deserializer.
+"""
+import contextlib
+import os
+import pathlib
+import shutil
+import struct
+import tempfile
+
+import numpy as np
+
+from .errors import ToolError
+
+IMU = 'sensor_msgs/msg/Imu'
+POSE = 'geometry_msgs/msg/PoseStamped'
+QSTAMPED = 'geometry_msgs/msg/QuaternionStamped'
+V3STAMPED = 'geometry_msgs/msg/Vector3Stamped'
+
+
+class ImuArrays:
+    """Columns of an Imu topic: stamps (ns), rates, accel, covariance flags, frame ids."""
+
+    def __init__(self, stamps, rates, accel, rates_valid, frame_ids, raw_doubles=None):
+        """All arrays row-aligned; ``raw_doubles`` (N, 37) keeps every double for re-writing."""
+        self.stamps, self.rates, self.accel = stamps, rates, accel
+        self.rates_valid, self.frame_ids, self.raw_doubles = rates_valid, frame_ids, raw_doubles
+
+
+def typestore():
+    """The ROS 2 Jazzy typestore."""
+    from rosbags.typesys import get_typestore, Stores
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+@contextlib.contextmanager
+def open_reader(path):
+    """AnyReader on a bag path (rosbag2 sqlite3/MCAP or ROS 1), with errors as ToolError."""
+    from rosbags.highlevel import AnyReader
+    p = pathlib.Path(path)
+    if not p.exists():
+        raise ToolError(f'input bag {p} does not exist')
+    try:
+        reader = AnyReader([p], default_typestore=typestore())
+        reader.open()
+    except Exception as exc:        # rosbags raises several unrelated types for bad bags
+        raise ToolError(f'cannot read bag {p}: {type(exc).__name__}: {exc}') from None
+    try:
+        yield reader
+    finally:
+        reader.close()
+
+
+def connection(reader, topic, types):
+    """The connections of ``topic``; ToolError listing the topics that exist, or a type clash."""
+    cons = [c for c in reader.connections if c.topic == topic]
+    if not cons:
+        have = ', '.join(f'{c.topic} ({c.msgtype})' for c in reader.connections) or 'none'
+        raise ToolError(f'topic {topic} is not in the bag; topics: {have}')
+    bad = [c.msgtype for c in cons if c.msgtype not in types]
+    if bad:
+        raise ToolError(f'topic {topic} has type {bad[0]}; expected {" or ".join(types)}')
+    return cons
+
+
+def _iter(reader, cons, what):
+    try:
+        yield from reader.messages(connections=cons)
+    except Exception as exc:
+        raise ToolError(f'bag is corrupt or truncated while reading {what}: '
+                        f'{type(exc).__name__}: {exc}') from None
+
+
+def read_imu(reader, topic, progress=None):
+    """All messages of an Imu topic as ``ImuArrays`` (bulk decode where the layout is fixed)."""
+    cons = connection(reader, topic, (IMU,))
+    raws, stamps_rec = [], []
+    for con, ts, raw in _iter(reader, cons, topic):
+        raws.append(bytes(raw))
+        if progress is not None:
+            progress(len(raws))
+    if not raws:
+        raise ToolError(f'topic {topic} has no messages')
+    sizes = {len(r) for r in raws}
+    first = raws[0]
+    if len(sizes) == 1 and first[:4] == b'\x00\x01\x00\x00':
+        n = struct.unpack_from('<I', first, 12)[0]
+        off = 4 + ((12 + n + 7) // 8) * 8
+        if off + 37 * 8 == len(first) and all(r[12:16 + n] == first[12:16 + n] for r in raws):
+            buf = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(len(raws), len(first))
+            head = buf[:, 4:12].copy().view('<i4').reshape(-1, 2)
+            dbl = buf[:, off:off + 296].copy().view('<f8').reshape(-1, 37)
+            stamps = head[:, 0].astype(np.int64) * 1_000_000_000 + head[:, 1].view('<u4').astype(np.int64)
+            frame = first[16:16 + n - 1].decode()
+            return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0,
+                             np.full(len(raws), frame, dtype=object), dbl)
+    return _read_imu_slow(reader, cons[0].msgtype, raws)
+
+
+def _read_imu_slow(reader, msgtype, raws):
+    n = len(raws)
+    stamps = np.empty(n, dtype=np.int64)
+    dbl = np.empty((n, 37))
+    frames = np.empty(n, dtype=object)
+    for k, raw in enumerate(raws):
+        try:
+            m = reader.deserialize(raw, msgtype)
+        except Exception as exc:
+            raise ToolError(f'message {k} of the IMU topic cannot be decoded: {exc}') from None
+        stamps[k] = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        frames[k] = m.header.frame_id
+        o = m.orientation
+        dbl[k, :4] = (o.x, o.y, o.z, o.w)
+        dbl[k, 4:13] = m.orientation_covariance
+        dbl[k, 13:16] = (m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z)
+        dbl[k, 16:25] = m.angular_velocity_covariance
+        dbl[k, 25:28] = (m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z)
+        dbl[k, 28:37] = m.linear_acceleration_covariance
+    return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0, frames, dbl)
+
+
+def read_orientations(reader, topic):
+    """Stamps (ns) and (w, x, y, z) of a PoseStamped or QuaternionStamped topic, and its frame."""
+    cons = connection(reader, topic, (POSE, QSTAMPED))
+    stamps, qs, frame = [], [], ''
+    for con, ts, raw in _iter(reader, cons, topic):
+        try:
+            m = reader.deserialize(raw, con.msgtype)
+        except Exception as exc:
+            raise ToolError(f'a message of {topic} cannot be decoded: {exc}') from None
+        o = m.pose.orientation if con.msgtype == POSE else m.quaternion
+        stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
+        qs.append((o.w, o.x, o.y, o.z))
+        frame = m.header.frame_id
+    if not stamps:
+        raise ToolError(f'topic {topic} has no messages')
+    return np.array(stamps, dtype=np.int64), np.array(qs, dtype=float), frame
+
+
+# --- writing -------------------------------------------------------------------------------
+
+def _string(s):
+    b = s.encode() + b'\x00'
+    return struct.pack('<I', len(b)) + b
+
+
+def _header_block(frame_id):
+    """CDR bytes after the stamp: the frame id, padded so doubles start 8-aligned."""
+    s = _string(frame_id)
+    used = 8 + len(s)
+    return s + b'\x00' * ((-used) % 8)
+
+
+def encode_stamped(stamps, frame_id, doubles):
+    """CDR messages ``header + doubles`` (PoseStamped, Vector3Stamped, Imu) in bulk.
+
+    ``doubles`` (N, k): every double of the message body in field order.
+    """
+    n, k = doubles.shape
+    tail = _header_block(frame_id)
+    rec = np.zeros(n, dtype=np.dtype([('enc', 'u1', 4), ('sec', '<i4'), ('nsec', '<u4'),
+                                      ('hdr', 'u1', len(tail)), ('d', '<f8', k)], align=False))
+    rec['enc'] = (0, 1, 0, 0)
+    rec['sec'] = stamps // 1_000_000_000
+    rec['nsec'] = stamps % 1_000_000_000
+    rec['hdr'] = np.frombuffer(tail, dtype=np.uint8)
+    rec['d'] = doubles
+    raw = rec.tobytes()
+    size = rec.dtype.itemsize
+    return [raw[i * size:(i + 1) * size] for i in range(n)]
+
+
+class AtomicBag:
+    """A rosbag2 writer into a temporary folder, renamed onto ``path`` only on success."""
+
+    def __init__(self, path, overwrite=False, storage='mcap'):
+        """Refuses an existing ``path`` unless ``overwrite``; checks the parent is writable."""
+        self.path = pathlib.Path(path)
+        if self.path.exists() and not overwrite:
+            raise ToolError(f'output {self.path} exists; pass --overwrite to replace it')
+        parent = self.path.resolve().parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK):
+            raise ToolError(f'output folder {parent} does not exist or is not writable')
+        self.storage = storage
+        self._tmp = pathlib.Path(tempfile.mkdtemp(prefix='.' + self.path.name + '.', dir=parent))
+        self.bag_dir = self._tmp / 'bag'
+        self.writer = None
+        self.cons = {}
+
+    def __enter__(self):
+        """Open the writer."""
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        plugin = StoragePlugin.MCAP if self.storage == 'mcap' else StoragePlugin.SQLITE3
+        self.writer = Writer(self.bag_dir, version=9, storage_plugin=plugin)
+        self.writer.open()
+        return self
+
+    def add(self, topic, msgtype):
+        """Add a topic (once)."""
+        self.cons[topic] = self.writer.add_connection(topic, msgtype, typestore=typestore())
+
+    def write(self, topic, stamp_ns, data):
+        """Write one serialized message with its record time."""
+        self.writer.write(self.cons[topic], int(stamp_ns), data)
+
+    def __exit__(self, exc_type, exc, tb):
+        """Close; on success move into place, on failure remove everything."""
+        try:
+            self.writer.close()
+        except Exception:
+            if exc_type is None:
+                shutil.rmtree(self._tmp, ignore_errors=True)
+                raise
+        if exc_type is not None:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            return False
+        if self.path.exists():
+            shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
+        os.replace(self.bag_dir, self.path)
+        shutil.rmtree(self._tmp, ignore_errors=True)
+        return False

@@ -1,0 +1,54 @@
+"""Attitude comparison (errors by stamp) and the plot of ``--plot``."""
+import math
+
+import numpy as np
+
+from ..core.euler import euler_from_quaternion
+from ..core.quaternion import angle_between
+
+
+def match(stamps_a, stamps_b):
+    """Indices (ia, ib) of the stamps present in both (exact ns match)."""
+    common, ia, ib = np.intersect1d(stamps_a, stamps_b, assume_unique=False, return_indices=True)
+    return ia, ib
+
+
+def errors_deg(q_est, q_ref):
+    """Sign-invariant attitude error per row, degrees."""
+    return np.degrees(angle_between(q_est, q_ref))
+
+
+def summary(t_s, err_deg, at_s=()):
+    """max, RMS and the error at given times (s from the first compared sample, next sample)."""
+    out = {'samples': int(len(err_deg)), 'max_deg': float(np.max(err_deg)),
+           'rms_deg': float(math.sqrt(np.mean(err_deg ** 2))), 'at': {}}
+    for a in at_s:
+        k = int(np.searchsorted(t_s, t_s[0] + a))
+        if k < len(t_s):
+            out['at'][a] = (float(t_s[k] - t_s[0]), float(err_deg[k]))
+    return out
+
+
+def plot(path, t_s, q_est, q_ref, err_deg, ref_label):
+    """Euler 3-2-1 angles of estimate and reference, and the error, against time."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    e = np.degrees(euler_from_quaternion(q_est, 'XYZ', extrinsic=True))
+    r = np.degrees(euler_from_quaternion(q_ref, 'XYZ', extrinsic=True))
+    fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
+    for i, name in enumerate(('roll', 'pitch', 'yaw')):
+        axes[i].plot(t_s, r[:, i], color='0.3', lw=2.2, label=ref_label)
+        axes[i].plot(t_s, e[:, i], color='tab:blue', lw=1.0, label='frames_kin')
+        axes[i].set_ylabel(f'{name} [deg]')
+        axes[i].grid(alpha=0.3)
+    axes[0].legend(loc='upper right')
+    axes[3].plot(t_s, err_deg, color='tab:red')
+    axes[3].set_ylabel('error [deg]')
+    axes[3].set_xlabel('time [s]')
+    axes[3].grid(alpha=0.3)
+    axes[0].set_title(f'attitude against {ref_label}: max {err_deg.max():.3g} deg, '
+                      f'RMS {math.sqrt(np.mean(err_deg ** 2)):.3g} deg')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

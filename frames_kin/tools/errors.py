@@ -1,0 +1,6 @@
+"""Tool errors: a message for the user and exit code 2, no traceback."""
+from ..core.errors import FramesKinError
+
+
+class ToolError(FramesKinError):
+    """Bad input or output for a command-line tool (exit code 2)."""

@@ -1,0 +1,103 @@
+"""frames-kin-play: publish a bag into the live ROS graph, with /clock, at a rate factor.
+
+For feeding attitude_node from a bag where ``ros2 bag play`` is not installed. Messages go out
+as the bag's serialized CDR (no re-encoding), each with ``/clock`` set to its record time
+first, so nodes with ``use_sim_time:=true`` follow the bag.
+"""
+import argparse
+import importlib
+import os
+import sys
+import time
+
+from . import bagio
+from .errors import ToolError
+from .. import __version__
+
+
+def parser():
+    """The command line."""
+    ap = argparse.ArgumentParser(prog='frames-kin-play', description=__doc__.split('\n\n')[0])
+    ap.add_argument('bag', help='bag to play (rosbag2 sqlite3/MCAP or ROS 1)')
+    ap.add_argument('--rate', type=float, default=1.0, help='speed factor (default %(default)s)')
+    ap.add_argument('--loop', action='store_true', help='start again at the end (until interrupted)')
+    ap.add_argument('--topics', nargs='+', help='only these topics (default: all)')
+    ap.add_argument('--no-clock', action='store_true', help='do not publish /clock')
+    ap.add_argument('--wait-subscribers', type=int, default=0, metavar='N',
+                    help='wait (up to --wait-timeout s) until every topic has N subscribers')
+    ap.add_argument('--wait-timeout', type=float, default=30.0)
+    ap.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
+    return ap
+
+
+def ros_type(msgtype):
+    """The rclpy class of 'pkg/msg/Name'."""
+    pkg, kind, name = msgtype.split('/')
+    try:
+        return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+    except (ImportError, AttributeError):
+        raise ToolError(f'message type {msgtype} is not available in this ROS environment') from None
+
+
+def main(argv=None):
+    """Entry point; returns the exit code."""
+    a = parser().parse_args(argv)
+    if not a.rate > 0:
+        print('frames-kin-play: error: --rate must be > 0', file=sys.stderr)
+        return 2
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    try:
+        with bagio.open_reader(a.bag) as reader:
+            cons = [c for c in reader.connections if not a.topics or c.topic in a.topics]
+            if not cons:
+                raise ToolError('no topics to play; topics: '
+                                + ', '.join(c.topic for c in reader.connections))
+            msgs = [(con.topic, ts, bytes(raw)) for con, ts, raw in bagio._iter(reader, cons, 'the bag')]
+            types = {c.topic: c.msgtype for c in cons}
+    except ToolError as exc:
+        print(f'frames-kin-play: error: {exc}', file=sys.stderr)
+        return 2
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    rclpy.init()
+    node = rclpy.create_node('frames_kin_play')
+    try:
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        pubs = {t: node.create_publisher(ros_type(m), t, qos) for t, m in types.items()}
+        clock = None if a.no_clock else node.create_publisher(Clock, '/clock', 10)
+        if a.wait_subscribers:
+            t_end = time.monotonic() + a.wait_timeout
+            while time.monotonic() < t_end and min(p.get_subscription_count() for p in pubs.values()) < a.wait_subscribers:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            time.sleep(1.0)            # let the other side match our endpoints too
+        n = 0
+        while True:
+            t0_bag, t0 = msgs[0][1], time.monotonic()
+            for topic, ts, raw in msgs:
+                delay = (ts - t0_bag) * 1e-9 / a.rate - (time.monotonic() - t0)
+                if delay > 0:
+                    time.sleep(delay)
+                if clock is not None:
+                    c = Clock()
+                    c.clock.sec, c.clock.nanosec = divmod(ts, 1_000_000_000)
+                    clock.publish(c)
+                pubs[topic].publish(raw)
+                n += 1
+            if not a.loop:
+                break
+        print(f'frames-kin-play: published {n} messages from {a.bag}')
+        return 0
+    except ToolError as exc:
+        print(f'frames-kin-play: error: {exc}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

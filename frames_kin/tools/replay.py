@@ -1,0 +1,221 @@
+"""frames-kin-replay: run a bag's IMU messages through the node's integrator, offline.
+
+Writes the node's output topics into a new rosbag2 bag and/or compares the attitude with a
+reference bag or a ground-truth topic. Exit codes: 0 done (within tolerance), 1 outside the
+tolerance, 2 bad input or output (nothing half-written is left behind).
+"""
+import argparse
+import sys
+
+import numpy as np
+
+from . import bagio
+from .errors import ToolError
+from .. import __version__
+from ..paths import share_file
+from ..core.errors import FramesKinError
+
+EPILOG = """examples:
+  frames-kin-replay in_bag --output out_bag
+  frames-kin-replay in_bag --compare ref_bag --tolerance-deg 1e-9
+  frames-kin-replay in_bag --truth-topic /ground_truth/pose --init-from-truth \\
+      --bias-from-rest 30 --tolerance-deg 5 --at 10,30,60 --plot err.png
+"""
+
+
+def parser():
+    """The command line."""
+    ap = argparse.ArgumentParser(prog='frames-kin-replay', description=__doc__.split('\n\n')[0],
+                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('in_bag', help='input bag folder or file (rosbag2 sqlite3/MCAP, or ROS 1 .bag)')
+    ap.add_argument('--output', '-o', help='output rosbag2 bag to write (/attitude/pose, /attitude/euler, '
+                    '/imu/data, /attitude/pose_enu); omit for compare-only')
+    ap.add_argument('--params', help='ROS parameter YAML of attitude_node (default: the installed '
+                    'config/params.yaml)')
+    ap.add_argument('--frames', help='frames YAML (default: frames_file of the params, else the installed one)')
+    ap.add_argument('--imu-topic', default='/imu/data_raw', help='sensor_msgs/Imu topic (default %(default)s)')
+    ap.add_argument('--compare', metavar='REF_BAG', help='compare /attitude/pose with this reference bag')
+    ap.add_argument('--truth-topic', help='compare the IMU frame orientation with this PoseStamped/'
+                    'QuaternionStamped topic of the input bag')
+    ap.add_argument('--init-from-truth', action='store_true',
+                    help='start from the first truth orientation (with --truth-topic)')
+    ap.add_argument('--bias-from-rest', type=float, metavar='SECONDS',
+                    help='estimate the gyro bias over this initial rest period (sets bias_estimation_duration)')
+    ap.add_argument('--tolerance-deg', type=float, default=None,
+                    help='largest attitude error accepted (deg); exit 1 beyond it')
+    ap.add_argument('--at', default='', help='comma-separated times (s after the first compared sample) '
+                    'to report the error at')
+    ap.add_argument('--plot', metavar='FILE.png', help='write Euler angles and error against time')
+    ap.add_argument('--overwrite', action='store_true', help='replace an existing --output')
+    ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap', help='output storage (%(default)s)')
+    ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    ap.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
+    return ap
+
+
+class Progress:
+    """A one-line progress bar on a TTY; silent otherwise."""
+
+    def __init__(self, total, label, quiet=False):
+        """``total`` messages expected."""
+        self.total, self.label = max(int(total), 1), label
+        self.on = not quiet and sys.stderr.isatty()
+        self.step = max(self.total // 100, 1)
+
+    def __call__(self, k):
+        """Report k done."""
+        if self.on and (k % self.step == 0 or k == self.total):
+            f = min(k / self.total, 1.0)
+            sys.stderr.write(f'\r{self.label} [{"#" * int(40 * f):40s}] {100 * f:5.1f}%')
+            if k >= self.total:
+                sys.stderr.write('\n')
+            sys.stderr.flush()
+
+
+def load_params(path):
+    """Node parameters from a YAML (ToolError on problems)."""
+    from ..ros.params import load_params_yaml
+    try:
+        return load_params_yaml(path)
+    except FramesKinError as exc:
+        raise ToolError(str(exc)) from None
+
+
+def main(argv=None):
+    """Entry point; returns the exit code."""
+    args = parser().parse_args(argv)
+    try:
+        return replay(args)
+    except ToolError as exc:
+        print(f'frames-kin-replay: error: {exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('frames-kin-replay: interrupted; nothing written', file=sys.stderr)
+        return 2
+
+
+def replay(args):
+    """Do the work of ``main``."""
+    from . import compare, pipeline
+    if not (args.output or args.compare or args.truth_topic):
+        raise ToolError('nothing to do: give --output, --compare or --truth-topic')
+    if args.init_from_truth and not args.truth_topic:
+        raise ToolError('--init-from-truth needs --truth-topic')
+    params = load_params(args.params or share_file('config', 'params.yaml'))
+    if args.bias_from_rest is not None:
+        if not args.bias_from_rest > 0:
+            raise ToolError('--bias-from-rest must be > 0 s')
+        params['bias_estimation_duration'] = args.bias_from_rest
+        params['moving_start'] = 'raise'
+    frames = args.frames or params.get('frames_file') or share_file('config', 'frames.yaml')
+    at = [float(a) for a in args.at.split(',') if a.strip()] if args.at else []
+    writer = bagio.AtomicBag(args.output, args.overwrite, args.storage) if args.output else None
+    with bagio.open_reader(args.in_bag) as reader:
+        cons = bagio.connection(reader, args.imu_topic, (bagio.IMU,))
+        bar = Progress(sum(c.msgcount for c in cons), 'reading', args.quiet)
+        imu = bagio.read_imu(reader, args.imu_topic, bar)
+        truth = bagio.read_orientations(reader, args.truth_topic) if args.truth_topic else None
+    q0 = None
+    if args.init_from_truth:
+        q0 = init_from_truth(imu, truth, params, frames)
+    try:
+        res = pipeline.run(imu, params, frames, initial_q=q0)
+    except FramesKinError as exc:
+        raise ToolError(str(exc)) from None
+    print(f'frames-kin-replay: {len(imu.stamps)} IMU messages, {len(res.stamps)} attitudes '
+          f'({res.params["integrator"]}); counts: '
+          + ', '.join(f'{k} {v}' for k, v in sorted(res.counts.items()) if v))
+    if writer is not None:
+        write_outputs(writer, imu, res, args.quiet)
+        print(f'frames-kin-replay: wrote {args.output}')
+    rc = 0
+    if args.compare or truth is not None:
+        if args.compare:
+            with bagio.open_reader(args.compare) as r:
+                ref_t, ref_q, _ = bagio.read_orientations(r, '/attitude/pose')
+            est_q, label = res.q, f'reference {args.compare}'
+        else:
+            ref_t, ref_q, _ = truth
+            est_q, label = res.q_imu_world, f'truth {args.truth_topic}'
+        ia, ib = compare.match(res.stamps, ref_t)
+        if len(ia) == 0:
+            raise ToolError('no stamps in common between the output and the reference')
+        err = compare.errors_deg(est_q[ia], ref_q[ib])
+        t_s = (res.stamps[ia] - res.stamps[ia][0]) * 1e-9
+        s = compare.summary(t_s, err, at)
+        print(f'compare: {s["samples"]} samples against {label}: max {s["max_deg"]:.6g} deg, '
+              f'RMS {s["rms_deg"]:.6g} deg')
+        for a, (tt, e) in s['at'].items():
+            print(f'compare: at {a:g} s (sample at {tt:.3f} s): {e:.6g} deg')
+        if args.plot:
+            compare.plot(args.plot, t_s, est_q[ia], ref_q[ib], err, label)
+            print(f'compare: plot written to {args.plot}')
+        if args.tolerance_deg is not None:
+            ok = s['max_deg'] <= args.tolerance_deg
+            print(f'compare: {"within" if ok else "OUTSIDE"} tolerance {args.tolerance_deg:g} deg')
+            rc = 0 if ok else 1
+    elif args.plot:
+        raise ToolError('--plot needs --compare or --truth-topic')
+    return rc
+
+
+def init_from_truth(imu, truth, params, frames):
+    """q_frd_ned whose IMU frame starts at the first truth orientation (truth world = ned)."""
+    from ..core.frames_config import load_frames
+    from ..core.quaternion import conjugate, multiply
+    t_t, q_t, _ = truth
+    tree = load_frames(frames)
+    frame = params.get('imu_frame') or imu.frame_ids[0]
+    try:
+        q_imu_frd = tree.lookup(params.get('body_frame', 'frd'), frame).q
+    except FramesKinError as exc:
+        raise ToolError(str(exc)) from None
+    k = int(np.searchsorted(imu.stamps, t_t[0]))
+    if k >= len(imu.stamps):
+        raise ToolError('the truth starts after the last IMU message')
+    imu.stamps, imu.rates, imu.accel = imu.stamps[k:], imu.rates[k:], imu.accel[k:]
+    imu.rates_valid, imu.frame_ids = imu.rates_valid[k:], imu.frame_ids[k:]
+    imu.raw_doubles = imu.raw_doubles[k:] if imu.raw_doubles is not None else None
+    return multiply(tuple(q_t[0]), conjugate(q_imu_frd))
+
+
+def write_outputs(writer, imu, res, quiet=False):
+    """The node's output topics, same stamps as the inputs, into the atomic bag."""
+    p = res.params
+    n = len(res.stamps)
+    ros_q = res.q[:, [1, 2, 3, 0]]
+    pose = np.zeros((n, 7))
+    pose[:, 3:] = ros_q
+    imu_d = imu.raw_doubles[res.index].copy()
+    imu_d[:, 0:4] = res.q_imu[:, [1, 2, 3, 0]]
+    var = p['orientation_stddev'] ** 2
+    imu_d[:, 4:13] = [var, 0, 0, 0, var, 0, 0, 0, var]
+    bar = Progress(n, 'writing', quiet)
+    with writer as w:
+        topics = [('/attitude/pose', bagio.POSE, p['world_frame'], pose),
+                  ('/attitude/euler', bagio.V3STAMPED, p['body_frame'], res.euler)]
+        if p['publish_enu']:
+            enu = np.zeros((n, 7))
+            enu[:, 3:] = np.asarray(res.q_enu)[:, [1, 2, 3, 0]]
+            topics.append(('/attitude/pose_enu', bagio.POSE, 'enu', enu))
+        encoded = []
+        for topic, typ, frame, dbl in topics:
+            w.add(topic, typ)
+            encoded.append((topic, bagio.encode_stamped(res.stamps, frame, dbl)))
+        w.add('/imu/data', bagio.IMU)
+        frames = res.frames
+        by_frame = {}
+        for f in set(frames.tolist()):
+            sel = np.nonzero(frames == f)[0]
+            for i, m in zip(sel, bagio.encode_stamped(res.stamps[sel], f, imu_d[sel])):
+                by_frame[i] = m
+        encoded.append(('/imu/data', [by_frame[i] for i in range(n)]))
+        stamps = res.stamps.tolist()
+        for k in range(n):
+            for topic, msgs in encoded:
+                w.write(topic, stamps[k], msgs[k])
+            bar(k + 1)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
