@@ -77,7 +77,7 @@ def _iter(reader, cons, what):
 def read_imu(reader, topic, progress=None):
     """All messages of an Imu topic as ``ImuArrays`` (bulk decode where the layout is fixed)."""
     cons = connection(reader, topic, (IMU,))
-    raws, stamps_rec = [], []
+    raws = []
     for con, ts, raw in _iter(reader, cons, topic):
         raws.append(bytes(raw))
         if progress is not None:
@@ -185,17 +185,22 @@ class AtomicBag:
         if not parent.is_dir() or not os.access(parent, os.W_OK):
             raise ToolError(f'output folder {parent} does not exist or is not writable')
         self.storage = storage
-        self._tmp = pathlib.Path(tempfile.mkdtemp(prefix='.' + self.path.name + '.', dir=parent))
-        self.bag_dir = self._tmp / 'bag'
+        self._parent = parent
         self.writer = None
         self.cons = {}
 
     def __enter__(self):
-        """Open the writer."""
+        """Create the temporary folder and open the writer."""
         from rosbags.rosbag2 import StoragePlugin, Writer
+        self._tmp = pathlib.Path(tempfile.mkdtemp(prefix='.' + self.path.name + '.', dir=self._parent))
+        self.bag_dir = self._tmp / 'bag'
         plugin = StoragePlugin.MCAP if self.storage == 'mcap' else StoragePlugin.SQLITE3
-        self.writer = Writer(self.bag_dir, version=9, storage_plugin=plugin)
-        self.writer.open()
+        try:
+            self.writer = Writer(self.bag_dir, version=9, storage_plugin=plugin)
+            self.writer.open()
+        except Exception as exc:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise ToolError(f'cannot write {self.path}: {exc}') from None
         return self
 
     def add(self, topic, msgtype):

@@ -69,7 +69,9 @@ def main(argv=None):
         clock = None if a.no_clock else node.create_publisher(Clock, '/clock', 10)
         if a.wait_subscribers:
             t_end = time.monotonic() + a.wait_timeout
-            while time.monotonic() < t_end and min(p.get_subscription_count() for p in pubs.values()) < a.wait_subscribers:
+            def matched():
+                return min(p.get_subscription_count() for p in pubs.values())
+            while time.monotonic() < t_end and matched() < a.wait_subscribers:
                 rclpy.spin_once(node, timeout_sec=0.05)
             time.sleep(1.0)            # let the other side match our endpoints too
         n = 0

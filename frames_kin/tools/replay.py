@@ -12,8 +12,8 @@ import numpy as np
 from . import bagio
 from .errors import ToolError
 from .. import __version__
-from ..paths import share_file
 from ..core.errors import FramesKinError
+from ..paths import share_file
 
 EPILOG = """examples:
   frames-kin-replay in_bag --output out_bag

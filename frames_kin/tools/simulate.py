@@ -39,12 +39,22 @@ def parser():
     return ap
 
 
-def simulate(scenario, rate, duration, rest=0.0):
-    """(t_s, q_frd_ned, w_frd) sampled at ``rate`` Hz; the motion starts after ``rest`` s."""
+def simulate(scenario, rate, duration, rest=0.0, spin_up=0.5):
+    """(t_s, q_frd_ned, w_frd) sampled at ``rate`` Hz.
+
+    With ``rest`` > 0 the body is still for ``rest`` s, then the motion starts through a time
+    warp tau(s) = s - T (1 - exp(-s/T)) (s = t - rest, T = ``spin_up``): the rate rises
+    smoothly from zero (w = tau' w_motion(tau)) and the attitude stays exact.
+    """
     n = int(round(duration * rate)) + 1
     t = np.arange(n) / rate
-    q, w = SCENARIOS[scenario](np.maximum(t - rest, 0.0))
-    w[t < rest] = 0.0
+    if rest <= 0.0:
+        q, w = SCENARIOS[scenario](t)
+        return t, q, w
+    s = np.maximum(t - rest, 0.0)
+    tau = s - spin_up * (1.0 - np.exp(-s / spin_up))
+    q, w = SCENARIOS[scenario](tau)
+    w = w * (1.0 - np.exp(-s / spin_up))[:, None]
     return t, q, w
 
 

@@ -1,0 +1,250 @@
+"""Bag tools: golden regression, real data, faults, simulator exactness, replay vs node."""
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import REPO, require_data, require_ros
+from frames_kin.core import quaternion as Q
+from frames_kin.core.motions import SCENARIOS
+from frames_kin.tools import bagio
+from frames_kin.tools.replay import main as replay
+from frames_kin.tools.simulate import main as simulate
+
+DATA = REPO / 'test' / 'data'
+
+
+def read_pose(path, topic='/attitude/pose'):
+    with bagio.open_reader(path) as r:
+        return bagio.read_orientations(r, topic)
+
+
+@pytest.mark.parametrize('name', sorted(SCENARIOS))
+def test_scenario_rates_match_the_attitude(name):
+    # w = 2 q* dq/dt by central differences: the "exact attitude" is exact for its rates
+    t = np.linspace(0.3, 25.0, 60)
+    h = 1e-6
+    q, w = SCENARIOS[name](t)
+    dq = (SCENARIOS[name](t + h)[0] - SCENARIOS[name](t - h)[0]) / (2 * h)
+    w_fd = 2 * Q._mul_np(q * np.array([1, -1, -1, -1]), dq)[:, 1:]
+    np.testing.assert_allclose(w, w_fd, atol=1e-7)
+
+
+def test_golden_coning(tmp_path, capsys):
+    out = tmp_path / 'out'
+    rc = replay([str(DATA / 'coning_100hz'), '--truth-topic', '/ground_truth/pose', '--init-from-truth',
+                 '--tolerance-deg', '1e-3', '-o', str(out), '--quiet'])
+    assert rc == 0
+    t_new, q_new, frame = read_pose(out)
+    t_ref, q_ref, _ = read_pose(DATA / 'coning_100hz_ref')
+    assert frame == 'ned' and np.array_equal(t_new, t_ref)
+    assert np.max(np.degrees(Q.angle_between(q_new, q_ref))) < 1e-10
+    # with the reference bag as the reference: within 1e-9 deg
+    assert replay([str(DATA / 'coning_100hz'), '--truth-topic', '/ground_truth/pose', '--init-from-truth',
+                   '--compare', str(DATA / 'coning_100hz_ref'), '--tolerance-deg', '1e-9']) == 0
+    # all output topics, same stamps as the input
+    with bagio.open_reader(out) as r:
+        topics = {c.topic: c.msgtype for c in r.connections}
+        imu = bagio.read_imu(r, '/imu/data')
+        eul = [r.deserialize(raw, c.msgtype) for c, _, raw in r.messages(
+            connections=[c for c in r.connections if c.topic == '/attitude/euler'])]
+    assert topics == {'/attitude/pose': bagio.POSE, '/attitude/euler': bagio.V3STAMPED,
+                      '/imu/data': bagio.IMU, '/attitude/pose_enu': bagio.POSE}
+    assert np.array_equal(imu.stamps, t_ref)
+    from frames_kin.core.euler import euler321_from_quaternion
+    for m, q in zip(eul, q_new):
+        assert (m.vector.x, m.vector.y, m.vector.z) == pytest.approx(euler321_from_quaternion(tuple(q)), abs=1e-12)
+
+
+def test_golden_noisy_with_bias_from_rest(tmp_path):
+    out = tmp_path / 'out'
+    rc = replay([str(DATA / 'tumbling_noisy'), '--truth-topic', '/ground_truth/pose', '--init-from-truth',
+                 '--bias-from-rest', '0.9', '--tolerance-deg', '0.1', '-o', str(out), '--quiet'])
+    assert rc == 0
+    _, q_new, _ = read_pose(out)
+    _, q_ref, _ = read_pose(DATA / 'tumbling_noisy_ref')
+    assert np.max(np.degrees(Q.angle_between(q_new, q_ref))) < 1e-10
+
+
+def test_tolerance_exit_codes():
+    args = [str(DATA / 'coning_100hz'), '--truth-topic', '/ground_truth/pose']
+    assert replay(args + ['--tolerance-deg', '0.5']) == 1          # not initialised from truth: 10 deg off
+    assert replay(args + ['--init-from-truth', '--tolerance-deg', '0.5']) == 0
+
+
+def test_deterministic(tmp_path):
+    for k in (1, 2):
+        assert replay([str(DATA / 'tumbling_noisy'), '-o', str(tmp_path / f'o{k}'), '--quiet']) == 0
+    assert np.array_equal(read_pose(tmp_path / 'o1')[1], read_pose(tmp_path / 'o2')[1])
+
+
+def test_sqlite3_output_and_plot(tmp_path):
+    out, png = tmp_path / 'o', tmp_path / 'p.png'
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(out), '--storage', 'sqlite3', '--quiet',
+                   '--truth-topic', '/ground_truth/pose', '--plot', str(png)]) == 0
+    assert any(p.suffix == '.db3' for p in out.iterdir())
+    assert png.read_bytes()[:4] == b'\x89PNG' and png.stat().st_size > 20000
+
+
+# --- faults: exit 2, clear message, nothing left behind --------------------------------------------
+
+def leftovers(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_missing_topic_lists_topics(tmp_path, capsys):
+    assert replay([str(DATA / 'coning_100hz'), '--imu-topic', '/nope', '-o', str(tmp_path / 'o')]) == 2
+    err = capsys.readouterr().err
+    assert '/nope is not in the bag' in err and '/imu/data_raw (sensor_msgs/msg/Imu)' in err
+    assert leftovers(tmp_path) == []
+
+
+def test_wrong_type(tmp_path, capsys):
+    assert replay([str(DATA / 'coning_100hz'), '--imu-topic', '/ground_truth/pose', '-o', str(tmp_path / 'o')]) == 2
+    assert 'expected sensor_msgs/msg/Imu' in capsys.readouterr().err
+    assert leftovers(tmp_path) == []
+
+
+def test_existing_output_refused_unless_overwrite(tmp_path, capsys):
+    out = tmp_path / 'o'
+    out.mkdir()
+    (out / 'keep.txt').write_text('mine')
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(out), '--quiet']) == 2
+    assert '--overwrite' in capsys.readouterr().err and (out / 'keep.txt').read_text() == 'mine'
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(out), '--overwrite', '--quiet']) == 0
+    assert not (out / 'keep.txt').exists() and (out / 'metadata.yaml').exists()
+
+
+def test_unwritable_output(tmp_path, capsys):
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'no' / 'such' / 'dir')]) == 2
+    assert 'not writable' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('damage', ['truncate', 'garbage', 'no_metadata'])
+def test_corrupt_or_truncated_bag(tmp_path, capsys, damage):
+    bag = tmp_path / 'bag'
+    shutil.copytree(DATA / 'coning_100hz', bag)
+    mcap = next(bag.glob('*.mcap'))
+    data = mcap.read_bytes()
+    if damage == 'truncate':
+        mcap.write_bytes(data[:len(data) // 2])
+    elif damage == 'garbage':
+        mcap.write_bytes(data[:200] + bytes(range(256)) * 40 + data[200 + 10240:])
+    else:
+        (bag / 'metadata.yaml').unlink()
+    out = tmp_path / 'out'
+    rc = replay([str(bag), '-o', str(out), '--quiet'])
+    assert rc == 2, capsys.readouterr()
+    assert 'error:' in capsys.readouterr().err
+    assert not out.exists() and leftovers(tmp_path) == ['bag']
+
+
+def test_bad_params_file(tmp_path, capsys):
+    p = tmp_path / 'p.yaml'
+    p.write_text('attitude_node:\n  ros__parameters:\n    integrator: rk45\n')
+    assert replay([str(DATA / 'coning_100hz'), '--params', str(p), '-o', str(tmp_path / 'o')]) == 2
+    assert "'integrator'" in capsys.readouterr().err
+    p.write_text('attitude_node:\n  ros__parameters:\n    integratr: exp\n')
+    assert replay([str(DATA / 'coning_100hz'), '--params', str(p), '-o', str(tmp_path / 'o')]) == 2
+    assert 'unknown parameters' in capsys.readouterr().err
+
+
+def test_cli_help_and_version():
+    for mod in ('replay', 'simulate', 'play'):
+        r = subprocess.run([sys.executable, '-m', f'frames_kin.tools.{mod}', '--help'], capture_output=True,
+                           text=True, timeout=60, cwd=REPO)
+        assert r.returncode == 0 and 'usage:' in r.stdout
+        r = subprocess.run([sys.executable, '-m', f'frames_kin.tools.{mod}', '--version'], capture_output=True,
+                           text=True, timeout=60, cwd=REPO)
+        assert r.returncode == 0 and '0.1.0' in r.stdout
+
+
+# --- the simulator ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize('scenario', sorted(SCENARIOS))
+def test_simulated_bags_replay_to_their_truth(tmp_path, scenario):
+    bag = tmp_path / scenario
+    assert simulate([scenario, '-o', str(bag), '--duration', '4', '--rate', '200']) == 0
+    assert replay([str(bag), '--truth-topic', '/ground_truth/pose', '--init-from-truth',
+                   '--tolerance-deg', '1e-3']) == 0
+
+
+def test_simulator_noise_bias_quantisation(tmp_path):
+    bag = tmp_path / 'b'
+    assert simulate(['constant_rate', '-o', str(bag), '--duration', '2', '--gyro-bias', '0.1,0,0',
+                     '--quantization', '0.01', '--gyro-noise', '0.001', '--seed', '3']) == 0
+    with bagio.open_reader(bag) as r:
+        imu = bagio.read_imu(r, '/imu/data_raw')
+    q = imu.rates / 0.01
+    np.testing.assert_allclose(q, np.round(q), atol=1e-9)
+    np.testing.assert_allclose(imu.rates.mean(axis=0), np.array([0.3, -0.2, 0.5]) + [0.1, 0, 0], atol=0.01)
+    assert simulate(['coning', '-o', str(bag)]) == 2                      # exists
+
+
+# --- real data ---------------------------------------------------------------------------------------
+
+# Published in docs/accuracy.md: replay with --init-from-truth and the rest-period bias, error (deg)
+# at 10/30/60 s after motion start must stay within these.
+REAL = {'broad_02_undisturbed_slow_rotation_B': (35.0, {10: 1.4, 30: 1.6, 60: 4.1}),
+        'broad_11_undisturbed_slow_translation_B': (28.0, {10: 1.1, 30: 2.6, 60: 4.1}),
+        'repoimu_tstick': (3.0, {10: 1.4, 30: 1.4, 60: 1.2})}
+
+
+@pytest.mark.parametrize('name', sorted(REAL))
+def test_real_bags_against_ground_truth(name, capsys):
+    import yaml
+    data = require_data()
+    meta = yaml.safe_load((data / name / 'truth_meta.yaml').read_text())
+    rest, limits = REAL[name]
+    t_motion = meta['motion_start']['time_s']
+    gt_first = meta['topics']['/ground_truth/pose']['first_stamp_ns'] - meta['timing']['start_epoch_s'] * 10 ** 9
+    at = [t_motion - gt_first * 1e-9 + s for s in limits]
+    rc = replay([str(data / name), '--truth-topic', '/ground_truth/pose', '--init-from-truth',
+                 '--bias-from-rest', str(rest), '--at', ','.join(f'{a:.4f}' for a in at), '--quiet'])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    errs = [float(line.rsplit(':', 1)[1].split()[0]) for line in out.splitlines() if line.startswith('compare: at')]
+    assert len(errs) == 3, out
+    for e, lim in zip(errs, limits.values()):
+        assert e <= lim, out
+
+
+# --- replay vs node ------------------------------------------------------------------------------------
+
+def test_play_into_node_equals_replay(tmp_path):
+    require_ros()
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.node import Node
+    from rosproc import NodeProcess
+    out = tmp_path / 'replayed'
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(out), '--quiet']) == 0
+    t_ref, q_ref, _ = read_pose(out)
+    rclpy.init()
+    node = Node('frames_kin_record')
+    got = {}
+    node.create_subscription(PoseStamped, 'attitude/pose', lambda m: got.__setitem__(
+        m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec, m.pose.orientation), 1000)
+    proc = NodeProcess('-p', 'use_sim_time:=true')
+    try:
+        play = subprocess.Popen([sys.executable, '-m', 'frames_kin.tools.play', str(DATA / 'coning_100hz'),
+                                 '--topics', '/imu/data_raw', '--wait-subscribers', '1'], cwd=REPO,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        import time
+        t_end = time.monotonic() + 60
+        while time.monotonic() < t_end and play.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        t_end = time.monotonic() + 3
+        while time.monotonic() < t_end and len(got) < len(t_ref):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        assert play.returncode == 0, play.stderr.read()
+    finally:
+        proc.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert len(got) == len(t_ref)
+    for k, s in enumerate(t_ref.tolist()):
+        o = got[s]
+        assert np.abs(np.array((o.w, o.x, o.y, o.z)) - q_ref[k]).max() < 1e-12
