@@ -69,6 +69,7 @@ def main(argv=None):
         clock = None if a.no_clock else node.create_publisher(Clock, '/clock', 10)
         if a.wait_subscribers:
             t_end = time.monotonic() + a.wait_timeout
+
             def matched():
                 return min(p.get_subscription_count() for p in pubs.values())
             while time.monotonic() < t_end and matched() < a.wait_subscribers:
