@@ -40,10 +40,14 @@ def check_vector(v, where, name='vector'):
     return check_array(v, (3,), where, name)
 
 
-def check_quaternion(q, where, name='q', tolerance=QUATERNION_NORM_TOLERANCE):
-    """Finite quaternion(s) (w, x, y, z) within ``tolerance`` of unit norm; returned normalised."""
+def check_quaternion(q, where, name='q', tolerance=QUATERNION_NORM_TOLERANCE, normalize=True):
+    """Finite quaternion(s) (w, x, y, z) within ``tolerance`` of unit norm; returned normalised.
+
+    ``normalize=False`` returns ``(q, |q|^2)`` unchanged, for callers that fold the norm in.
+    """
     arr = check_array(q, (4,), where, name)
-    n = np.sqrt(np.sum(arr * arr, axis=-1))
+    n2 = np.einsum('...i,...i->...', arr, arr)
+    n = np.sqrt(n2)
     bad = np.abs(n - 1.0) > tolerance
     if np.any(bad):
         i = int(np.argmax(bad)) if arr.ndim == 2 else None
@@ -51,14 +55,15 @@ def check_quaternion(q, where, name='q', tolerance=QUATERNION_NORM_TOLERANCE):
         at = f' at row {i}' if i is not None else ''
         raise NotUnitQuaternionError(f'{where}: {name} has norm {val:.6g}{at}; a unit quaternion '
                                      f'(norm within {tolerance:g} of 1) is required')
+    if not normalize:
+        return arr, n2
     return arr / n[..., None]
 
 
 def check_matrix(R, where, name='R', tolerance=ROTATION_TOLERANCE):
     """Finite proper rotation matrix(es): shape (3, 3) or (N, 3, 3), orthonormal, det +1."""
     arr = check_array(R, (3, 3), where, name)
-    eye_err = np.abs(np.swapaxes(arr, -1, -2) @ arr - np.eye(3)).max(axis=(-1, -2))
-    det = np.linalg.det(arr)
+    eye_err, det = orthonormality(arr)
     bad = (eye_err > tolerance) | (np.abs(det - 1.0) > tolerance)
     if np.any(bad):
         i = int(np.argmax(bad)) if arr.ndim == 3 else None
@@ -69,6 +74,23 @@ def check_matrix(R, where, name='R', tolerance=ROTATION_TOLERANCE):
                                      f'(max|R^T R - I| = {e:.3g}, det = {d:.6g}, '
                                      f'tolerance {tolerance:g})')
     return arr
+
+
+def orthonormality(R):
+    """``max|R^T R - I|`` and ``det R`` of (3, 3) or (N, 3, 3), computed on columns (one pass each)."""
+    c = [[R[..., i, j] for i in range(3)] for j in range(3)]      # c[j][i]: column j, row i
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    err = np.abs(dot(c[0], c[0]) - 1.0)
+    for a, b in ((1, 1), (2, 2)):
+        err = np.maximum(err, np.abs(dot(c[a], c[b]) - 1.0))
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        err = np.maximum(err, np.abs(dot(c[a], c[b])))
+    x, y, z = c
+    det = (x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
+           + x[2] * (y[0] * z[1] - y[1] * z[0]))
+    return err, det
 
 
 def scalar_vector(v, where, name='vector'):

@@ -161,6 +161,10 @@ def euler_from_quaternion(q, seq, *, extrinsic=False):
 def euler_from_matrix(R, seq, *, extrinsic=False):
     """Euler/fixed angles (rad) of a rotation matrix ``R_a_b`` (3, 3) or (N, 3, 3)."""
     R = check_matrix(R, 'euler_from_matrix')
+    axes = parse_sequence(seq)
+    if R.ndim == 3 and axes == ((0, 1, 2) if extrinsic else (2, 1, 0)):
+        rpy = _euler321_matrix_batch(R)                   # yaw-pitch-roll: direct formulas
+        return np.ascontiguousarray(rpy.T if extrinsic else rpy[::-1].T)
     q = quaternion_from_matrix(R, check=False)
     if q.ndim == 1:
         q = tuple(float(c) for c in q)
@@ -236,6 +240,22 @@ def _euler321_near_lock(m01, m02, m11, m12, m21, m22, ct, pitch):
         return _wrap(S), pitch, 0.0
     roll = math.atan2(m21, m22)
     return roll, pitch, _wrap(S - roll)
+
+
+def _euler321_matrix_batch(R):
+    """(3, N) roll, pitch, yaw of R_ned_frd stacks: the scalar path's formulas, vectorised."""
+    m = {(i, j): np.ascontiguousarray(R[:, i, j]) for i in range(3) for j in range(3)}
+    ct = np.hypot(m[2, 1], m[2, 2])
+    pitch = np.arctan2(-m[2, 0], ct)
+    roll = np.arctan2(m[2, 1], m[2, 2])
+    yaw = np.arctan2(m[1, 0], m[0, 0])
+    near = ct <= 0.5
+    if np.any(near):
+        idx = np.nonzero(near)[0]
+        for k in idx.tolist():
+            roll[k], pitch[k], yaw[k] = _euler321_near_lock(
+                m[0, 1][k], m[0, 2][k], m[1, 1][k], m[1, 2][k], m[2, 1][k], m[2, 2][k], ct[k], pitch[k])
+    return np.stack([roll, pitch, yaw])
 
 
 def matrix_from_euler321(roll, pitch, yaw):

@@ -65,13 +65,15 @@ class Motion:
 
     def then(self, other):
         """``M_a_c`` from ``self = M_a_b`` and ``other = M_b_c``."""
-        Rp = _rot(self.q, other.p)
-        return Motion(_qmul(self.q, other.q),
-                      (self.p[0] + Rp[0], self.p[1] + Rp[1], self.p[2] + Rp[2]),
-                      tuple(a + b for a, b in zip(self.w, _rot(self.q, other.w))),
-                      tuple(a + b + c for a, b, c in zip(self.v, _cross(self.w, Rp),
-                                                         _rot(self.q, other.v))),
-                      max(self.stamp_ns, other.stamp_ns))
+        q, p, w, v = self.q, self.p, self.w, self.v
+        Rp = _rot(q, other.p)
+        Rw = _rot(q, other.w)
+        Rv = _rot(q, other.v)
+        c = _cross(w, Rp)
+        return Motion(_qmul(q, other.q), (p[0] + Rp[0], p[1] + Rp[1], p[2] + Rp[2]),
+                      (w[0] + Rw[0], w[1] + Rw[1], w[2] + Rw[2]),
+                      (v[0] + c[0] + Rv[0], v[1] + c[1] + Rv[1], v[2] + c[2] + Rv[2]),
+                      self.stamp_ns if self.stamp_ns >= other.stamp_ns else other.stamp_ns)
 
     def inverse(self):
         """``M_b_a`` from ``M_a_b``: R^T, -R^T p, -R^T w, -R^T (v - w x p)."""
@@ -104,7 +106,7 @@ class Motion:
 
 
 class _Edge:
-    __slots__ = ('parent', 'kind', 'q', 'p', 'w', 'v', 't_ref', 'hist', 'keep_ns')
+    __slots__ = ('parent', 'kind', 'q', 'p', 'w', 'v', 't_ref', 'hist', 'keep_ns', 'appends')
 
     def motion_at(self, t, child):
         """Motion of the child in the parent at stamp t (ns)."""
@@ -117,21 +119,25 @@ class _Edge:
                 (self.w[0] * dt, self.w[1] * dt, self.w[2] * dt)))
             p = tuple(a + b * dt for a, b in zip(self.p, self.v))
             return Motion(q, p, _rot(q, self.w), self.v, t)
+        # The writer appends without the lock (indices below n stay valid) and trims under
+        # it, so read a fixed prefix of n samples; samples older than keep_ns do not count.
         h = self.hist
-        if not h:
+        n = len(h)
+        if not n:
             raise ExtrapolationError(f'no data yet for dynamic frame {child!r} '
                                      f'(parent {self.parent!r})')
-        t_new = h[-1][0]
+        s = h[n - 1]
+        t_new = s[0]
         if t == t_new or t == 0:
-            s = h[-1]
             return Motion(s[1], s[2], _rot(s[1], s[3]), s[4], s[0])
-        t_old = h[0][0]
+        lo = _first_within(h, n, t_new - self.keep_ns)
+        t_old = h[lo][0]
         if t > t_new or t < t_old:
             side = 'future' if t > t_new else 'past'
             raise ExtrapolationError(
                 f'lookup of {child!r} in {self.parent!r} at {t * 1e-9:.9f} s would extrapolate '
                 f'into the {side}: data from {t_old * 1e-9:.9f} to {t_new * 1e-9:.9f} s')
-        lo, hi = 0, len(h) - 1            # binary search in the time-ordered history
+        hi = n - 1                        # binary search in the time-ordered history
         while hi - lo > 1:
             mid = (lo + hi) // 2
             if h[mid][0] <= t:
@@ -147,6 +153,20 @@ class _Edge:
         return Motion(q, lin[0], _rot(q, lin[1]), lin[2], t)
 
 
+def _first_within(h, n, t_min):
+    """Index of the first of the n oldest samples with stamp >= t_min."""
+    lo, hi = 0, n - 1
+    if h[0][0] >= t_min:
+        return 0
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if h[mid][0] >= t_min:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
 class FrameTree:
     """Named frames in a tree; ``lookup(target, source, stamp_ns)`` like tf2 (target first)."""
 
@@ -157,7 +177,7 @@ class FrameTree:
         self._keep_ns = int(history_s * 1e9)
         self._edges = {}            # child -> _Edge
         self._roots = set()         # frames that are only parents
-        self._lock = threading.RLock()
+        self._lock = threading.Lock()
         self._paths = {}            # (target, source) -> (up_target, up_source)
         self._static_cache = {}     # (target, source) -> Motion for all-static paths
 
@@ -219,6 +239,7 @@ class FrameTree:
             e.q, e.p, e.w, e.v, e.t_ref = q, p, w3, v3, int(t_ref_ns)
             e.hist = deque()
             e.keep_ns = self._keep_ns
+            e.appends = 0
             self._edges[child] = e
             self._roots.discard(child)
             if parent not in self._edges:
@@ -236,21 +257,27 @@ class FrameTree:
             raise FrameLookupError(f'{child!r} is not a dynamic frame of this tree')
         qw, qx, qy, qz = q
         n2 = qw * qw + qx * qx + qy * qy + qz * qz
-        mag = (abs(p[0]) + abs(p[1]) + abs(p[2]) + abs(w[0]) + abs(w[1]) + abs(w[2])
-               + abs(v[0]) + abs(v[1]) + abs(v[2]))
-        if not abs(n2 - 1.0) <= 2e-3 or not mag < math.inf:
+        s = p[0] + p[1] + p[2] + w[0] + w[1] + w[2] + v[0] + v[1] + v[2]
+        if s - s != 0.0 or not abs(n2 - 1.0) <= 2e-3:      # NaN/inf anywhere, or far from unit
             q, p, w, v = self._check_values(child, q, p, w, v)
-        with self._lock:
-            h = e.hist
-            if h and stamp_ns <= h[-1][0]:
-                if stamp_ns == h[-1][0]:
-                    h[-1] = (stamp_ns, q, p, w, v)
-                    return
-                raise ExtrapolationError(f'{child!r}: sample at {stamp_ns} ns is older than the '
-                                         f'newest ({h[-1][0]} ns); clear() first after a time jump')
-            h.append((stamp_ns, q, p, w, v))
-            while stamp_ns - h[0][0] > e.keep_ns:
-                h.popleft()
+        elif n2 != 1.0:
+            k = 1.0 / math.sqrt(n2)
+            q = (qw * k, qx * k, qy * k, qz * k)
+        # One writer per dynamic edge (the integrator): the append itself needs no lock
+        # (deque.append is atomic and shifts no index); trimming, which does, takes it.
+        h = e.hist
+        if h and stamp_ns <= h[-1][0]:
+            if stamp_ns == h[-1][0]:
+                h[-1] = (stamp_ns, q, p, w, v)
+                return
+            raise ExtrapolationError(f'{child!r}: sample at {stamp_ns} ns is older than the '
+                                     f'newest ({h[-1][0]} ns); clear_history() first after a time jump')
+        h.append((stamp_ns, q, p, w, v))
+        e.appends += 1
+        if e.appends & 31 == 0 and stamp_ns - h[0][0] > e.keep_ns:
+            with self._lock:
+                while stamp_ns - h[0][0] > e.keep_ns:
+                    h.popleft()
 
     def clear_history(self, child=None):
         """Drop the samples of one dynamic edge (or all), e.g. after a time jump."""
@@ -264,7 +291,10 @@ class FrameTree:
     def frames(self):
         """Every frame name, sorted."""
         with self._lock:
-            return sorted(set(self._edges) | self._roots)
+            return self._frames()
+
+    def _frames(self):
+        return sorted(set(self._edges) | self._roots)
 
     def parent(self, frame):
         """The parent of ``frame`` ('' for a root); FrameLookupError if unknown."""
@@ -283,7 +313,7 @@ class FrameTree:
         if not isinstance(frame, str) or not frame:
             return FrameLookupError('frame name is empty')
         return FrameLookupError(f'frame {frame!r} does not exist; known frames: '
-                                f'{", ".join(self.frames())}')
+                                f'{", ".join(self._frames())}')
 
     def _path(self, target, source):
         key = (target, source)
@@ -304,9 +334,27 @@ class FrameTree:
             raise ConnectivityError(f'frames {target!r} and {source!r} are not connected: their '
                                     f'roots are {up_t[-1]!r} and {up_s[-1]!r}')
         lca = up_t[-1]
-        path = (tuple(up_t[:-1]), tuple(up_s[:seen[lca]]), lca)
+        up_t, up_s = tuple(up_t[:-1]), tuple(up_s[:seen[lca]])
+        path = (up_t, up_s, lca, self._segments(up_t), self._segments(up_s))
         self._paths[key] = path
         return path
+
+    def _segments(self, chain):
+        """The chain (child names, bottom up) with each run of static edges pre-composed."""
+        segs, run = [], None
+        for f in chain:
+            e = self._edges[f]
+            if e.kind == 'static':
+                m = e.motion_at(0, f)
+                run = m if run is None else m.then(run)
+                continue
+            if run is not None:
+                segs.append(run)
+                run = None
+            segs.append(f)
+        if run is not None:
+            segs.append(run)
+        return tuple(segs)
 
     def lookup(self, target, source, stamp_ns=0):
         """``M_target_source`` (pose and velocity of source in target) at ``stamp_ns``.
@@ -314,11 +362,11 @@ class FrameTree:
         Raises FrameLookupError, ConnectivityError or ExtrapolationError.
         """
         with self._lock:
-            up_t, up_s, _ = self._path(target, source)
-            edges = self._edges
             cached = self._static_cache.get((target, source))
             if cached is not None:
                 return cached
+            up_t, up_s, _, seg_t, seg_s = self._path(target, source)
+            edges = self._edges
             dyn = [edges[f] for f in up_t + up_s if edges[f].kind == 'dynamic']
             if stamp_ns == 0 and dyn:
                 for e in dyn:
@@ -327,14 +375,12 @@ class FrameTree:
                 else:
                     stamp_ns = min(e.hist[-1][0] for e in dyn)
             t = stamp_ns
-            if t == 0 and not dyn:
-                t = 0
             m_s = Motion()
-            for f in up_s:                          # source up to the common ancestor
-                m_s = edges[f].motion_at(t, f).then(m_s)
+            for s in seg_s:                         # source up to the common ancestor
+                m_s = (edges[s].motion_at(t, s) if type(s) is str else s).then(m_s)
             m_t = Motion()
-            for f in up_t:
-                m_t = edges[f].motion_at(t, f).then(m_t)
+            for s in seg_t:
+                m_t = (edges[s].motion_at(t, s) if type(s) is str else s).then(m_t)
             out = m_t.inverse().then(m_s)
             out.stamp_ns = t
             if not dyn and all(edges[f].kind == 'static' for f in up_t + up_s):
@@ -362,11 +408,13 @@ class FrameTree:
             for child, e in sorted(self._edges.items()):
                 d = {'parent': e.parent, 'kind': e.kind}
                 if e.kind == 'dynamic' and e.hist:
-                    s = e.hist[-1]
+                    n = len(e.hist)
+                    s = e.hist[n - 1]
+                    lo = _first_within(e.hist, n, s[0] - e.keep_ns)
                     d.update(quaternion_wxyz=list(s[1]), translation=list(s[2]),
                              angular_velocity=list(s[3]), velocity=list(s[4]),
-                             most_recent_stamp_ns=s[0], oldest_stamp_ns=e.hist[0][0],
-                             samples=len(e.hist))
+                             most_recent_stamp_ns=s[0], oldest_stamp_ns=e.hist[lo][0],
+                             samples=n - lo)
                 else:
                     d.update(quaternion_wxyz=list(e.q), translation=list(e.p))
                     if e.kind == 'rate':

@@ -124,19 +124,38 @@ def rotate_vector(q, v):
     Uses v' = v + 2w (u x v) + 2 u x (u x v) (u = vector part): 15 mul + 15 add.
     """
     if _is_scalar(q) and _is_scalar(v):
-        w, x, y, z = scalar_quaternion(q, 'rotate_vector')
-        vx, vy, vz = scalar_vector(v, 'rotate_vector', 'v')
+        try:
+            w, x, y, z = q
+            vx, vy, vz = v
+            n2 = w * w + x * x + y * y + z * z
+        except (TypeError, ValueError):
+            w, x, y, z = scalar_quaternion(q, 'rotate_vector')
+            vx, vy, vz = scalar_vector(v, 'rotate_vector', 'v')
+            n2 = 1.0
+        if n2 != 1.0:
+            w, x, y, z = scalar_quaternion(q, 'rotate_vector')
+        if not abs(vx) + abs(vy) + abs(vz) < math.inf:
+            scalar_vector(v, 'rotate_vector', 'v')
         tx = 2.0 * (y * vz - z * vy)
         ty = 2.0 * (z * vx - x * vz)
         tz = 2.0 * (x * vy - y * vx)
         return (vx + w * tx + y * tz - z * ty,
                 vy + w * ty + z * tx - x * tz,
                 vz + w * tz + x * ty - y * tx)
-    q = check_quaternion(q, 'rotate_vector')
+    q, n2 = check_quaternion(q, 'rotate_vector', normalize=False)
     v = check_vector(v, 'rotate_vector', 'v')
-    u = q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + q[..., :1] * t + np.cross(u, t)
+    shape = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    vx, vy, vz = np.moveaxis(v, -1, 0)
+    s = 2.0 / n2                      # t = 2 u x v / |q|^2: exact for any non-zero q
+    tx = s * (y * vz - z * vy)
+    ty = s * (z * vx - x * vz)
+    tz = s * (x * vy - y * vx)
+    out = np.empty((3,) + shape)
+    out[0] = vx + w * tx + y * tz - z * ty
+    out[1] = vy + w * ty + z * tx - x * tz
+    out[2] = vz + w * tz + x * ty - y * tx
+    return np.ascontiguousarray(np.moveaxis(out, 0, -1))
 
 
 def matrix_from_quaternion(q):
@@ -149,19 +168,26 @@ def matrix_from_quaternion(q):
         return ((1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy)),
                 (2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx)),
                 (2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)))
-    q = check_quaternion(q, 'matrix_from_quaternion')
+    q, n2 = check_quaternion(q, 'matrix_from_quaternion', normalize=False)
+    # arithmetic on columns, one interleaving copy at the end (numpy is slow on short
+    # trailing axes); 2/|q|^2 folds the normalisation in
     w, x, y, z = np.moveaxis(q, -1, 0)
-    out = np.empty(q.shape[:-1] + (3, 3))
-    out[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    out[..., 0, 1] = 2.0 * (x * y - w * z)
-    out[..., 0, 2] = 2.0 * (x * z + w * y)
-    out[..., 1, 0] = 2.0 * (x * y + w * z)
-    out[..., 1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    out[..., 1, 2] = 2.0 * (y * z - w * x)
-    out[..., 2, 0] = 2.0 * (x * z - w * y)
-    out[..., 2, 1] = 2.0 * (y * z + w * x)
-    out[..., 2, 2] = 1.0 - 2.0 * (x * x + y * y)
-    return out
+    s = 2.0 / n2
+    x2, y2, z2 = s * x, s * y, s * z
+    xx, yy, zz = x * x2, y * y2, z * z2
+    xy, xz, yz = x * y2, x * z2, y * z2
+    wx, wy, wz = w * x2, w * y2, w * z2
+    out = np.empty((9,) + q.shape[:-1])
+    out[0] = 1.0 - (yy + zz)
+    out[1] = xy - wz
+    out[2] = xz + wy
+    out[3] = xy + wz
+    out[4] = 1.0 - (xx + zz)
+    out[5] = yz - wx
+    out[6] = xz - wy
+    out[7] = yz + wx
+    out[8] = 1.0 - (xx + yy)
+    return np.ascontiguousarray(np.moveaxis(out, 0, -1)).reshape(q.shape[:-1] + (3, 3))
 
 
 def quaternion_from_matrix(R, *, check=True):

@@ -1,0 +1,108 @@
+"""Issue 4: accuracy of every method and of ahrs' AngularRate on the analytic motions, the
+per-sample cost against a bare inline loop and ahrs, and the batch path's throughput."""
+import math
+
+import numpy as np
+
+from common import per_run, Table, us
+from frames_kin.core import quaternion as Q
+from frames_kin.core.batch import propagate
+from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
+from frames_kin.core.motions import coning, constant_rate, fixed_axis
+
+T0 = 1_000_000_000_000
+MOTIONS = {'constant rate': constant_rate, 'fixed axis': fixed_axis, 'coning': coning}
+
+
+def ours_error(method, motion, hz, seconds=60.0):
+    n = int(seconds * hz)
+    t = np.arange(n + 1) / hz
+    q, w = MOTIONS[motion](t)
+    it = AttitudeIntegrator(IntegratorConfig(integrator=method, initial_attitude_source='quaternion',
+                                             initial_quaternion=tuple(q[0])))
+    wl = w.tolist()
+    for k in range(n + 1):
+        it.update(T0 + round(t[k] * 1e9), wl[k])
+    return math.degrees(Q.angle_between(it.q, tuple(q[-1])))
+
+
+def ahrs_error(motion, hz, seconds=60.0):
+    from ahrs.filters import AngularRate
+    n = int(seconds * hz)
+    t = np.arange(n + 1) / hz
+    q, w = MOTIONS[motion](t)
+    # ahrs steps Q[t-1] -> Q[t] with gyr[t] (the rate at the end of the interval)
+    est = AngularRate(gyr=w, q0=q[0], frequency=hz)
+    return math.degrees(Q.angle_between(tuple(est.Q[-1]), tuple(q[-1])))
+
+
+def bare_exp_loop(ws, dt):
+    q = (1.0, 0.0, 0.0, 0.0)
+    for wx, wy, wz in ws:
+        rx, ry, rz = wx * dt, wy * dt, wz * dt
+        t = math.sqrt(rx * rx + ry * ry + rz * rz)
+        c, s = math.cos(0.5 * t), math.sin(0.5 * t) / t
+        bx, by, bz = s * rx, s * ry, s * rz
+        w, x, y, z = q
+        q = (w * c - x * bx - y * by - z * bz, w * bx + x * c + y * bz - z * by,
+             w * by - x * bz + y * c + z * bx, w * bz + x * by - y * bx + z * c)
+    return q
+
+
+def run():
+    """Return the tables."""
+    acc = Table('Integrator accuracy after 60 s, degrees (issue 4)',
+                'Exact attitude of each motion (frames_kin.core.motions); every method fed the same samples. '
+                'ahrs.filters.AngularRate steps with the rate at the end of each interval (its convention). '
+                'Targets: magnus4 >= 50x more accurate than ahrs on coning at 100 Hz; <= 1e-9 deg on constant rate.')
+    for motion in MOTIONS:
+        for hz in (100, 400):
+            a = ahrs_error(motion, hz)
+            for m in METHODS:
+                e = ours_error(m, motion, hz)
+                target, met = '-', None
+                if m == 'magnus4' and motion == 'coning' and hz == 100:
+                    target, met = '>= 50x better than ahrs', a / max(e, 1e-300) >= 50
+                if m in ('magnus4', 'exp') and motion == 'constant rate':
+                    target, met = '<= 1e-9 deg', e <= 1e-9
+                acc.add(f'{motion}, {hz} Hz, {m}', f'{e:.3g}', f'ahrs {a:.3g}', f'{a / max(e, 1e-300):.3g}x', target, met)
+    cost = Table('Integrator cost per sample (issue 4)',
+                 'Sequential update() with all the stream checks, 20 000 coning samples at 100 Hz. Targets: '
+                 'exp <= 1.2x a bare inline loop of the same formula; magnus4 <= 3x exp; both >= 20x faster '
+                 'than ahrs AngularRate per sample.')
+    n = 20000
+    t = np.arange(n) / 100.0
+    q, w = coning(t)
+    wl = w.tolist()
+    stamps = [T0 + round(x * 1e9) for x in t]
+
+    def run_method(m):
+        def f():
+            it = AttitudeIntegrator(IntegratorConfig(integrator=m))
+            for s, r in zip(stamps, wl):
+                it.update(s, r)
+        return f
+    from ahrs.filters import AngularRate
+    ar = AngularRate(frequency=100.0)
+
+    def ahrs_loop():
+        qq = np.array([1.0, 0.0, 0.0, 0.0])
+        for k in range(2000):
+            qq = ar.update(qq, w[k])
+    bare = per_run(lambda: bare_exp_loop(wl, 0.01))[0] / n
+    ex = per_run(run_method('exp'))[0] / n
+    mg = per_run(run_method('magnus4'))[0] / n
+    ah = per_run(ahrs_loop)[0] / 2000
+    cost.add('exp vs bare inline loop', us(ex), f'inline {us(bare)}', f'{ex / bare:.2f}x', '<= 1.2x', ex / bare <= 1.2)
+    cost.add('magnus4 vs exp', us(mg), f'exp {us(ex)}', f'{mg / ex:.2f}x', '<= 3x', mg / ex <= 3)
+    cost.add('exp vs ahrs AngularRate', us(ex), f'ahrs {us(ah)}', f'{ah / ex:.1f}x faster', '>= 20x', ah / ex >= 20)
+    cost.add('magnus4 vs ahrs AngularRate', us(mg), f'ahrs {us(ah)}', f'{ah / mg:.1f}x faster', '>= 20x', ah / mg >= 20)
+    for m in ('exp', 'magnus4'):
+        N = 1_000_000
+        tt = np.arange(N) / 400.0
+        _, ww = coning(tt)
+        st = T0 + np.round(tt * 1e9).astype(np.int64)
+        b = per_run(lambda: propagate(st, ww, IntegratorConfig(integrator=m)), repeat=3)
+        cost.add(f'batch propagate, {m}, 1M samples', f'{N / b[0] / 1e6:.2f} M samples/s', '-', '-',
+                 '>= 1 M/s', N / b[0] >= 1e6)
+    return [acc, cost]

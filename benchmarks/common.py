@@ -1,0 +1,72 @@
+"""Timing helpers: every figure is measured several times in one run; min and median reported."""
+import platform
+import statistics
+import subprocess
+import sys
+import time
+
+
+def per_call(fn, n, repeat=5):
+    """Seconds per call of ``fn()`` (a loop of n calls), min and median over ``repeat`` runs."""
+    runs = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        runs.append((time.perf_counter() - t0) / n)
+    return min(runs), statistics.median(runs)
+
+
+def per_run(fn, repeat=5):
+    """Seconds per ``fn()`` call, min and median."""
+    runs = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        runs.append(time.perf_counter() - t0)
+    return min(runs), statistics.median(runs)
+
+
+def machine():
+    """A line about the machine and the versions that matter."""
+    import numpy
+    vers = {'python': platform.python_version(), 'numpy': numpy.__version__}
+    for mod in ('scipy', 'transforms3d', 'pytransform3d', 'ahrs', 'rosbags'):
+        try:
+            vers[mod] = __import__(mod).__version__
+        except Exception:
+            vers[mod] = 'absent'
+    try:
+        cpu = next(line.split(':', 1)[1].strip() for line in open('/proc/cpuinfo') if line.startswith('model name'))
+    except (OSError, StopIteration):
+        cpu = platform.processor()
+    nproc = subprocess.run(['nproc'], capture_output=True, text=True).stdout.strip()
+    return f'{cpu}, {nproc} cores, {platform.system()} {platform.release()}; ' + \
+        ', '.join(f'{k} {v}' for k, v in vers.items()) + f'; {sys.executable}'
+
+
+class Table:
+    """Rows of (figure, ours, peer, ratio, target, met)."""
+
+    def __init__(self, title, note=''):
+        """A section of docs/benchmarks.md."""
+        self.title, self.note, self.rows = title, note, []
+
+    def add(self, figure, ours, peer, ratio, target, met):
+        """One row; ``met`` is True/False/None (no target)."""
+        self.rows.append((figure, ours, peer, ratio, target, {True: 'yes', False: 'NO', None: '-'}[met]))
+        print(f'  {figure}: {ours} | {peer} | {ratio} | {target} | {self.rows[-1][-1]}', flush=True)
+
+    def markdown(self):
+        """The section as Markdown."""
+        out = [f'## {self.title}', '']
+        if self.note:
+            out += [self.note, '']
+        out += ['| figure | frames_kin | peer | ratio | target | met |', '|---|---|---|---|---|---|']
+        out += ['| ' + ' | '.join(str(c) for c in r) + ' |' for r in self.rows]
+        return '\n'.join(out) + '\n'
+
+
+def us(t):
+    """Seconds as a short microsecond string."""
+    return f'{t * 1e6:.3g} us'

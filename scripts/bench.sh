@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Set up, install the benchmark peers (requirements-bench.txt, not runtime dependencies) and
+# run every benchmark; rewrites docs/benchmarks.md. Pass section names to run only those.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+# shellcheck disable=SC1091
+. scripts/env.sh
+pip install --disable-pip-version-check -q -r requirements-bench.txt
+exec python benchmarks/run.py "$@"
