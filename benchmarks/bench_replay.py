@@ -27,7 +27,7 @@ def run():
             replay([str(bag), '-o', str(tmp / 'out'), '--overwrite', '--quiet'])
 
         def compare_only():
-            replay([str(bag), '--truth-topic', '/ground_truth/pose', '--quiet'])
+            replay([str(bag), '--truth-topic', '/ground_truth/pose', '--init-from-truth', '--quiet'])
         base = per_run(rosbags_only, repeat=3)[0]
         full = per_run(replay_out, repeat=3)[0]
         comp = per_run(compare_only, repeat=3)[0]

@@ -74,29 +74,33 @@ def _iter(reader, cons, what):
                         f'{type(exc).__name__}: {exc}') from None
 
 
-def read_imu(reader, topic, progress=None):
-    """All messages of an Imu topic as ``ImuArrays`` (bulk decode where the layout is fixed)."""
-    cons = connection(reader, topic, (IMU,))
-    raws = []
-    for con, ts, raw in _iter(reader, cons, topic):
-        raws.append(bytes(raw))
+def read_raw(reader, wanted, progress=None):
+    """One pass over the bag: ``{topic: (msgtype, [raw CDR bytes])}`` for ``{topic: types}``."""
+    cons = []
+    for topic, types in wanted.items():
+        cons += connection(reader, topic, types)
+    out = {t: (next(c.msgtype for c in cons if c.topic == t), []) for t in wanted}
+    k = 0
+    for con, ts, raw in _iter(reader, cons, ', '.join(wanted)):
+        out[con.topic][1].append(bytes(raw))
+        k += 1
         if progress is not None:
-            progress(len(raws))
-    if not raws:
-        raise ToolError(f'topic {topic} has no messages')
-    sizes = {len(r) for r in raws}
-    first = raws[0]
-    if len(sizes) == 1 and first[:4] == b'\x00\x01\x00\x00':
-        n = struct.unpack_from('<I', first, 12)[0]
-        off = 4 + ((12 + n + 7) // 8) * 8
-        if off + 37 * 8 == len(first) and all(r[12:16 + n] == first[12:16 + n] for r in raws):
-            buf = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(len(raws), len(first))
-            head = buf[:, 4:12].copy().view('<i4').reshape(-1, 2)
-            dbl = buf[:, off:off + 296].copy().view('<f8').reshape(-1, 37)
-            stamps = head[:, 0].astype(np.int64) * 1_000_000_000 + head[:, 1].view('<u4').astype(np.int64)
-            frame = first[16:16 + n - 1].decode()
-            return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0,
-                             np.full(len(raws), frame, dtype=object), dbl)
+            progress(k)
+    for t, (_, raws) in out.items():
+        if not raws:
+            raise ToolError(f'topic {t} has no messages')
+    return out
+
+
+def read_imu(reader, topic, progress=None, raws=None):
+    """All messages of an Imu topic as ``ImuArrays`` (bulk decode where the layout is fixed)."""
+    if raws is None:
+        raws = read_raw(reader, {topic: (IMU,)}, progress)[topic][1]
+    fixed = _fixed_layout(raws, 37)
+    if fixed is not None:
+        stamps, dbl, frame = fixed
+        return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0,
+                         np.full(len(raws), frame, dtype=object), dbl)
     return _read_imu_slow(reader, cons[0].msgtype, raws)
 
 
@@ -122,16 +126,39 @@ def _read_imu_slow(reader, msgtype, raws):
     return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0, frames, dbl)
 
 
-def read_orientations(reader, topic):
+def _fixed_layout(raws, n_doubles):
+    """(stamps, doubles (N, n_doubles), frame_id) when every message has one CDR layout, else None."""
+    sizes = {len(r) for r in raws}
+    first = raws[0]
+    if len(sizes) != 1 or first[:4] != b'\x00\x01\x00\x00':
+        return None
+    n = struct.unpack_from('<I', first, 12)[0]
+    off = 4 + ((12 + n + 7) // 8) * 8
+    if off + n_doubles * 8 != len(first) or not all(r[12:16 + n] == first[12:16 + n] for r in raws):
+        return None
+    buf = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(len(raws), len(first))
+    head = buf[:, 4:12].copy().view('<i4').reshape(-1, 2)
+    dbl = buf[:, off:off + 8 * n_doubles].copy().view('<f8').reshape(-1, n_doubles)
+    stamps = head[:, 0].astype(np.int64) * 1_000_000_000 + head[:, 1].view('<u4').astype(np.int64)
+    return stamps, dbl, first[16:16 + n - 1].decode()
+
+
+def read_orientations(reader, topic, raws=None, msgtype=None):
     """Stamps (ns) and (w, x, y, z) of a PoseStamped or QuaternionStamped topic, and its frame."""
-    cons = connection(reader, topic, (POSE, QSTAMPED))
+    if raws is None:
+        msgtype, raws = read_raw(reader, {topic: (POSE, QSTAMPED)})[topic]
+    fixed = _fixed_layout(raws, 7 if msgtype == POSE else 4)
+    if fixed is not None:
+        stamps, dbl, frame = fixed
+        xyzw = dbl[:, -4:]
+        return stamps, np.ascontiguousarray(xyzw[:, [3, 0, 1, 2]]), frame
     stamps, qs, frame = [], [], ''
-    for con, ts, raw in _iter(reader, cons, topic):
+    for raw in raws:
         try:
-            m = reader.deserialize(raw, con.msgtype)
+            m = reader.deserialize(raw, msgtype)
         except Exception as exc:
             raise ToolError(f'a message of {topic} cannot be decoded: {exc}') from None
-        o = m.pose.orientation if con.msgtype == POSE else m.quaternion
+        o = m.pose.orientation if msgtype == POSE else m.quaternion
         stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
         qs.append((o.w, o.x, o.y, o.z))
         frame = m.header.frame_id

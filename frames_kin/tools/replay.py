@@ -111,10 +111,16 @@ def replay(args):
     at = [float(a) for a in args.at.split(',') if a.strip()] if args.at else []
     writer = bagio.AtomicBag(args.output, args.overwrite, args.storage) if args.output else None
     with bagio.open_reader(args.in_bag) as reader:
-        cons = bagio.connection(reader, args.imu_topic, (bagio.IMU,))
-        bar = Progress(sum(c.msgcount for c in cons), 'reading', args.quiet)
-        imu = bagio.read_imu(reader, args.imu_topic, bar)
-        truth = bagio.read_orientations(reader, args.truth_topic) if args.truth_topic else None
+        wanted = {args.imu_topic: (bagio.IMU,)}
+        if args.truth_topic:
+            if args.truth_topic == args.imu_topic:
+                raise ToolError('--truth-topic must differ from --imu-topic')
+            wanted[args.truth_topic] = (bagio.POSE, bagio.QSTAMPED)
+        total = sum(c.msgcount for t in wanted for c in bagio.connection(reader, t, wanted[t]))
+        raw = bagio.read_raw(reader, wanted, Progress(total, 'reading', args.quiet))
+        imu = bagio.read_imu(reader, args.imu_topic, raws=raw[args.imu_topic][1])
+        truth = (bagio.read_orientations(reader, args.truth_topic, *raw[args.truth_topic][::-1])
+                 if args.truth_topic else None)
     q0 = None
     if args.init_from_truth:
         q0 = init_from_truth(imu, truth, params, frames)
