@@ -56,16 +56,20 @@ def run():
         ('DCM -> Euler 3-2-1', lambda: E.euler321_from_matrix(R), lambda: inline_m2e(R),
          lambda: Rotation.from_matrix(Rn).as_euler('ZYX'), lambda: t3e.mat2euler(Rn, 'rzyx')),
         ('Euler 3-2-1 -> quaternion', lambda: E.quaternion_from_euler321(*rpy), lambda: inline_e2q(*rpy),
-         lambda: Rotation.from_euler('ZYX', rpy[::-1]).as_quat(), lambda: t3e.euler2quat(rpy[2], rpy[1], rpy[0], 'rzyx')),
+         lambda: Rotation.from_euler('ZYX', rpy[::-1]).as_quat(),
+         lambda: t3e.euler2quat(rpy[2], rpy[1], rpy[0], 'rzyx')),
         ('rotate a vector', lambda: Q.rotate_vector(q, v), lambda: inline_rot(q, v),
          lambda: Rotation.from_quat(xyzw).apply(v), lambda: t3q.rotate_vector(v, qn)),
     ]
     for name, ours, inline, sp, t3 in cases:
         o, i, s, x = (per_call(f, n if f is not sp else n // 10) for f in (ours, inline, sp, t3))
-        t.add(f'{name}: vs inline', us(o[0]), f'inline {us(i[0])}', f'{o[0] / i[0]:.2f}x', '<= 1.5x', o[0] / i[0] <= 1.5)
-        t.add(f'{name}: vs scipy', us(o[0]), f'scipy {us(s[0])}', f'{s[0] / o[0]:.1f}x faster', '>= 5x', s[0] / o[0] >= 5)
-        t.add(f'{name}: vs transforms3d', us(o[0]), f'transforms3d {us(x[0])}', f'{x[0] / o[0]:.1f}x faster', '-', None)
-    b = Table('Core conversions, batch of 100 000 (issue 3)', 'Target: at least as fast as scipy\'s batch.')
+        t.add(f'{name}: vs inline', us(o[0]), f'inline {us(i[0])}', f'{o[0] / i[0]:.2f}x', '<= 1.5x',
+              o[0] / i[0] <= 1.5)
+        t.add(f'{name}: vs scipy', us(o[0]), f'scipy {us(s[0])}', f'{s[0] / o[0]:.1f}x faster', '>= 5x',
+              s[0] / o[0] >= 5)
+        t.add(f'{name}: vs transforms3d', us(o[0]), f'transforms3d {us(x[0])}', f'{x[0] / o[0]:.1f}x faster',
+              '-', None)
+    b = Table('Core conversions, batch of 100 000 (issue 3)', "Target: at least as fast as scipy's batch.")
     rots = Rotation.random(100000, random_state=1)
     qs = np.roll(rots.as_quat(), 1, axis=1)
     Rs = rots.as_matrix()
@@ -79,10 +83,12 @@ def run():
               ('rotate vectors', lambda: Q.rotate_vector(qs, vs), lambda: rots.apply(vs))]
     for name, ours, sp in bcases:
         o, s = per_run(ours), per_run(sp)
-        b.add(name, f'{o[0] * 1e3:.2f} ms', f'scipy {s[0] * 1e3:.2f} ms', f'{s[0] / o[0]:.2f}x', '>= 1x', s[0] / o[0] >= 1.0)
+        b.add(name, f'{o[0] * 1e3:.2f} ms', f'scipy {s[0] * 1e3:.2f} ms', f'{s[0] / o[0]:.2f}x', '>= 1x',
+              s[0] / o[0] >= 1.0)
     c = Table('Computational considerations of seed 001 (issue 3)')
     from frames_kin.core import dcm
-    Ms = [np.array(Q.matrix_from_quaternion(Q.normalize(tuple(x)))) for x in np.random.default_rng(2).normal(size=(3, 4))]
+    Ms = [np.array(Q.matrix_from_quaternion(Q.normalize(tuple(x))))
+          for x in np.random.default_rng(2).normal(size=(3, 4))]
     p = np.array([1.0, 2.0, 3.0])
     a = per_call(lambda: Ms[0] @ (Ms[1] @ (Ms[2] @ p)), n)
     m = per_call(lambda: (Ms[0] @ Ms[1] @ Ms[2]) @ p, n)

@@ -65,7 +65,8 @@ def run():
                     target, met = '>= 50x better than ahrs', a / max(e, 1e-300) >= 50
                 if m in ('magnus4', 'exp') and motion == 'constant rate':
                     target, met = '<= 1e-9 deg', e <= 1e-9
-                acc.add(f'{motion}, {hz} Hz, {m}', f'{e:.3g}', f'ahrs {a:.3g}', f'{a / max(e, 1e-300):.3g}x', target, met)
+                acc.add(f'{motion}, {hz} Hz, {m}', f'{e:.3g}', f'ahrs {a:.3g}', f'{a / max(e, 1e-300):.3g}x',
+                        target, met)
     cost = Table('Integrator cost per sample (issue 4)',
                  'Sequential update() with all the stream checks, 20 000 coning samples at 100 Hz. Targets: '
                  'exp <= 1.2x a bare inline loop of the same formula; magnus4 <= 3x exp; both >= 20x faster '

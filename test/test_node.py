@@ -107,7 +107,7 @@ def node(ros):
 
 def stream(n=300, hz=200.0):
     t = np.arange(n) / hz
-    _, w = coning(t, Om=2 * math.pi * 0.5, beta=math.radians(20))
+    _, w = coning(t, om=2 * math.pi * 0.5, beta=math.radians(20))
     return [(T0 + int(round(x * 1e9)), tuple(r)) for x, r in zip(t, w)]
 
 

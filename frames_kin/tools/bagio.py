@@ -101,7 +101,7 @@ def read_imu(reader, topic, progress=None, raws=None):
         stamps, dbl, frame = fixed
         return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0,
                          np.full(len(raws), frame, dtype=object), dbl)
-    return _read_imu_slow(reader, cons[0].msgtype, raws)
+    return _read_imu_slow(reader, IMU, raws)
 
 
 def _read_imu_slow(reader, msgtype, raws):

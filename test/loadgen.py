@@ -1,0 +1,187 @@
+"""Drive a running attitude_node (or the echo peer) over DDS: paced IMU streams, outputs and
+latencies, concurrent service clients, and the node's memory. Used by the soak tests and the
+node benchmark."""
+import math
+import statistics
+import threading
+import time
+
+
+class Driver:
+    """A client node spinning in its own thread; publishes Imu, records attitude/pose."""
+
+    def __init__(self, name='frames_kin_driver'):
+        """rclpy must be initialised."""
+        import rclpy
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import qos_profile_sensor_data
+        from sensor_msgs.msg import Imu
+        self.rclpy = rclpy
+        self.node = rclpy.create_node(name)
+        self.Imu = Imu
+        self.pub = self.node.create_publisher(Imu, 'imu/data_raw', qos_profile_sensor_data)
+        self.recv = {}
+        self.lock = threading.Lock()
+        self.sub = self.node.create_subscription(PoseStamped, 'attitude/pose', self._on_pose, 10000)
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.diag = []
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, 10)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.stop_flag = False
+        self.thread.start()
+
+    def _spin(self):
+        while not self.stop_flag and self.rclpy.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _on_pose(self, m):
+        s = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        with self.lock:
+            self.recv[s] = time.monotonic()
+
+    def wait_matched(self, timeout=20.0):
+        """Until the node's subscription and publisher are matched both ways."""
+        t_end = time.monotonic() + timeout
+        sub = self.sub
+        while time.monotonic() < t_end:
+            if self.pub.get_subscription_count() and sub.get_publisher_count():
+                time.sleep(1.5)
+                return True
+            time.sleep(0.05)
+        return False
+
+    def stream(self, rate_hz, seconds, t0_ns, w=(0.01, -0.02, 0.03), frame='imu_link', bad=None):
+        """Publish a paced stream; returns {stamp: send time}. ``bad(k, msg)`` may spoil a message."""
+        sent = {}
+        n = int(rate_hz * seconds)
+        period = 1.0 / rate_hz
+        start = time.monotonic()
+        for k in range(n):
+            m = self.Imu()
+            s = t0_ns + int(round(k * period * 1e9))
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(s, 1_000_000_000)
+            m.header.frame_id = frame
+            m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = w
+            m.orientation_covariance[0] = -1.0
+            good = True
+            if bad is not None:
+                good = bad(k, m)
+            target = start + k * period
+            now = time.monotonic()
+            if target > now:
+                time.sleep(target - now)
+            if good:
+                sent[s] = time.monotonic()
+            self.pub.publish(m)
+        return sent
+
+    def collect(self, sent, timeout=5.0):
+        """Wait for the outputs of ``sent``; returns (received count, latencies ms sorted)."""
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            with self.lock:
+                if all(s in self.recv for s in sent):
+                    break
+            time.sleep(0.05)
+        with self.lock:
+            lat = sorted((self.recv[s] - t) * 1e3 for s, t in sent.items() if s in self.recv)
+        return len(lat), lat
+
+    def node_counts(self, timeout=3.0):
+        """The next /diagnostics key-values of attitude_node (received, count_*)."""
+        n0 = len(self.diag)
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end and len(self.diag) <= n0:
+            time.sleep(0.05)
+        if not self.diag:
+            return {}
+        return {kv.key: kv.value for kv in self.diag[-1].status[0].values}
+
+    def close(self):
+        """Stop spinning and destroy the node."""
+        self.stop_flag = True
+        self.thread.join(timeout=5)
+        self.node.destroy_node()
+
+
+def percentile(sorted_vals, p):
+    """p-th percentile of a sorted list (nearest rank)."""
+    if not sorted_vals:
+        return math.nan
+    k = min(len(sorted_vals) - 1, max(0, int(math.ceil(p / 100.0 * len(sorted_vals))) - 1))
+    return sorted_vals[k]
+
+
+def rss_mb(pid):
+    """Resident memory of a process, MB (from /proc)."""
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return math.nan
+
+
+class ServiceHammer:
+    """Threads calling transform_vector in a loop; counts calls and answers."""
+
+    def __init__(self, n_threads=3, make_request=None):
+        """Each thread has its own node and client."""
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        from frames_kin_interfaces.srv import TransformVector
+        self.TV = TransformVector
+        self.make_request = make_request or self.default_request
+        self.calls = self.answers = self.failures = 0
+        self.latencies = []
+        self.lock = threading.Lock()
+        self.stop_flag = False
+        self.threads = []
+        for i in range(n_threads):
+            node = rclpy.create_node(f'frames_kin_hammer_{i}')
+            cli = node.create_client(TransformVector, 'transform_vector')
+            ex = SingleThreadedExecutor()
+            ex.add_node(node)
+            self.threads.append((threading.Thread(target=self._run, args=(node, cli, ex), daemon=True), node))
+
+    def default_request(self, k):
+        """A VECTOR request imu_link -> enu, latest."""
+        r = self.TV.Request(source_frame='imu_link', target_frame='enu', kind=1)
+        r.vector.x, r.vector.y, r.vector.z = 1.0, 2.0, 3.0
+        return r
+
+    def _run(self, node, cli, ex):
+        if not cli.wait_for_service(timeout_sec=20):
+            return
+        k = 0
+        while not self.stop_flag:
+            req = self.make_request(k)
+            k += 1
+            t0 = time.monotonic()
+            fut = cli.call_async(req)
+            with self.lock:
+                self.calls += 1
+            ex.spin_until_future_complete(fut, timeout_sec=5.0)
+            if fut.done() and fut.result() is not None:
+                with self.lock:
+                    self.answers += 1
+                    self.latencies.append((time.monotonic() - t0) * 1e3)
+                    if not fut.result().success:
+                        self.failures += 1
+            time.sleep(0.002)
+
+    def start(self):
+        """Start every thread."""
+        for t, _ in self.threads:
+            t.start()
+
+    def stop(self):
+        """Stop and destroy."""
+        self.stop_flag = True
+        for t, node in self.threads:
+            t.join(timeout=10)
+            node.destroy_node()
+        return statistics.median(self.latencies) if self.latencies else math.nan

@@ -1,0 +1,206 @@
+"""Load and fault tests of attitude_node (a short version runs with every test run; the long
+one with ``scripts/test.sh -m soak``)."""
+import math
+import random
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from conftest import REPO, require_ros
+from frames_kin.core.frames_config import load_frames
+from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
+from rosproc import NodeProcess
+
+RATED_HZ = 400
+
+
+@pytest.fixture(scope='module')
+def ros():
+    require_ros()
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()
+
+
+def load_run(seconds):
+    from loadgen import Driver, rss_mb, ServiceHammer
+    proc = NodeProcess('-p', 'diagnostics_period:=0.5')
+    try:
+        d = Driver(f'soak_driver_{int(seconds)}')
+        assert d.wait_matched()
+        t0 = 1_900_000_000_000_000_000
+        d.collect(d.stream(RATED_HZ, 0.5, t0))          # the attitude exists before the calls start
+        ham = ServiceHammer(3)
+        ham.start()
+        time.sleep(1.0)
+        m0 = rss_mb(proc.proc.pid)
+        sent = d.stream(RATED_HZ, seconds, t0 + 1_000_000_000)
+        n, lat = d.collect(sent)
+        received = int(d.node_counts().get('received', -1))
+        m1 = rss_mb(proc.proc.pid)
+        ham.stop()
+        d.close()
+        alive = proc.proc.poll() is None
+    finally:
+        dt, rc, out, err = proc.stop()
+    print(f'load {seconds:g} s: node received {received}/{len(sent)}, outputs {n}, '
+          f'{ham.answers}/{ham.calls} calls, memory {m0:.1f} -> {m1:.1f} MB')
+    primed = int(0.5 * RATED_HZ)
+    assert alive and received == primed + len(sent) and n == len(sent), (received, n, len(sent))
+    assert ham.calls > 100 and ham.answers == ham.calls and ham.failures == 0
+    assert m1 - m0 < 10.0
+    assert '[ERROR]' not in err and 'Traceback' not in err, err
+
+
+def test_load_short(ros):
+    load_run(10.0)
+
+
+@pytest.mark.soak
+def test_load_60s(ros):
+    load_run(60.0)
+
+
+def test_bad_input_at_volume_equals_clean_run(ros):
+    from loadgen import Driver
+    proc = NodeProcess('-p', 'diagnostics_period:=0.2')
+    classes = ['nan', 'cov', 'zero', 'dup', 'back', 'sat', 'frame']
+    want = {'nan': 'non_finite', 'cov': 'no_rates', 'zero': 'zero_stamp', 'dup': 'duplicate_stamp',
+            'back': 'backwards_stamp', 'sat': 'saturated', 'frame': 'unknown_frame'}
+    counts = dict.fromkeys(classes, 0)
+    rng = random.Random(4)
+    try:
+        d = Driver('bad_volume')
+        assert d.wait_matched()
+        good, stream = [], []
+        t0 = 1_950_000_000_000_000_000
+        for k in range(1500):
+            s = t0 + k * 5_000_000
+            w = (0.2 * math.sin(k / 50), 0.1, -0.3 * math.cos(k / 70))
+            stream.append(('good', s, w))
+            good.append((s, w))
+            if rng.random() < 0.3:
+                c = rng.choice(classes)
+                counts[c] += 1
+                stream.append((c, s, w))
+        last = None
+        for kind, s, w in stream:
+            m = d.Imu()
+            m.header.frame_id = 'imu_link'
+            m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = w
+            stamp = s
+            if kind == 'nan':
+                m.angular_velocity.y, stamp = math.nan, s + 1
+            elif kind == 'cov':
+                m.angular_velocity_covariance[0], stamp = -1.0, s + 1
+            elif kind == 'zero':
+                stamp = 0
+            elif kind == 'dup':
+                stamp = last
+            elif kind == 'back':
+                stamp = last - 1_000_000
+            elif kind == 'sat':
+                m.angular_velocity.x, stamp = 1e3, s + 1
+            elif kind == 'frame':
+                m.header.frame_id, stamp = 'no_such_frame', s + 1
+            if kind == 'good':
+                last = s
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            d.pub.publish(m)
+            time.sleep(0.0015)
+        n, _ = d.collect({s: 0 for s, _ in good}, timeout=5)
+        assert n == len(good)
+        got_counts = d.node_counts()
+        d.close()
+        for c, key in want.items():
+            assert int(got_counts[f'count_{key}']) == counts[c], (c, got_counts)
+        # the node's final attitude vs the core on the good samples only
+        from frames_kin_interfaces.srv import ListFrames
+        node = ros.create_node('bad_volume_check')
+        cli = node.create_client(ListFrames, 'list_frames')
+        assert cli.wait_for_service(timeout_sec=10)
+        fut = cli.call_async(ListFrames.Request())
+        ros.spin_until_future_complete(node, fut, timeout_sec=5)
+        import yaml
+        frd = yaml.safe_load(fut.result().yaml)['frd']
+        node.destroy_node()
+    finally:
+        _, rc, out, err = proc.stop()
+    mount = load_frames(REPO / 'config' / 'frames.yaml').lookup('frd', 'imu_link')
+    it = AttitudeIntegrator(IntegratorConfig())
+    for s, w in good:
+        it.update(s, mount.vector(w))
+    got = np.array(frd['quaternion_wxyz'])
+    assert np.abs(got - np.array(it.q)).max() < 1e-12
+    assert frd['most_recent_stamp_ns'] == good[-1][0]
+
+
+def test_service_fuzz(ros):
+    from frames_kin_interfaces.srv import TransformVector
+    proc = NodeProcess()
+    rng = random.Random(11)
+    names = ['ned', 'frd', 'enu', 'flu', 'imu_link', '', 'x' * 5000, 'nö_ünïcode_帧', '/ned', 'ned ', '\t']
+    vals = [0.0, 1.0, -1e308, 1e308, math.nan, math.inf, -math.inf, 1e-320]
+    node = ros.create_node('fuzzer')
+    try:
+        cli = node.create_client(TransformVector, 'transform_vector')
+        assert cli.wait_for_service(timeout_sec=20)
+        answered = 0
+        for k in range(1500):
+            r = TransformVector.Request(source_frame=rng.choice(names), target_frame=rng.choice(names),
+                                        kind=rng.choice([0, 1, 2, 3, 255]))
+            r.vector.x, r.vector.y, r.vector.z = (rng.choice(vals) for _ in range(3))
+            r.point.x, r.point.y, r.point.z = (rng.choice(vals) for _ in range(3))
+            r.stamp.sec, r.stamp.nanosec = rng.choice([0, 1, 2 ** 31 - 1]), rng.choice([0, 999_999_999])
+            fut = cli.call_async(r)
+            ros.spin_until_future_complete(node, fut, timeout_sec=5)
+            res = fut.result()
+            assert res is not None, f'request {k} unanswered'
+            answered += 1
+            bad = (r.kind > 2 or r.source_frame not in names[:5] or r.target_frame not in names[:5]
+                   or not all(math.isfinite(x) for x in (r.vector.x, r.vector.y, r.vector.z,
+                                                         r.point.x, r.point.y, r.point.z)))
+            if bad:
+                assert not res.success and res.message, (k, r, res)
+            if res.success:
+                assert all(math.isfinite(x) for x in (res.vector.x, res.vector.y, res.vector.z))
+        assert answered == 1500 and proc.proc.poll() is None
+    finally:
+        node.destroy_node()
+        _, rc, out, err = proc.stop()
+    assert 'Traceback' not in err
+
+
+def test_publisher_restart_burst_and_sigterm_under_load(ros):
+    from loadgen import Driver, ServiceHammer
+    proc = NodeProcess('-p', 'diagnostics_period:=0.2')
+    try:
+        d = Driver('first_publisher')
+        assert d.wait_matched()
+        t0 = 1_960_000_000_000_000_000
+        sent = d.stream(RATED_HZ, 2.0, t0)
+        assert d.collect(sent)[0] == len(sent)
+        d.close()                                                  # the publisher goes away
+        time.sleep(2.0)                                            # silence longer than max_dt
+        d = Driver('second_publisher')
+        assert d.wait_matched()
+        sent = d.stream(2000, 0.5, t0 + 5_000_000_000)             # a burst after the silence
+        n, _ = d.collect(sent, timeout=5)
+        assert n > 0 and proc.proc.poll() is None
+        ham = ServiceHammer(2)
+        ham.start()
+        import threading
+        th = threading.Thread(target=d.stream, args=(RATED_HZ, 3.0, t0 + 10_000_000_000), daemon=True)
+        th.start()
+        time.sleep(1.0)
+        dt, rc, out, err = proc.stop(signal.SIGTERM)               # SIGTERM under load
+        th.join(timeout=10)
+        ham.stop()
+        d.close()
+    finally:
+        if proc.proc.poll() is None:
+            proc.stop()
+    assert dt < 2.0 and rc == 0 and 'Traceback' not in err, (dt, rc, err)
