@@ -31,10 +31,11 @@ def machine():
     """A line about the machine and the versions that matter."""
     import numpy
     vers = {'python': platform.python_version(), 'numpy': numpy.__version__}
-    for mod in ('scipy', 'transforms3d', 'pytransform3d', 'ahrs', 'rosbags'):
+    from importlib.metadata import PackageNotFoundError, version
+    for mod in ('scipy', 'transforms3d', 'pytransform3d', 'ahrs', 'rosbags', 'ros-jazzy-rclpy'):
         try:
-            vers[mod] = __import__(mod).__version__
-        except Exception:
+            vers[mod] = version(mod)
+        except PackageNotFoundError:
             vers[mod] = 'absent'
     try:
         cpu = next(line.split(':', 1)[1].strip() for line in open('/proc/cpuinfo') if line.startswith('model name'))

@@ -248,3 +248,13 @@ def test_play_into_node_equals_replay(tmp_path):
     for k, s in enumerate(t_ref.tolist()):
         o = got[s]
         assert np.abs(np.array((o.w, o.x, o.y, o.z)) - q_ref[k]).max() < 1e-12
+
+
+def test_readme_main_job_demo(tmp_path):
+    # the README's first command runs this end to end (simulate, node, play, record, services, report)
+    require_ros()
+    r = subprocess.run([sys.executable, '-m', 'frames_kin.tools.demo', '--out', str(tmp_path), '--duration', '8'],
+                       cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert 'demo: OK' in r.stdout and 'transform_vector VELOCITY' in r.stdout
+    assert (tmp_path / 'attitude.png').stat().st_size > 20000 and (tmp_path / 'node_output' / 'metadata.yaml').exists()

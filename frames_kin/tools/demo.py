@@ -1,6 +1,14 @@
-"""The README's main job: attitude_node in its own process, fed a simulated coning motion over
-DDS (loopback), ``transform_vector`` called for a point, a vector and a velocity, and a report
-of the attitude error against the exact attitude. Exit 0 when all of that worked."""
+"""The README's main job, end to end on this machine.
+
+1. ``frames-kin-simulate manoeuvre`` writes a bag with IMU rates and the exact attitude;
+2. ``attitude_node`` starts as its own process (as ``ros2 run`` would) with ``use_sim_time``;
+3. ``frames-kin-play`` publishes the bag into it with ``/clock``;
+4. the node's output is recorded into a bag;
+5. ``transform_vector`` is called for a point, a vector and a velocity;
+6. a report of the attitude error against the exact attitude is printed and a plot written.
+Exit 0 when all of that worked. Everything lands in ``out/demo/`` (or ``--out``).
+"""
+import argparse
 import math
 import os
 import pathlib
@@ -10,88 +18,88 @@ import time
 
 import numpy as np
 
-from ..core import quaternion as Q
-
-
-def exact_coning(t, om=2 * math.pi * 0.5, beta=math.radians(15)):
-    """Classical coning: exact q_frd_ned and body rates (rad/s) at times t (s)."""
-    a = np.stack([np.cos(om * t / 2), 0 * t, 0 * t, np.sin(om * t / 2)], axis=1)
-    b = np.array([math.cos(beta / 2), math.sin(beta / 2), 0.0, 0.0])
-    q = Q._mul_np(Q._mul_np(a, b[None, :]), a * np.array([1, -1, -1, -1]))
-    w = np.stack([-om * math.sin(beta) * np.sin(om * t), om * math.sin(beta) * np.cos(om * t),
-                  np.full_like(t, om * (math.cos(beta) - 1))], axis=1)
-    return q, w
-
 
 def main(argv=None):
     """Run the demo; returns the exit code."""
+    ap = argparse.ArgumentParser(prog='frames-kin-demo', description=__doc__.split('\n')[0])
+    ap.add_argument('--out', default='out/demo', help='output folder (default %(default)s)')
+    ap.add_argument('--duration', type=float, default=24.0, help='seconds of manoeuvre (default %(default)s)')
+    ap.add_argument('--rate-factor', type=float, default=2.0, help='play speed (default %(default)s)')
+    a = ap.parse_args(argv)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('ROS_DOMAIN_ID', str(40 + os.getpid() % 40))
+    out = pathlib.Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    from . import bagio, compare
+    from .simulate import main as simulate
+    sim = out / 'manoeuvre_imu'
+    if simulate(['manoeuvre', '-o', str(sim), '--rate', '100', '--duration', str(a.duration), '--overwrite']):
+        return 1
+    with bagio.open_reader(sim) as r:
+        t_truth, q_truth, _ = bagio.read_orientations(r, '/ground_truth/pose')
+    q0 = q_truth[0]
+
     import rclpy
     from ament_index_python.packages import get_package_prefix
     from geometry_msgs.msg import PoseStamped
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
-    from sensor_msgs.msg import Imu
 
     from frames_kin_interfaces.srv import TransformVector
-
     exe = pathlib.Path(get_package_prefix('frames_kin')) / 'lib' / 'frames_kin' / 'attitude_node'
-    hz, seconds = 100.0, 6.0
-    t = np.arange(int(hz * seconds)) / hz
-    q_true, w = exact_coning(t)
-    q0 = q_true[0]
-    proc = subprocess.Popen([str(exe), '--ros-args', '-p', 'initial_attitude_source:=quaternion',
-                             '-p', f'initial_quaternion:=[{q0[0]}, {q0[1]}, {q0[2]}, {q0[3]}]',
-                             '-p', 'imu_frame:=imu_frd'], stderr=subprocess.DEVNULL)
+    node_proc = subprocess.Popen([str(exe), '--ros-args', '-p', 'use_sim_time:=true',
+                                  '-p', 'initial_attitude_source:=quaternion',
+                                  '-p', f'initial_quaternion:=[{q0[0]}, {q0[1]}, {q0[2]}, {q0[3]}]'],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     rclpy.init()
     node = Node('frames_kin_demo')
     poses = {}
-    node.create_subscription(PoseStamped, 'attitude/pose',
-                             lambda m: poses.__setitem__(m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
-                                                         m.pose.orientation), 1000)
-    diag = []
-    from diagnostic_msgs.msg import DiagnosticArray
-    node.create_subscription(DiagnosticArray, '/diagnostics', diag.append, 10)
-    pub = node.create_publisher(Imu, 'imu/data_raw', qos_profile_sensor_data)
+    node.create_subscription(PoseStamped, 'attitude/pose', lambda m: poses.__setitem__(
+        m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec, m), 10000)
     cli = node.create_client(TransformVector, 'transform_vector')
     ok = True
+    play = None
     try:
-        t_end = time.monotonic() + 20
-        while time.monotonic() < t_end and not (pub.get_subscription_count() and cli.service_is_ready()):
-            rclpy.spin_once(node, timeout_sec=0.05)
-        if not cli.service_is_ready():
+        if not cli.wait_for_service(timeout_sec=30):
             print('demo: attitude_node did not come up', file=sys.stderr)
             return 1
-        t_end = time.monotonic() + 1.5
-        while time.monotonic() < t_end:
+        play = subprocess.Popen([sys.executable, '-m', 'frames_kin.tools.play', str(sim), '--topics',
+                                 '/imu/data_raw', '--rate', str(a.rate_factor), '--wait-subscribers', '1'],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        t_end = time.monotonic() + a.duration / a.rate_factor + 60
+        while play.poll() is None and time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.05)
-        t0 = 1_700_000_000_000_000_000
-        stamps = [t0 + int(round(x * 1e9)) for x in t]
-        for k, s in enumerate(stamps):
-            m = Imu()
-            m.header.frame_id = 'imu_frd'
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(s, 10 ** 9)
-            m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = map(float, w[k])
-            pub.publish(m)
-            tick = time.monotonic() + 1.0 / hz       # real-time pace, like a driver
-            while time.monotonic() < tick:
-                rclpy.spin_once(node, timeout_sec=max(0.0, tick - time.monotonic()))
         t_end = time.monotonic() + 3
-        n_diag = len(diag)
-        while time.monotonic() < t_end and (stamps[-1] not in poses or len(diag) <= n_diag):
+        while time.monotonic() < t_end and len(poses) < len(t_truth):
             rclpy.spin_once(node, timeout_sec=0.05)
-        print(f'demo: sent {len(stamps)} IMU samples at {hz:g} Hz, received {len(poses)} attitudes')
-        if diag:
-            d = {kv.key: kv.value for kv in diag[-1].status[0].values}
-            print('demo: node diagnostics:', {k: d[k] for k in ('received', 'count_accepted', 'rejected')})
-        if stamps[-1] not in poses:
-            print('demo: the last attitude did not arrive', file=sys.stderr)
+        if play.returncode != 0:
+            print(f'demo: frames-kin-play failed: {play.stderr.read()}', file=sys.stderr)
             return 1
-        o = poses[stamps[-1]]
-        err = math.degrees(Q.angle_between((o.w, o.x, o.y, o.z), tuple(q_true[-1])))
-        print(f'demo: attitude error against the exact coning attitude after {seconds:g} s: {err:.2e} deg')
-        ok &= err < 0.05
+        print(f'demo: played {len(t_truth)} IMU messages into attitude_node, recorded {len(poses)} attitudes')
+        stamps = np.array(sorted(poses), dtype=np.int64)
+        if len(stamps) < 0.99 * len(t_truth):
+            print('demo: too many samples lost on the way', file=sys.stderr)
+            ok = False
+        rec = out / 'node_output'
+        with bagio.AtomicBag(rec, overwrite=True) as bag:
+            bag.add('/attitude/pose', bagio.POSE)
+            from rclpy.serialization import serialize_message
+            for s in stamps.tolist():
+                bag.write('/attitude/pose', s, serialize_message(poses[s]))
+        print(f'demo: node output recorded in {rec}')
+        q_est = np.array([(poses[s].pose.orientation.w, poses[s].pose.orientation.x,
+                           poses[s].pose.orientation.y, poses[s].pose.orientation.z) for s in stamps.tolist()])
+        ia, ib = compare.match(stamps, t_truth)
+        err = compare.errors_deg(q_est[ia], q_truth[ib])
+        t_s = (stamps[ia] - stamps[0]) * 1e-9
+        s = compare.summary(t_s, err, (5.0, 10.0, 20.0))
+        print(f'demo: attitude error against the exact attitude: max {s["max_deg"]:.3g} deg, '
+              f'RMS {s["rms_deg"]:.3g} deg over {s["samples"]} samples')
+        for at, (tt, e) in s['at'].items():
+            print(f'demo:   at {at:g} s: {e:.3g} deg')
+        ok &= s['max_deg'] < 0.05
+        png = out / 'attitude.png'
+        compare.plot(png, t_s, q_est[ia], q_truth[ib], err, 'exact attitude')
+        print(f'demo: plot written to {png}')
         for kind, name in ((0, 'POINT'), (1, 'VECTOR'), (2, 'VELOCITY')):
             req = TransformVector.Request(source_frame='imu_link', target_frame='enu', kind=kind)
             req.vector.x, req.vector.y, req.vector.z = 1.0, 0.0, 0.0
@@ -103,16 +111,18 @@ def main(argv=None):
                 print(f'demo: transform_vector {name} failed: {r.message if r else "timeout"}', file=sys.stderr)
                 ok = False
                 continue
-            print(f'demo: transform_vector {name:8s} imu_link (1, 0, 0) -> enu '
+            print(f'demo: transform_vector {name:8s} (1, 0, 0) in imu_link -> enu: '
                   f'({r.vector.x:+.6f}, {r.vector.y:+.6f}, {r.vector.z:+.6f})')
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-        proc.terminate()
+        if play is not None and play.poll() is None:
+            play.terminate()
+        node_proc.terminate()
         try:
-            proc.wait(timeout=5)
+            node_proc.wait(timeout=5)
         except subprocess.TimeoutExpired:
-            proc.kill()
+            node_proc.kill()
     print('demo: OK' if ok else 'demo: FAILED')
     return 0 if ok else 1
 
