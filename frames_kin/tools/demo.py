@@ -9,7 +9,6 @@
 Exit 0 when all of that worked. Everything lands in ``out/demo/`` (or ``--out``).
 """
 import argparse
-import math
 import os
 import pathlib
 import subprocess
