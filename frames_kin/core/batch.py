@@ -119,7 +119,7 @@ def _magnus_batch(q0, t, w):
 
 
 def _cubic_phi(t2, t1, t0, tm, wb, wa, wc, wd):
-    """Vectorised ``_magnus_increment`` with four nodes (end, start, older, oldest)."""
+    """Vectorised ``integrator._magnus_cubic`` (arguments: end, start, older, oldest node)."""
     h = (t2 - t1)[:, None]
     u1 = (t0 - t1)[:, None]
     u0 = (tm - t1)[:, None]

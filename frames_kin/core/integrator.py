@@ -160,6 +160,7 @@ class AttitudeIntegrator:
                                  if c.initial_attitude_source == 'accelerometer' else 0.0)
         self._init_window_ns = max(self._bias_window_ns, self._level_window_ns)
         self._ortho_every = int(c.dcm_orthonormalize_every)
+        self._fast = c.integrator in ('exp', 'magnus4') and not c.earth_rate and c.constant_dt == 0.0
 
     def reset(self, q_frd_ned=None):
         """Back to the initial attitude (or ``q_frd_ned``) with no history; bias re-estimated."""
@@ -190,6 +191,34 @@ class AttitudeIntegrator:
         ``'time_jump_reset'`` / ``'gap_restart'`` (accepted as a new start), or the
         rejection reason (one of ``REJECT_REASONS``).
         """
+        last = self.stamp_ns
+        if rates_valid is True and last is not None and self._fast and self.initialized:
+            # Hot path: a good sample in order. NaN, inf and saturation all fail the chained
+            # comparisons and fall through to the full classification below.
+            wx, wy, wz = rate
+            mr = self._max_rate
+            d = stamp_ns - last
+            if 0 < d <= self._max_dt_ns and -mr <= wx <= mr and -mr <= wy <= mr and -mr <= wz <= mr:
+                b = self.bias
+                wx -= b[0]
+                wy -= b[1]
+                wz -= b[2]
+                dt = d * 1e-9
+                hist = self._hist
+                if self._method == 'exp':
+                    prev = hist[-1]
+                    hist[-1] = (stamp_ns * 1e-9, wx, wy, wz)
+                    self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)
+                elif len(hist) == 4:
+                    a, b, c = hist[1], hist[2], hist[3]
+                    hist[0], hist[1], hist[2], hist[3] = a, b, c, (stamp_ns * 1e-9, wx, wy, wz)
+                    self.q = _q_times_exp(self.q, *_magnus_cubic(hist))
+                else:
+                    self._step(stamp_ns, dt, wx, wy, wz)
+                self.stamp_ns = stamp_ns
+                self.last_dt = dt
+                self.counts['accepted'] += 1
+                return 'accepted'
         counts = self.counts
         if not rates_valid:
             counts['no_rates'] += 1
@@ -201,7 +230,6 @@ class AttitudeIntegrator:
         if stamp_ns <= 0:
             counts['zero_stamp'] += 1
             return 'zero_stamp'
-        last = self.stamp_ns
         event = None
         if last is not None:
             if stamp_ns == last:
@@ -309,7 +337,7 @@ class AttitudeIntegrator:
             hist.append((t, wx, wy, wz))
             if len(hist) > 4:
                 del hist[0]
-                phi = _magnus_increment(hist)
+                phi = _magnus_cubic(hist)
                 self.q = _q_times_exp(self.q, phi[0], phi[1], phi[2])
             else:
                 # Start-up: re-integrate every interval so far from the first node with the
@@ -409,69 +437,50 @@ def _q_times_exp(q, rx, ry, rz):
     return (nw * n, nx * n, ny * n, nz * n)
 
 
-def _magnus_increment(hist):
-    """Rotation vector over the last interval of ``hist`` (2 to 4 nodes (t, wx, wy, wz)).
+def _magnus_cubic(hist):
+    """Rotation vector over the last interval of 4 nodes (t, wx, wy, wz), oldest first.
 
-    The rate is the polynomial through the nodes; with C_i = c_i h^(i+1) its monomial
-    coefficients about the interval start, Omega1 = sum C_i/(i+1) and
-    Omega2 = 1/2 sum_{i<j} (j-i)/((i+1)(j+1)(i+j+2)) C_i x C_j (exact for the polynomial).
+    The rate is the cubic through the nodes; with C_i = c_i h^(i+1) its monomial coefficients
+    about the interval start (Newton divided differences, nodes taken end, start, older,
+    oldest), Omega1 = sum C_i/(i+1) and Omega2 = 1/2 sum_{i<j} (j-i)/((i+1)(j+1)(i+j+2))
+    C_i x C_j, exact for the cubic. Plain floats: this is the per-sample hot path.
     """
-    n = len(hist)
-    t1, ax, ay, az = hist[-2]            # interval start
-    t2, bx, by, bz = hist[-1]            # interval end
+    (tm, dx, dy, dz), (t0, cx, cy, cz), (t1, ax, ay, az), (t2, bx, by, bz) = hist
     h = t2 - t1
+    u1 = t0 - t1
+    u0 = tm - t1
     ih = 1.0 / h
-    # divided differences, nodes in the order: start, end, then older ones
-    d1x, d1y, d1z = (bx - ax) * ih, (by - ay) * ih, (bz - az) * ih
-    if n == 2:
-        C0 = (ax * h, ay * h, az * h)
-        C1 = (d1x * h * h, d1y * h * h, d1z * h * h)
-        S1 = (C0[0] + 0.5 * C1[0], C0[1] + 0.5 * C1[1], C0[2] + 0.5 * C1[2])
-        k = 1.0 / 12.0                   # 1/2 * 1/6
-        return (S1[0] + k * (C0[1] * C1[2] - C0[2] * C1[1]),
-                S1[1] + k * (C0[2] * C1[0] - C0[0] * C1[2]),
-                S1[2] + k * (C0[0] * C1[1] - C0[1] * C1[0]))
-    t0, cx, cy, cz = hist[-3]
-    u1 = t0 - t1                         # < 0
     r02 = 1.0 / (u1 - h)
-    # f[start, end, older] (second divided difference)
-    e12x, e12y, e12z = (cx - bx) * r02, (cy - by) * r02, (cz - bz) * r02
     iu1 = 1.0 / u1
-    f2x, f2y, f2z = (e12x - d1x) * iu1, (e12y - d1y) * iu1, (e12z - d1z) * iu1
-    if n == 3:
-        f3x = f3y = f3z = 0.0
-        u0 = 0.0
-    else:
-        tm, dx, dy, dz = hist[-4]
-        u0 = tm - t1
-        r23 = 1.0 / (u0 - u1)
-        r13 = 1.0 / (u0 - h)
-        iu0 = 1.0 / u0
-        g2x = ((dx - cx) * r23 - e12x) * r13
-        g2y = ((dy - cy) * r23 - e12y) * r13
-        g2z = ((dz - cz) * r23 - e12z) * r13
-        f3x, f3y, f3z = (g2x - f2x) * iu0, (g2y - f2y) * iu0, (g2z - f2z) * iu0
-    # p(u) = a + d1 u + f2 u (u - h) + f3 u (u - h)(u - u1): monomial coefficients
+    r23 = 1.0 / (u0 - u1)
+    r13 = 1.0 / (u0 - h)
+    iu0 = 1.0 / u0
+    d1x, d1y, d1z = (bx - ax) * ih, (by - ay) * ih, (bz - az) * ih
+    ex, ey, ez = (cx - bx) * r02, (cy - by) * r02, (cz - bz) * r02
+    f2x, f2y, f2z = (ex - d1x) * iu1, (ey - d1y) * iu1, (ez - d1z) * iu1
+    f3x = (((dx - cx) * r23 - ex) * r13 - f2x) * iu0
+    f3y = (((dy - cy) * r23 - ey) * r13 - f2y) * iu0
+    f3z = (((dz - cz) * r23 - ez) * r13 - f2z) * iu0
     hh = h * h
-    c2k = -(h + u1)
-    C0 = (ax * h, ay * h, az * h)
-    C1 = ((d1x - h * f2x + h * u1 * f3x) * hh, (d1y - h * f2y + h * u1 * f3y) * hh,
-          (d1z - h * f2z + h * u1 * f3z) * hh)
     h3 = hh * h
-    C2 = ((f2x + c2k * f3x) * h3, (f2y + c2k * f3y) * h3, (f2z + c2k * f3z) * h3)
     h4 = h3 * h
-    C3 = (f3x * h4, f3y * h4, f3z * h4)
-    S1 = (C0[0] + C1[0] / 2.0 + C2[0] / 3.0 + C3[0] / 4.0,
-          C0[1] + C1[1] / 2.0 + C2[1] / 3.0 + C3[1] / 4.0,
-          C0[2] + C1[2] / 2.0 + C2[2] / 3.0 + C3[2] / 4.0)
-    # 1/2 [C0 x (C1/6 + C2/6 + 3 C3/20) + C1 x (C2/30 + C3/24) + C2 x C3/84]
-    Ax, Ay, Az = (C1[0] + C2[0]) / 12.0 + 0.075 * C3[0], (C1[1] + C2[1]) / 12.0 + 0.075 * C3[1], \
-        (C1[2] + C2[2]) / 12.0 + 0.075 * C3[2]
-    Bx, By, Bz = C2[0] / 60.0 + C3[0] / 48.0, C2[1] / 60.0 + C3[1] / 48.0, C2[2] / 60.0 + C3[2] / 48.0
+    k1 = h * u1
+    k2 = -(h + u1)
+    C0x, C0y, C0z = ax * h, ay * h, az * h
+    C1x, C1y, C1z = (d1x - h * f2x + k1 * f3x) * hh, (d1y - h * f2y + k1 * f3y) * hh, (d1z - h * f2z + k1 * f3z) * hh
+    C2x, C2y, C2z = (f2x + k2 * f3x) * h3, (f2y + k2 * f3y) * h3, (f2z + k2 * f3z) * h3
+    C3x, C3y, C3z = f3x * h4, f3y * h4, f3z * h4
+    Ax = (C1x + C2x) / 12.0 + 0.075 * C3x
+    Ay = (C1y + C2y) / 12.0 + 0.075 * C3y
+    Az = (C1z + C2z) / 12.0 + 0.075 * C3z
+    Bx, By, Bz = C2x / 60.0 + C3x / 48.0, C2y / 60.0 + C3y / 48.0, C2z / 60.0 + C3z / 48.0
     k = 1.0 / 168.0
-    return (S1[0] + C0[1] * Az - C0[2] * Ay + C1[1] * Bz - C1[2] * By + k * (C2[1] * C3[2] - C2[2] * C3[1]),
-            S1[1] + C0[2] * Ax - C0[0] * Az + C1[2] * Bx - C1[0] * Bz + k * (C2[2] * C3[0] - C2[0] * C3[2]),
-            S1[2] + C0[0] * Ay - C0[1] * Ax + C1[0] * By - C1[1] * Bx + k * (C2[0] * C3[1] - C2[1] * C3[0]))
+    return (C0x + C1x / 2.0 + C2x / 3.0 + C3x / 4.0 + C0y * Az - C0z * Ay + C1y * Bz - C1z * By
+            + k * (C2y * C3z - C2z * C3y),
+            C0y + C1y / 2.0 + C2y / 3.0 + C3y / 4.0 + C0z * Ax - C0x * Az + C1z * Bx - C1x * Bz
+            + k * (C2z * C3x - C2x * C3z),
+            C0z + C1z / 2.0 + C2z / 3.0 + C3z / 4.0 + C0x * Ay - C0y * Ax + C1x * By - C1y * Bx
+            + k * (C2x * C3y - C2y * C3x))
 
 
 def _gram_schmidt_rows(R):

@@ -123,7 +123,8 @@ def rotate_vector(q, v):
 
     Uses v' = v + 2w (u x v) + 2 u x (u x v) (u = vector part): 15 mul + 15 add.
     """
-    if _is_scalar(q) and _is_scalar(v):
+    tq, tv = type(q), type(v)
+    if (tq is tuple or tq is list) and (tv is tuple or tv is list):
         try:
             w, x, y, z = q
             vx, vy, vz = v
@@ -132,7 +133,7 @@ def rotate_vector(q, v):
             w, x, y, z = scalar_quaternion(q, 'rotate_vector')
             vx, vy, vz = scalar_vector(v, 'rotate_vector', 'v')
             n2 = 1.0
-        if n2 != 1.0:
+        if not -1e-15 <= n2 - 1.0 <= 1e-15:          # unit to rounding: use as is
             w, x, y, z = scalar_quaternion(q, 'rotate_vector')
         if not abs(vx) + abs(vy) + abs(vz) < math.inf:
             scalar_vector(v, 'rotate_vector', 'v')
