@@ -299,3 +299,48 @@ def test_bad_frames_file_stops_at_start(ros, tmp_path):
     proc.proc.wait(timeout=20)
     _, rc, out, err = proc.stop()
     assert rc != 0 and "frames[2] 'b'" in err and 'cycle' in err, err
+
+
+def test_use_sim_time_and_clock_jump_back(ros):
+    from rosgraph_msgs.msg import Clock
+    proc = NodeProcess('-p', 'use_sim_time:=true', '-p', 'diagnostics_period:=0.2')
+    c = Client(ros)
+    clock = ros.create_publisher(Clock, '/clock', 10)
+
+    def tick(ns):
+        m = Clock()
+        m.clock.sec, m.clock.nanosec = divmod(ns, 1_000_000_000)
+        clock.publish(m)
+    try:
+        c.wait_ready()
+        samples = stream(40)
+        for s, w in samples:
+            tick(s)
+            c.send(s, w)
+            c.spin(0.01)
+        assert c.spin(5.0, lambda: len(c.pose) == 40)
+        # diagnostics carry the simulated time
+        assert c.spin(5.0, lambda: bool(c.diag) and c.diag[-1].header.stamp.sec == samples[-1][0] // 10 ** 9)
+        req = c.TV.Request(source_frame='frd', target_frame='ned', kind=1)
+        assert c.call(c.tv, req).success
+        # /clock jumps back 100 s (a bag loop): the node resets, the history is gone
+        back = samples[-1][0] - 100 * 10 ** 9
+        for k in range(10):
+            tick(back + k * 10 ** 7)
+            c.spin(0.05)
+        res = c.call(c.tv, req)
+        assert not res.success and 'no data yet' in res.message, res.message
+        # and integration restarts from the initial attitude with the new stamps
+        n0 = len(c.pose)
+        for k, (s, w) in enumerate(samples[:5]):
+            tick(back + k * 5_000_000)
+            c.send(back + k * 5_000_000, w)
+            c.spin(0.01)
+        assert c.spin(5.0, lambda: len(c.pose) == n0 + 5)
+        ref, _ = offline([(back + k * 5_000_000, w) for k, (s, w) in enumerate(samples[:5])])
+        o = c.pose[-1].pose.orientation
+        assert np.abs(np.array((o.w, o.x, o.y, o.z)) - ref[-1]).max() < 1e-12
+    finally:
+        ros.destroy_publisher(clock)
+        _, rc, out, err = proc.stop()
+    assert 'clock jumped back' in err and 'Traceback' not in err, err

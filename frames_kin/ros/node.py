@@ -83,7 +83,8 @@ class AttitudeNode(Node):
         self.create_service(Trigger, 'reset_attitude', self._srv_reset, callback_group=svc)
         self.create_service(ListFrames, 'list_frames', self._srv_list, callback_group=svc)
         self.create_timer(p['diagnostics_period'], self._diagnostics, callback_group=svc)
-        self.get_clock().create_jump_callback(
+        # keep the handle: rcl calls back into it, and a collected handle crashes the node
+        self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=None, min_backward=Duration(seconds=-p['time_jump_threshold']),
                           on_clock_change=True),
             post_callback=self._on_clock_jump)
