@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """ament_python build of frames_kin (colcon, or pip for the offline core and tools)."""
 from glob import glob
 

@@ -1,10 +1,12 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Issue 3: per-call cost of the scalar conversions against scipy, transforms3d and a bare
 inline formula, and the batch paths against scipy's batch."""
 import math
 
 import numpy as np
 
-from common import per_call, per_run, Table, us
+from common import ms, per_call, per_run, scaled, Table, us
 from frames_kin.core import euler as E, quaternion as Q
 
 
@@ -63,11 +65,11 @@ def run():
     ]
     for name, ours, inline, sp, t3 in cases:
         o, i, s, x = (per_call(f, n if f is not sp else n // 10) for f in (ours, inline, sp, t3))
-        t.add(f'{name}: vs inline', us(o[0]), f'inline {us(i[0])}', f'{o[0] / i[0]:.2f}x', '<= 1.5x',
+        t.add(f'{name}: vs inline', us(o), f'inline {us(i)}', f'{o[0] / i[0]:.2f}x', '<= 1.5x',
               o[0] / i[0] <= 1.5)
-        t.add(f'{name}: vs scipy', us(o[0]), f'scipy {us(s[0])}', f'{s[0] / o[0]:.1f}x faster', '>= 5x',
+        t.add(f'{name}: vs scipy', us(o), f'scipy {us(s)}', f'{s[0] / o[0]:.1f}x faster', '>= 5x',
               s[0] / o[0] >= 5)
-        t.add(f'{name}: vs transforms3d', us(o[0]), f'transforms3d {us(x[0])}', f'{x[0] / o[0]:.1f}x faster',
+        t.add(f'{name}: vs transforms3d', us(o), f'transforms3d {us(x)}', f'{x[0] / o[0]:.1f}x faster',
               '-', None)
     b = Table('Core conversions, batch of 100 000 (issue 3)', "Target: at least as fast as scipy's batch.")
     rots = Rotation.random(100000, random_state=1)
@@ -83,7 +85,7 @@ def run():
               ('rotate vectors', lambda: Q.rotate_vector(qs, vs), lambda: rots.apply(vs))]
     for name, ours, sp in bcases:
         o, s = per_run(ours), per_run(sp)
-        b.add(name, f'{o[0] * 1e3:.2f} ms', f'scipy {s[0] * 1e3:.2f} ms', f'{s[0] / o[0]:.2f}x', '>= 1x',
+        b.add(name, ms(o), f'scipy {ms(s)}', f'{s[0] / o[0]:.2f}x', '>= 1x',
               s[0] / o[0] >= 1.0)
     c = Table('Computational considerations of seed 001 (issue 3)')
     from frames_kin.core import dcm
@@ -92,15 +94,15 @@ def run():
     p = np.array([1.0, 2.0, 3.0])
     a = per_call(lambda: Ms[0] @ (Ms[1] @ (Ms[2] @ p)), n)
     m = per_call(lambda: (Ms[0] @ Ms[1] @ Ms[2]) @ p, n)
-    c.add('3 rotations on one vector: right to left (27 mul) vs product first (63 mul)', us(a[0]), us(m[0]),
+    c.add('3 rotations on one vector: right to left (27 mul) vs product first (63 mul)', us(a), us(m),
           f'{m[0] / a[0]:.2f}x', '-', None)
     pts = np.random.default_rng(3).normal(size=(10000, 3))
     once = per_run(lambda: pts @ (Ms[0] @ Ms[1] @ Ms[2]).T)
     each = per_run(lambda: [Ms[0] @ (Ms[1] @ (Ms[2] @ x)) for x in pts[:1000]])
-    c.add('10 000 points: compose once then apply vs chain per point (per point)', us(once[0] / 10000),
-          us(each[0] / 1000), f'{each[0] / 1000 / (once[0] / 10000):.0f}x', '-', None)
+    c.add('10 000 points: compose once then apply vs chain per point (per point)', us(scaled(once, 1e-4)),
+          us(scaled(each, 1e-3)), f'{each[0] / 1000 / (once[0] / 10000):.0f}x', '-', None)
     c24 = per_call(lambda: dcm.compose_24(Ms[0], Ms[1]), n // 4)
     c27 = per_call(lambda: dcm.compose(Ms[0], Ms[1]), n // 4)
-    c.add('product of two DCMs: 24-multiplication form vs checked matmul', us(c24[0]), us(c27[0]),
+    c.add('product of two DCMs: 24-multiplication form vs checked matmul', us(c24), us(c27),
           f'{c27[0] / c24[0]:.2f}x', '-', None)
     return [t, b, c]

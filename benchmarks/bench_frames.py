@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Issue 5: leaf-to-leaf lookups in an 11-frame tree against pytransform3d's TransformManager,
 and the cost of writing a dynamic edge."""
 import numpy as np
@@ -36,9 +38,9 @@ def run():
     o = per_call(lambda: ours.lookup('a5', 'b5'), 20000)
     f = per_call(lambda: fast.get_transform('b5', 'a5'), 2000)
     d = per_call(lambda: default.get_transform('b5', 'a5'), 500)
-    t.add('leaf-to-leaf lookup vs TransformManager(check=False)', us(o[0]), us(f[0]), f'{f[0] / o[0]:.0f}x',
+    t.add('leaf-to-leaf lookup vs TransformManager(check=False)', us(o), us(f), f'{f[0] / o[0]:.0f}x',
           '>= 5x', f[0] / o[0] >= 5)
-    t.add('leaf-to-leaf lookup vs TransformManager()', us(o[0]), us(d[0]), f'{d[0] / o[0]:.0f}x', '>= 50x',
+    t.add('leaf-to-leaf lookup vs TransformManager()', us(o), us(d), f'{d[0] / o[0]:.0f}x', '>= 50x',
           d[0] / o[0] >= 50)
     # with a dynamic edge on the path the result is composed on every call
     tree = FrameTree(history_s=1e6)
@@ -53,8 +55,8 @@ def run():
         k[0] += 1
         tree.set_dynamic('b1', k[0], q)
     u = per_call(update, 100000)
-    t.add('dynamic edge update (set_dynamic)', us(u[0]), '-', '-', '< 2 us', u[0] < 2e-6)
+    t.add('dynamic edge update (set_dynamic)', us(u), '-', '-', '< 2 us', u[0] < 2e-6)
     dl = per_call(lambda: tree.lookup('a5', 'b5'), 5000)
-    t.add('leaf-to-leaf lookup, dynamic edge on the path, vs TransformManager(check=False)', us(dl[0]), us(f[0]),
+    t.add('leaf-to-leaf lookup, dynamic edge on the path, vs TransformManager(check=False)', us(dl), us(f),
           f'{f[0] / dl[0]:.1f}x', '-', None)
     return [t]

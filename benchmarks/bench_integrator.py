@@ -1,10 +1,12 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Issue 4: accuracy of every method and of ahrs' AngularRate on the analytic motions, the
 per-sample cost against a bare inline loop and ahrs, and the batch path's throughput."""
 import math
 
 import numpy as np
 
-from common import per_run, Table, us
+from common import per_run, rate, scaled, Table, us
 from frames_kin.core import quaternion as Q
 from frames_kin.core.batch import propagate
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
@@ -90,20 +92,24 @@ def run():
         qq = np.array([1.0, 0.0, 0.0, 0.0])
         for k in range(2000):
             qq = ar.update(qq, w[k])
-    bare = per_run(lambda: bare_exp_loop(wl, 0.01))[0] / n
-    ex = per_run(run_method('exp'))[0] / n
-    mg = per_run(run_method('magnus4'))[0] / n
-    ah = per_run(ahrs_loop)[0] / 2000
-    cost.add('exp vs bare inline loop', us(ex), f'inline {us(bare)}', f'{ex / bare:.2f}x', '<= 1.2x', ex / bare <= 1.2)
-    cost.add('magnus4 vs exp', us(mg), f'exp {us(ex)}', f'{mg / ex:.2f}x', '<= 3x', mg / ex <= 3)
-    cost.add('exp vs ahrs AngularRate', us(ex), f'ahrs {us(ah)}', f'{ah / ex:.1f}x faster', '>= 20x', ah / ex >= 20)
-    cost.add('magnus4 vs ahrs AngularRate', us(mg), f'ahrs {us(ah)}', f'{ah / mg:.1f}x faster', '>= 20x', ah / mg >= 20)
+    bare_t = scaled(per_run(lambda: bare_exp_loop(wl, 0.01)), 1 / n)
+    ex_t = scaled(per_run(run_method('exp')), 1 / n)
+    mg_t = scaled(per_run(run_method('magnus4')), 1 / n)
+    ah_t = scaled(per_run(ahrs_loop), 1 / 2000)
+    bare, ex, mg, ah = bare_t[0], ex_t[0], mg_t[0], ah_t[0]
+    cost.add('exp vs bare inline loop', us(ex_t), f'inline {us(bare_t)}', f'{ex / bare:.2f}x', '<= 1.2x',
+             ex / bare <= 1.2)
+    cost.add('magnus4 vs exp', us(mg_t), f'exp {us(ex_t)}', f'{mg / ex:.2f}x', '<= 3x', mg / ex <= 3)
+    cost.add('exp vs ahrs AngularRate', us(ex_t), f'ahrs {us(ah_t)}', f'{ah / ex:.1f}x faster', '>= 20x',
+             ah / ex >= 20)
+    cost.add('magnus4 vs ahrs AngularRate', us(mg_t), f'ahrs {us(ah_t)}', f'{ah / mg:.1f}x faster', '>= 20x',
+             ah / mg >= 20)
     for m in ('exp', 'magnus4'):
         N = 1_000_000
         tt = np.arange(N) / 400.0
         _, ww = coning(tt)
         st = T0 + np.round(tt * 1e9).astype(np.int64)
         b = per_run(lambda: propagate(st, ww, IntegratorConfig(integrator=m)), repeat=3)
-        cost.add(f'batch propagate, {m}, 1M samples', f'{N / b[0] / 1e6:.2f} M samples/s', '-', '-',
+        cost.add(f'batch propagate, {m}, 1M samples', rate(N, b, 'samples/s'), '-', '-',
                  '>= 1 M/s', N / b[0] >= 1e6)
     return [acc, cost]

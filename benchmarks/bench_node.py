@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Issue 6 and 8: attitude_node against a bare rclpy echo node (separate processes, same
 executor type), service round trips, and a load run (IMU at the rated rate plus service
 clients) with memory growth."""

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Timing helpers: every figure is measured several times in one run; min and median reported."""
 import platform
 import statistics
@@ -25,6 +27,21 @@ def per_run(fn, repeat=5):
         fn()
         runs.append(time.perf_counter() - t0)
     return min(runs), statistics.median(runs)
+
+
+def scaled(t, k):
+    """A (min, median) pair times k."""
+    return (t[0] * k, t[1] * k)
+
+
+def ms(t):
+    """A (min, median) pair of seconds as milliseconds."""
+    return f'{t[0] * 1e3:.3g} ms (median {t[1] * 1e3:.3g})'
+
+
+def rate(n, t, unit='msg/s'):
+    """n events in a (min, median) pair of seconds, as best (median) rate."""
+    return f'{n / t[0]:.0f} {unit} (median {n / t[1]:.0f})'
 
 
 def machine():
@@ -69,5 +86,7 @@ class Table:
 
 
 def us(t):
-    """Seconds as a short microsecond string."""
+    """Seconds as microseconds; a (min, median) pair as 'min (median m)'."""
+    if isinstance(t, tuple):
+        return f'{t[0] * 1e6:.3g} us (median {t[1] * 1e6:.3g})'
     return f'{t * 1e6:.3g} us'

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Where the installed config files are (ament index), with the source tree as fallback."""
 import pathlib
 

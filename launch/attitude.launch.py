@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Start attitude_node with config/params.yaml and config/frames.yaml (standard launch_ros API)."""
 import os
 

@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 # Set up, install the benchmark peers (requirements-bench.txt, not runtime dependencies) and
 # run every benchmark; rewrites docs/benchmarks.md. Pass section names to run only those.
 set -euo pipefail

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 # Sourced by scripts/test.sh and scripts/demo.sh after scripts/setup.sh: the venv, the colcon
 # install space, and DDS on loopback with a domain id of this run.
 # shellcheck disable=SC1091

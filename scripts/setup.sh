@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 # Set up frames_kin on a machine with only Python 3.11: .venv with pinned ROS 2 Jazzy wheels and
 # every other dependency, the CMake path fix for custom interfaces, and a colcon build of both
 # packages into build/ and install/ (git-ignored). A second run with nothing changed takes seconds.

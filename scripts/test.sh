@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 # Set up (scripts/setup.sh) and run every test: core, integrator, frame tree, packaging, lint,
 # the node over real DDS (loopback only), and the bag tools. Extra arguments go to pytest.
 set -euo pipefail

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Shared test set-up: loopback-only DDS with a domain of this session, the real-data path."""
 import os
 import pathlib

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """The bare peer of attitude_node for benchmarks: Imu in, PoseStamped out, no maths."""
 import os
 import sys

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Drive a running attitude_node (or the echo peer) over DDS: paced IMU streams, outputs and
 latencies, concurrent service clients, and the node's memory. Used by the soak tests and the
 node benchmark."""

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Start attitude_node exactly as ``ros2 run frames_kin attitude_node`` does, in its own process."""
 import os
 import pathlib

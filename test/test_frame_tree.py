@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Frame tree: tf2 buffer cases re-expressed, pytransform3d as an oracle, velocities against
 finite differences of positions, Earth frames, the config schema."""
 import math

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Integrator: analytic motions and convergence orders, bad streams, batch path, real data."""
 import math
 

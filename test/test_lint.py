@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """The lint checks ROS users expect of an ament_python package (ament_flake8, ament_pep257),
 and a copyright/licence header check (ament_copyright has no wheel: done here)."""
 import pathlib
@@ -28,3 +30,14 @@ def test_license_declared_and_shipped():
     xml = (REPO / 'package.xml').read_text()
     assert '<license>Apache-2.0</license>' in xml
     assert (REPO / 'LICENSE').read_text().startswith('Apache License')
+
+
+def test_copyright_headers():
+    # ament_copyright has no wheel here: the same rule, every Python source names its copyright
+    # holder and licence in its first lines
+    import subprocess as sp
+    files = sp.run(['git', 'ls-files', '*.py'], cwd=REPO, capture_output=True, text=True).stdout.split()
+    assert files
+    missing = [f for f in files if 'Copyright' not in ''.join((REPO / f).read_text().splitlines(True)[:3])
+               or 'SPDX-License-Identifier: Apache-2.0' not in ''.join((REPO / f).read_text().splitlines(True)[:4])]
+    assert not missing, missing

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """attitude_node as its own process over real DDS (loopback): outputs against the core run
 offline on the same samples, services, bad input, parameters, shutdown, bad config."""
 import math

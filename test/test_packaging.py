@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """The package as ROS users meet it: ament index, the executable, the generated service types."""
 import ast
 import os

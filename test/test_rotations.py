@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Rotations: the decks' worked examples, scipy as an oracle, property round trips, errors."""
 import math
 

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Load and fault tests of attitude_node (a short version runs with every test run; the long
 one with ``scripts/test.sh -m soak``)."""
 import math

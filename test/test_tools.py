@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Bag tools: golden regression, real data, faults, simulator exactness, replay vs node."""
 import shutil
 import subprocess

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Angle-axis (equivalent angle-axis, Rodrigues' formula; seed 001).
 
 The axis ``K`` is a unit vector in a's coordinates, the angle theta in rad, right-handed.

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Offline batch propagation: whole arrays of samples at numpy speed, same result as
 ``AttitudeIntegrator`` fed one sample at a time.
 

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Validators at the core's boundary (pytransform3d's ``check_*`` idea).
 
 Each returns a clean float64 numpy array or raises a specific ``InvalidInputError``

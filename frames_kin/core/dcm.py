@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Rotation matrices / DCM (seed 000 "Matriz de rotação", seed 001 "Representações").
 
 ``R_a_b`` maps b-coordinates to a-coordinates (``u_a = R_a_b @ u_b``); its columns are b's

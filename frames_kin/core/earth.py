@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """WGS-84 Earth frames: geodetic -> ECEF position and the NED axes in ECEF."""
 import math
 

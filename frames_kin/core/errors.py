@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """One exception tree for the whole core: catch ``FramesKinError`` for all of them.
 
 Input errors are also ``ValueError`` and frame-tree lookups also ``LookupError`` so that

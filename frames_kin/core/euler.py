@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Euler (moving-axes, intrinsic) and fixed-angle (extrinsic) sequences: all 24 of seed 001.
 
 ``seq`` is three axis letters (``'ZYX'``) or digits (``'321'``); ``extrinsic=False`` (default)

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Frame-tree registry in place of tf2: named frames, one parent each, lookups through the
 lowest common ancestor, and the motion of frames so velocities transform too.
 

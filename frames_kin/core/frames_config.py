@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Build a ``FrameTree`` from ``config/frames.yaml`` (schema documented in that file).
 
 Every error is a ``ConfigError`` naming the entry (``frames[3] 'imu_link'``) and the field.

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Attitude propagation: stamped body-rate samples (p, q, r in rad/s, frd) -> ``q_frd_ned``.
 
 ``AttitudeIntegrator`` is the one code path the node and the bag tools share. Each call to

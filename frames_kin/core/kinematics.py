@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Kinematics of moving frames (seed 000): angular-velocity algebra, the transport (Coriolis)
 theorem, Earth rate, and DCM/Euler kinematics.
 

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Motions with exact attitudes (closed forms): the simulator's scenarios and the tests' oracles.
 
 Each function takes times t (s, array) and returns ``(q_frd_ned (N, 4), w_frd_ned (N, 3))``

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Quaternions / Euler parameters: Hamilton product, scalar first ``(w, x, y, z)``.
 
 An attitude ``q_b_a`` (orientation of frame b in frame a) rotates b-coordinates into

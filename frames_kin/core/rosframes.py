@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """NED/FRD (aerospace) <-> ENU/FLU (ROS REP-103, REP-145) conversions.
 
 ``q_NE = R_enu_ned`` and ``q_BF = R_frd_flu`` are both self-inverse, so one formula serves

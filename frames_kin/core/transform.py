@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Homogeneous transforms and operators (seed 001).
 
 ``T_a_b = [[R_a_b, p_a_borg], [0, 0, 0, 1]]`` maps points: ``p_a = T_a_b p_b``.

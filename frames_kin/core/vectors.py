@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Vectors with frames (seed 000, "Vetores e matrizes"): all operands in one frame's coordinates.
 
 Scalar paths take and return tuples; arrays of shape (3,) or (N, 3) take the numpy path.

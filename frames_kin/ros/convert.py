@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Messages <-> core types. ROS quaternions are (x, y, z, w); the core's are (w, x, y, z)."""
 
 

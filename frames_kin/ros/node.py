@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """attitude_node: the rclpy adapter over the core integrator and frame tree (no maths here).
 
 Subscribes ``imu/data_raw``; publishes ``attitude/pose``, ``attitude/euler``, ``imu/data``,

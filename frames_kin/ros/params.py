@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Parameter declarations of attitude_node: names, defaults, ranges, read-only flags.
 
 The same names are read by the bag tools from config/params.yaml

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Reading and writing the bags of the tools with rosbags (no ROS install needed).
 
 ``sensor_msgs/Imu`` is decoded in bulk when every message has the same CDR layout (one

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Attitude comparison (errors by stamp) and the plot of ``--plot``."""
 import math
 

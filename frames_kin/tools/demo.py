@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """The README's main job, end to end on this machine.
 
 1. ``frames-kin-simulate manoeuvre`` writes a bag with IMU rates and the exact attitude;

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """Tool errors: a message for the user and exit code 2, no traceback."""
 from ..core.errors import FramesKinError
 

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """The node's processing, offline: frame-id mounting, the integrator, and every output.
 
 Same rules and the same core code as attitude_node (``ros/node.py``): rates in the message's

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """frames-kin-play: publish a bag into the live ROS graph, with /clock, at a rate factor.
 
 For feeding attitude_node from a bag where ``ros2 bag play`` is not installed. Messages go out

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """frames-kin-replay: run a bag's IMU messages through the node's integrator, offline.
 
 Writes the node's output topics into a new rosbag2 bag and/or compares the attitude with a

@@ -1,3 +1,5 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 """frames-kin-simulate: a motion with an exact attitude, written as a rosbag2 bag.
 
 Topics: ``/imu/data_raw`` (sensor_msgs/Imu: body rates with optional noise, bias and

@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
 # Regenerate the golden bags of test/test_tools.py (run from the repo root after scripts/setup.sh).
 # Inputs come from frames-kin-simulate; the *_ref bags are frames-kin-replay's output at the
 # time they were made: a test failing against them means the output changed.
