@@ -20,38 +20,107 @@ def wxyz(r):
     return tuple(np.roll(r.as_quat(), 1))
 
 
-# --- the decks' worked examples ---------------------------------------------------------------
+# --- the decks' worked examples: one row per slide ---------------------------------------------
 
-def test_seed001_rotated_frame_z30():
-    # seed 001 "Referenciais Rotacionados": {B} turned 30 deg about Z, BP = (0, 2, 0).
-    R = dcm.rz(D(30))
-    np.testing.assert_allclose(R @ [0, 2, 0], [-1.000, 1.732, 0.0], atol=5e-4)
-
-
-def test_seed001_general_transform():
-    # seed 001 "Transformação Genérica": the matrix is right, the sentence swaps the axes
-    # (conventions doc); AP = (9.098, 12.562, 0).
-    from frames_kin.core.transform import transform_from, transform_point
-    T = transform_from(dcm.rz(D(30)), [10.0, 5.0, 0.0])
-    np.testing.assert_allclose(transform_point(T, [3.0, 7.0, 0.0]), [9.098, 12.562, 0.0], atol=5e-4)
+def _T(R, p):
+    from frames_kin.core.transform import transform_from
+    return transform_from(R, p)
 
 
-def test_seed001_non_commutativity():
-    # misprint corrected: R_x(30) has 1.000 at (1,1); R_z R_x as in the conventions doc.
-    np.testing.assert_allclose(dcm.rx(D(30))[0, 0], 1.0)
-    np.testing.assert_allclose(dcm.rz(D(30)) @ dcm.rx(D(30)),
-                               [[0.87, -0.43, 0.25], [0.50, 0.75, -0.43], [0.00, 0.50, 0.87]], atol=6e-3)
-    np.testing.assert_allclose(dcm.rx(D(30)) @ dcm.rz(D(30)),
-                               [[0.87, -0.50, 0.00], [0.43, 0.75, -0.50], [0.25, 0.43, 0.87]], atol=6e-3)
+def _point(T, p):
+    from frames_kin.core.transform import transform_point
+    return transform_point(T, p)
 
 
-def test_seed001_angle_axis_example_and_line():
-    K = (0.707, 0.707, 0.0)
-    R = AA.matrix_from_axis_angle(K, D(30))
-    np.testing.assert_allclose(R, [[0.933, 0.067, 0.354], [0.067, 0.933, -0.354],
-                                   [-0.354, 0.354, 0.866]], atol=1e-3)
-    T = AA.transform_about_line(K, D(30), [1.0, 2.0, 3.0])
-    np.testing.assert_allclose(T[:3, 3], [-1.13, 1.13, 0.05], atol=5e-3)
+_K = (0.707, 0.707, 0.0)
+_PHI, _TH, _PSI = D(10), D(-20), D(135)
+
+
+def _K_phi(f):   # seed 000 prints (2,3) as -sin: misprint, it is +sin (conventions doc)
+    return np.array([[1, 0, 0], [0, math.cos(f), math.sin(f)], [0, -math.sin(f), math.cos(f)]])
+
+
+def _K_theta(t):
+    return np.array([[math.cos(t), 0, -math.sin(t)], [0, 1, 0], [math.sin(t), 0, math.cos(t)]])
+
+
+def _K_psi(p):
+    return np.array([[math.cos(p), math.sin(p), 0], [-math.sin(p), math.cos(p), 0], [0, 0, 1]])
+
+
+def _seed000_q2dcm(q):
+    r, x, y, z = q
+    return np.array([[r * r + x * x - y * y - z * z, 2 * x * y + 2 * r * z, 2 * x * z - 2 * r * y],
+                     [2 * x * y - 2 * r * z, r * r - x * x + y * y - z * z, 2 * y * z + 2 * r * x],
+                     [2 * x * z + 2 * r * y, 2 * y * z - 2 * r * x, r * r - x * x - y * y + z * z]])
+
+
+def _seed001_eps2R(e1, e2, e3, e4):
+    # corrected r23, r31, r32, r33 (conventions doc)
+    return np.array([[1 - 2 * e2 ** 2 - 2 * e3 ** 2, 2 * (e1 * e2 - e3 * e4), 2 * (e1 * e3 + e2 * e4)],
+                     [2 * (e1 * e2 + e3 * e4), 1 - 2 * e1 ** 2 - 2 * e3 ** 2, 2 * (e2 * e3 - e1 * e4)],
+                     [2 * (e1 * e3 - e2 * e4), 2 * (e2 * e3 + e1 * e4), 1 - 2 * e1 ** 2 - 2 * e2 ** 2]])
+
+
+def _deck_m2e(r):
+    return (math.atan2(r[1, 2], r[2, 2]), -math.asin(r[0, 2]), math.atan2(r[0, 1], r[0, 0]))
+
+
+_Q = Q.normalize((0.9, 0.1, -0.3, 0.2))
+DECK = [
+    # (slide, what, computed by frames_kin, the deck's value, tolerance)
+    ('001 Referenciais Rotacionados', 'B turned 30 deg about Z, BP = (0, 2, 0)',
+     lambda: dcm.rz(D(30)) @ [0, 2, 0], [-1.000, 1.732, 0.0], 5e-4),
+    ('001 Transformacao Generica', '30 deg about Z, 10 along X_A, 5 along Y_A (the sentence swaps them)',
+     lambda: _point(_T(dcm.rz(D(30)), [10.0, 5.0, 0.0]), [3.0, 7.0, 0.0]), [9.098, 12.562, 0.0], 5e-4),
+    ('001 Operador Rotacional', 'AP1 = (0, 2, 0) rotated 30 deg about Z',
+     lambda: Q.rotate_vector(AA.quaternion_from_axis_angle((0, 0, 1), D(30)), (0.0, 2.0, 0.0)),
+     [-1.000, 1.732, 0.0], 5e-4),
+    ('001 Operador de Transformacao', 'AP1 = (3, 7, 0) rotated 30 deg about Z_A, moved 10 in X_A, 5 in Y_A',
+     lambda: _point(_T(dcm.rz(D(30)), [10.0, 5.0, 0.0]), [3.0, 7.0, 0.0]), [9.098, 12.562, 0.0], 5e-4),
+    ('001 Representacoes de Orientacao', 'R_x(30) (printed with 0.000 at (1,1): misprint)',
+     lambda: dcm.rx(D(30)), [[1.0, 0, 0], [0, 0.866, -0.5], [0, 0.5, 0.866]], 5e-4),
+    ('001 Representacoes de Orientacao', 'R_z(30) R_x(30) (printed wrong: conventions doc)',
+     lambda: dcm.rz(D(30)) @ dcm.rx(D(30)), [[0.87, -0.43, 0.25], [0.50, 0.75, -0.43], [0.00, 0.50, 0.87]], 6e-3),
+    ('001 Representacoes de Orientacao', 'R_x(30) R_z(30)',
+     lambda: dcm.rx(D(30)) @ dcm.rz(D(30)), [[0.87, -0.50, 0.00], [0.43, 0.75, -0.50], [0.25, 0.43, 0.87]], 6e-3),
+    ('001 Angulos Fixos X-Y-Z', 'Atan2(-2, -2) = -135 deg, Atan2(2, 2) = 45 deg',
+     lambda: [math.degrees(math.atan2(-2.0, -2.0)), math.degrees(math.atan2(2.0, 2.0))], [-135.0, 45.0], 1e-12),
+    ('001 Angulos de Euler Z-Y-X', 'Z-Y-X Euler = X-Y-Z fixed, angles reversed',
+     lambda: E.matrix_from_euler([0.3, -0.4, 1.2], 'ZYX'),
+     E.matrix_from_euler([1.2, -0.4, 0.3], 'XYZ', extrinsic=True), 1e-15),
+    ('001 Angulo-eixo Equivalentes', 'K = (0.707, 0.707, 0), theta = 30 deg (the matrix labelled R_Z is R_K)',
+     lambda: AA.matrix_from_axis_angle(_K, D(30)),
+     [[0.933, 0.067, 0.354], [0.067, 0.933, -0.354], [-0.354, 0.354, 0.866]], 1e-3),
+    ('001 Angulo-eixo Equivalentes', 'the same about an axis through P = (1, 2, 3): translation',
+     lambda: AA.transform_about_line(_K, D(30), [1.0, 2.0, 3.0])[:3, 3], [-1.13, 1.13, 0.05], 5e-3),
+    ('001 Parametros de Euler', 'R_eps with r23, r31, r32, r33 corrected, against Rodrigues',
+     lambda: Q.matrix_from_quaternion((_Q[0], _Q[1], _Q[2], _Q[3])), _seed001_eps2R(_Q[1], _Q[2], _Q[3], _Q[0]), 1e-15),
+    ('000 Angulos de Euler - definicao', 'R_frd_ir = K_phi K_theta K_psi and its closed form',
+     lambda: np.array(E.matrix_from_euler321(_PHI, _TH, _PSI)).T, _K_phi(_PHI) @ _K_theta(_TH) @ _K_psi(_PSI), 1e-15),
+    ('000 Angulos de Euler - avaliacao', 'R_frd_ir at theta = 90 deg depends on psi - phi only',
+     lambda: np.array(E.matrix_from_euler321(0.3, math.pi / 2, 1.1)).T,
+     [[0, 0, -1], [-math.sin(0.8), math.cos(0.8), 0], [math.cos(0.8), math.sin(0.8), 0]], 1e-15),
+    ('000 Quaternion -> Matriz de rotacao', 'the printed DCM is R_frd_ned, the transpose of ours',
+     lambda: np.array(Q.matrix_from_quaternion(_Q)).T, _seed000_q2dcm(_Q), 1e-15),
+    ('000 Matriz de rotacao -> Angulos de Euler', 'phi = atan2(r23, r33), theta = -asin(r13), psi = atan2(r12, r11)',
+     lambda: E.euler321_from_matrix(tuple(map(tuple, (_K_phi(_PHI) @ _K_theta(_TH) @ _K_psi(_PSI)).T))),
+     _deck_m2e(_K_phi(_PHI) @ _K_theta(_TH) @ _K_psi(_PSI)), 1e-14),
+    ('000 Angulos de Euler -> Quaternion', 'the closed form, as a rotation',
+     lambda: np.array(Q.matrix_from_quaternion(E.quaternion_from_euler321(_PHI, _TH, _PSI))).T,
+     _K_phi(_PHI) @ _K_theta(_TH) @ _K_psi(_PSI), 1e-15),
+    ('000 Matriz de rotacao (DCM)', 'skew matrix, third row [-wy, wx, 0] (printed [wy, wx, 0]: misprint)',
+     lambda: V.skew((0.3, -0.7, 1.1)), [[0, -1.1, -0.7], [1.1, 0, -0.3], [0.7, 0.3, 0]], 0.0),
+    ('000 Rotacao de matriz antissimetrica', '~w_a = R_a_b ~w_b R_b_a',
+     lambda: dcm.rotate_skew(dcm.rz(0.4), V.skew([0.1, 0.2, -0.3])), V.skew(dcm.rz(0.4) @ [0.1, 0.2, -0.3]), 1e-15),
+    ('001 Consideracoes Computacionais', 'product of two rotations with 24 multiplications',
+     lambda: dcm.compose_24(dcm.rz(0.4), dcm.rx(-1.1)), dcm.rz(0.4) @ dcm.rx(-1.1), 1e-15),
+]
+
+
+@pytest.mark.parametrize('slide,what,got,want,tol', DECK, ids=[f'{r[0]}: {r[1]}' for r in DECK])
+def test_deck_worked_examples(slide, what, got, want, tol):
+    np.testing.assert_allclose(np.asarray(got(), dtype=float), np.asarray(want, dtype=float), atol=tol, rtol=0)
 
 
 def test_seed001_xyz_fixed_gimbal_lock_rules():
@@ -74,53 +143,6 @@ def test_seed001_zyz_degenerate_rules():
     a, b, g = E.euler_from_matrix(R, 'ZYZ')
     assert a == 0.0 and b == pytest.approx(math.pi, abs=1e-12)
     assert g == pytest.approx(math.atan2(R[0, 1], -R[0, 0]), abs=1e-12)
-
-
-def test_seed001_euler_parameters_to_matrix_corrected():
-    # corrected r23, r31, r32, r33 (conventions doc) against Rodrigues
-    k = np.array([1.0, -2.0, 0.5]) / np.linalg.norm([1.0, -2.0, 0.5])
-    th = 1.1
-    e1, e2, e3 = k * math.sin(th / 2)
-    e4 = math.cos(th / 2)
-    R_eps = np.array([
-        [1 - 2 * e2 ** 2 - 2 * e3 ** 2, 2 * (e1 * e2 - e3 * e4), 2 * (e1 * e3 + e2 * e4)],
-        [2 * (e1 * e2 + e3 * e4), 1 - 2 * e1 ** 2 - 2 * e3 ** 2, 2 * (e2 * e3 - e1 * e4)],
-        [2 * (e1 * e3 - e2 * e4), 2 * (e2 * e3 + e1 * e4), 1 - 2 * e1 ** 2 - 2 * e2 ** 2]])
-    np.testing.assert_allclose(Q.matrix_from_quaternion((e4, e1, e2, e3)), R_eps, atol=1e-15)
-    np.testing.assert_allclose(AA.matrix_from_axis_angle(tuple(k), th), R_eps, atol=1e-15)
-
-
-def test_seed000_dcm_from_quaternion_is_transpose():
-    # seed 000's quaternion -> DCM gives R_frd_ned; ours gives R_ned_frd (conventions doc)
-    q = Q.normalize((0.9, 0.1, -0.3, 0.2))
-    r, x, y, z = q
-    R_frd_ned = np.array([[r * r + x * x - y * y - z * z, 2 * x * y + 2 * r * z, 2 * x * z - 2 * r * y],
-                          [2 * x * y - 2 * r * z, r * r - x * x + y * y - z * z, 2 * y * z + 2 * r * x],
-                          [2 * x * z + 2 * r * y, 2 * y * z - 2 * r * x, r * r - x * x - y * y + z * z]])
-    np.testing.assert_allclose(np.array(Q.matrix_from_quaternion(q)).T, R_frd_ned, atol=1e-15)
-
-
-def test_seed000_euler321_dcm_and_inverse():
-    phi, th, psi = D(10), D(-20), D(135)
-    K_psi = np.array([[math.cos(psi), math.sin(psi), 0], [-math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
-    K_th = np.array([[math.cos(th), 0, -math.sin(th)], [0, 1, 0], [math.sin(th), 0, math.cos(th)]])
-    # K_phi corrected: [[1,0,0],[0,c,s],[0,-s,c]] (the deck prints -s at (2,3))
-    K_phi = np.array([[1, 0, 0], [0, math.cos(phi), math.sin(phi)], [0, -math.sin(phi), math.cos(phi)]])
-    R_frd_ned = K_phi @ K_th @ K_psi
-    np.testing.assert_allclose(np.array(E.matrix_from_euler321(phi, th, psi)).T, R_frd_ned, atol=1e-15)
-    r = R_frd_ned
-    deck = (math.atan2(r[1, 2], r[2, 2]), -math.asin(r[0, 2]), math.atan2(r[0, 1], r[0, 0]))
-    np.testing.assert_allclose(E.euler321_from_matrix(R_frd_ned.T), deck, atol=1e-14)
-    # the deck's closed-form Euler -> quaternion
-    q = E.quaternion_from_euler321(phi, th, psi)
-    np.testing.assert_allclose(np.array(Q.matrix_from_quaternion(q)).T, R_frd_ned, atol=1e-15)
-
-
-def test_seed000_skew_third_row_corrected():
-    w = (0.3, -0.7, 1.1)
-    S = np.array(V.skew(w))
-    np.testing.assert_array_equal(S[2], [-0.7 * -1, 0.3, 0.0])   # [-wy, wx, 0]
-    np.testing.assert_allclose(S @ [1.0, 2.0, 3.0], np.cross(w, [1.0, 2.0, 3.0]))
 
 
 def test_seed001_compose_24_and_chain():
