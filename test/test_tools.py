@@ -246,7 +246,8 @@ def test_play_into_node_equals_replay(tmp_path):
         proc.stop()
         node.destroy_node()
         rclpy.try_shutdown()
-    assert len(got) == len(t_ref)
+    missing = [k for k, s in enumerate(t_ref.tolist()) if s not in got]
+    assert not missing, f'{len(missing)} of {len(t_ref)} attitudes missing, indices {missing[:10]}'
     for k, s in enumerate(t_ref.tolist()):
         o = got[s]
         assert np.abs(np.array((o.w, o.x, o.y, o.z)) - q_ref[k]).max() < 1e-12
@@ -260,3 +261,25 @@ def test_readme_main_job_demo(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert 'demo: OK' in r.stdout and 'transform_vector VELOCITY' in r.stdout
     assert (tmp_path / 'attitude.png').stat().st_size > 20000 and (tmp_path / 'node_output' / 'metadata.yaml').exists()
+
+
+@pytest.mark.parametrize('bag', ['golden', 'real'])
+def test_fast_mcap_reader_equals_rosbags(bag):
+    from frames_kin.tools.fastmcap import McapFormatError, read_payloads
+    path = DATA / 'coning_100hz' if bag == 'golden' else require_data() / 'repoimu_tstick'   # real: zstd chunks
+    topics = {'/imu/data_raw', '/ground_truth/pose'}
+    fast = read_payloads(next(path.glob('*.mcap')), topics)
+    with bagio.open_reader(path) as r:
+        ref = {t: [] for t in topics}
+        for con, ts, raw in r.messages(connections=[c for c in r.connections if c.topic in topics]):
+            ref[con.topic].append((ts, bytes(raw)))
+    for t in topics:
+        assert sorted(fast[t]) == sorted(ref[t]) and len(fast[t]) > 100
+    with pytest.raises(McapFormatError):
+        data = next(path.glob('*.mcap')).read_bytes()
+        trunc = DATA.parent / '_trunc.mcap'
+        try:
+            trunc.write_bytes(data[:len(data) // 2])
+            read_payloads(trunc, topics)
+        finally:
+            trunc.unlink()

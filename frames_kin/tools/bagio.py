@@ -82,6 +82,9 @@ def read_raw(reader, wanted, progress=None):
     for topic, types in wanted.items():
         cons += connection(reader, topic, types)
     out = {t: (next(c.msgtype for c in cons if c.topic == t), []) for t in wanted}
+    fast = _read_raw_mcap(reader, out)
+    if fast is not None:
+        return fast
     k = 0
     for con, ts, raw in _iter(reader, cons, ', '.join(wanted)):
         out[con.topic][1].append(bytes(raw))
@@ -92,6 +95,30 @@ def read_raw(reader, wanted, progress=None):
         if not raws:
             raise ToolError(f'topic {t} has no messages')
     return out
+
+
+def _read_raw_mcap(reader, out):
+    """The same as read_raw through fastmcap for a one-file rosbag2 MCAP bag, else None."""
+    from .fastmcap import McapFormatError, read_payloads
+    paths = getattr(reader, 'paths', None)
+    if not paths or len(paths) != 1:
+        return None
+    files = sorted(pathlib.Path(paths[0]).glob('*.mcap')) if pathlib.Path(paths[0]).is_dir() else []
+    if len(files) != 1:
+        return None
+    try:
+        got = read_payloads(files[0], set(out))
+    except (McapFormatError, OSError, struct.error, ValueError):
+        return None
+    res = {}
+    for t, (msgtype, _) in out.items():
+        msgs = got[t]
+        if not msgs:
+            return None
+        if any(msgs[i][0] > msgs[i + 1][0] for i in range(len(msgs) - 1)):
+            msgs.sort(key=lambda m: m[0])
+        res[t] = (msgtype, [m[1] for m in msgs])
+    return res
 
 
 def read_imu(reader, topic, progress=None, raws=None):

@@ -28,6 +28,8 @@ def parser():
     ap.add_argument('--wait-subscribers', type=int, default=0, metavar='N',
                     help='wait (up to --wait-timeout s) until every topic has N subscribers')
     ap.add_argument('--wait-timeout', type=float, default=30.0)
+    ap.add_argument('--linger', type=float, default=0.5,
+                    help='seconds to stay up after the last message, so it is delivered (default %(default)s)')
     ap.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
     return ap
 
@@ -60,6 +62,7 @@ def main(argv=None):
         print(f'frames-kin-play: error: {exc}', file=sys.stderr)
         return 2
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.executors import ExternalShutdownException
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
@@ -92,6 +95,9 @@ def main(argv=None):
                 n += 1
             if not a.loop:
                 break
+        for p in pubs.values():
+            p.wait_for_all_acked(Duration(seconds=a.linger))
+        time.sleep(a.linger)     # DDS sends asynchronously: an exit right away can drop the last samples
         print(f'frames-kin-play: published {n} messages from {a.bag}')
         return 0
     except ToolError as exc:
