@@ -49,6 +49,59 @@ def service_p50(node, srv_type, name, make, n=300):
     return lat[len(lat) // 2]
 
 
+def faults(table):
+    """Service fuzz and SIGTERM under load, as figures (test_soak.py asserts the same)."""
+    import math
+    import signal
+    import threading
+
+    import rclpy
+
+    from frames_kin_interfaces.srv import TransformVector
+    from loadgen import Driver, ServiceHammer
+    from rosproc import NodeProcess
+    rng = random.Random(11)
+    names = ['ned', 'frd', 'enu', 'imu_link', '', 'x' * 5000, 'nö_ünïcode_帧', '/ned']
+    vals = [0.0, 1.0, 1e308, math.nan, math.inf]
+    proc = NodeProcess()
+    node = rclpy.create_node('bench_fuzz')
+    answered = refused = 0
+    try:
+        cli = node.create_client(TransformVector, 'transform_vector')
+        assert cli.wait_for_service(timeout_sec=20)
+        n = 2000
+        for _ in range(n):
+            r = TransformVector.Request(source_frame=rng.choice(names), target_frame=rng.choice(names),
+                                        kind=rng.choice([0, 1, 2, 7]))
+            r.vector.x, r.point.y = rng.choice(vals), rng.choice(vals)
+            fut = cli.call_async(r)
+            rclpy.spin_until_future_complete(node, fut, timeout_sec=5)
+            if fut.result() is not None:
+                answered += 1
+                refused += not fut.result().success
+        alive = proc.proc.poll() is None
+    finally:
+        node.destroy_node()
+        proc.stop()
+    table.add('service fuzz: random frames (empty, 5000 chars, unicode), kinds, NaN/inf/huge values',
+              f'{answered} / {n} answered, {refused} refused with a message', '-', '-', 'no crash, all answered',
+              alive and answered == n)
+    proc = NodeProcess()
+    d = Driver('bench_sigterm')
+    assert d.wait_matched()
+    ham = ServiceHammer(2)
+    ham.start()
+    th = threading.Thread(target=d.stream, args=(RATED_HZ, 3.0, 1_970_000_000_000_000_000), daemon=True)
+    th.start()
+    time.sleep(1.5)
+    dt, rc, out, err = proc.stop(signal.SIGTERM)
+    th.join(timeout=10)
+    ham.stop()
+    d.close()
+    table.add('SIGTERM under load (IMU + service clients): exit time', f'{dt:.3f} s, exit code {rc}', '-', '-',
+              '< 2 s, clean', dt < 2.0 and rc == 0 and 'Traceback' not in err)
+
+
 def run():
     """Return the tables."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -124,6 +177,7 @@ def run():
                  ham.answers == ham.calls)
         soak.add('memory growth over 60 s', f'{m1 - m0:.2f} MB', '-', '-', '< 10 MB', m1 - m0 < 10)
         soak.add('error lines in the node log', str(err.count('[ERROR]')), '-', '-', '0', err.count('[ERROR]') == 0)
+        faults(soak)
         return [t, soak]
     finally:
         rclpy.try_shutdown()

@@ -15,6 +15,18 @@ import common  # noqa: E402
 SECTIONS = ['core', 'integrator', 'frames', 'replay', 'node']
 
 
+def previous_sections(path):
+    """(title, markdown) of the sections of an existing benchmarks.md, to keep when a subset runs."""
+    if not path.exists():
+        return []
+    out = []
+    for chunk in path.read_text().split('\n## ')[1:]:
+        title = chunk.split('\n', 1)[0].strip()
+        if title != 'Targets not met':
+            out.append((title, '## ' + chunk.rstrip() + '\n'))
+    return out
+
+
 def main(argv=None):
     """``python benchmarks/run.py [section ...]``."""
     ap = argparse.ArgumentParser(description=__doc__)
@@ -32,8 +44,12 @@ def main(argv=None):
             'the median in brackets, and the ratios come from the minima. This machine is noisy, so the '
             'ratios are the figures that count.', '',
             f'Machine: {common.machine()}', '']
-    text += [t.markdown() for t in tables]
+    done = {t.title for t in tables}
+    kept = [sec for sec in previous_sections(pathlib.Path(a.output)) if sec[0] not in done]
+    text += [t.markdown() for t in tables] + [body for _, body in kept]
     misses = [(t.title, r[0]) for t in tables for r in t.rows if r[-1] == 'NO']
+    misses += [(title, line.split(' | ')[0].lstrip('| ')) for title, body in kept
+               for line in body.splitlines() if line.rstrip().endswith('| NO |')]
     text += ['## Targets not met', '']
     text += [f'- {title}: {fig}' for title, fig in misses] or ['- none']
     pathlib.Path(a.output).write_text('\n'.join(text) + '\n')

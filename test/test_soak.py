@@ -176,26 +176,43 @@ def test_service_fuzz(ros):
     assert 'Traceback' not in err
 
 
-def test_publisher_restart_burst_and_sigterm_under_load(ros):
+def test_publisher_restart_burst_and_sigterm_under_load(ros, tmp_path):
+    import subprocess
+    import sys
+    from frames_kin.tools.simulate import main as simulate
     from loadgen import Driver, ServiceHammer
+    t0 = 1_960_000_000_000_000_000
+    bag = tmp_path / 'sim'
+    assert simulate(['tumbling', '-o', str(bag), '--rate', str(RATED_HZ), '--duration', '10',
+                     '--frame-id', 'imu_link', '--start', str(t0 * 1e-9)]) == 0
     proc = NodeProcess('-p', 'diagnostics_period:=0.2')
     try:
-        d = Driver('first_publisher')
+        d = Driver('observer')
         assert d.wait_matched()
-        t0 = 1_960_000_000_000_000_000
-        sent = d.stream(RATED_HZ, 2.0, t0)
-        assert d.collect(sent)[0] == len(sent)
-        d.close()                                                  # the publisher goes away
+        # a publisher process killed mid-stream (SIGKILL: no goodbye), then another one
+        play = subprocess.Popen([sys.executable, '-m', 'frames_kin.tools.play', str(bag), '--topics', '/imu/data_raw',
+                                 '--wait-subscribers', '1'], cwd=REPO, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        t_end = time.monotonic() + 30
+        while time.monotonic() < t_end and len(d.recv) < 400:
+            time.sleep(0.05)
+        play.kill()
+        play.wait(timeout=10)
+        got_first = len(d.recv)
+        assert 400 <= got_first < 4000 and proc.proc.poll() is None
         time.sleep(2.0)                                            # silence longer than max_dt
+        d.close()
         d = Driver('second_publisher')
         assert d.wait_matched()
-        sent = d.stream(2000, 0.5, t0 + 5_000_000_000)             # a burst after the silence
+        sent = d.stream(2000, 0.5, t0 + 20_000_000_000)            # a burst after the silence
         n, _ = d.collect(sent, timeout=5)
+        counts = d.node_counts()
         assert n > 0 and proc.proc.poll() is None
+        assert int(counts['count_gap_restart']) >= 1, counts
         ham = ServiceHammer(2)
         ham.start()
         import threading
-        th = threading.Thread(target=d.stream, args=(RATED_HZ, 3.0, t0 + 10_000_000_000), daemon=True)
+        th = threading.Thread(target=d.stream, args=(RATED_HZ, 3.0, t0 + 30_000_000_000), daemon=True)
         th.start()
         time.sleep(1.0)
         dt, rc, out, err = proc.stop(signal.SIGTERM)               # SIGTERM under load

@@ -283,3 +283,25 @@ def test_fast_mcap_reader_equals_rosbags(bag):
             read_payloads(trunc, topics)
         finally:
             trunc.unlink()
+
+
+def test_sqlite3_and_ros1_input_bags(tmp_path):
+    # rosbag2 sqlite3 input: the replay's own sqlite3 output, its /imu/data topic as the input
+    out = tmp_path / 'sq'
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(out), '--storage', 'sqlite3', '--quiet']) == 0
+    assert replay([str(out), '--imu-topic', '/imu/data', '-o', str(tmp_path / 'sq_out'), '--quiet']) == 0
+    # a ROS 1 bag with the same Imu messages (ROS 1 serialization), through rosbags' reader
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.typesys import get_typestore, Stores
+    ts1 = get_typestore(Stores.ROS1_NOETIC)
+    ts2 = bagio.typestore()
+    ros1 = tmp_path / 'in.bag'
+    with bagio.open_reader(DATA / 'coning_100hz') as r, Writer1(ros1) as w:
+        con = w.add_connection('/imu/data_raw', bagio.IMU, typestore=ts1)
+        for c, ts, raw in r.messages(connections=[c for c in r.connections if c.topic == '/imu/data_raw']):
+            w.write(con, ts, ts2.cdr_to_ros1(bytes(raw), bagio.IMU))
+    assert replay([str(ros1), '-o', str(tmp_path / 'r1_out'), '--quiet']) == 0
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'r2_out'), '--quiet']) == 0
+    _, q1, _ = read_pose(tmp_path / 'r1_out')
+    _, q2, _ = read_pose(tmp_path / 'r2_out')
+    np.testing.assert_array_equal(q1, q2)
