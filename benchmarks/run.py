@@ -46,7 +46,13 @@ def main(argv=None):
             f'Machine: {common.machine()}', '']
     done = {t.title for t in tables}
     kept = [sec for sec in previous_sections(pathlib.Path(a.output)) if sec[0] not in done]
-    text += [t.markdown() for t in tables] + [body for _, body in kept]
+    import re
+    sections = [(t.title, t.markdown()) for t in tables] + kept
+
+    def issue(sec):                     # in issue order, as the titles say "(issue N)"
+        m = re.search(r'\(issue (\d+)\)', sec[0])
+        return int(m.group(1)) if m else 99
+    text += [body for _, body in sorted(sections, key=issue)]
     misses = [(t.title, r[0]) for t in tables for r in t.rows if r[-1] == 'NO']
     misses += [(title, line.split(' | ')[0].lstrip('| ')) for title, body in kept
                for line in body.splitlines() if line.rstrip().endswith('| NO |')]
