@@ -23,7 +23,7 @@ from .errors import ConfigError, InvalidInputError, StationarityError
 from .euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
                     quaternion_from_euler321)
 from .kinematics import body_rate_relative_to_ned
-from .quaternion import matrix_from_quaternion, quaternion_from_matrix
+from .quaternion import exp_coefficients, matrix_from_quaternion, quaternion_from_matrix
 
 METHODS = ('magnus4', 'exp', 'rk4', 'euler', 'dcm', 'euler_angles')
 INITIAL_SOURCES = ('euler', 'quaternion', 'accelerometer')
@@ -421,14 +421,7 @@ class AttitudeIntegrator:
 
 def _q_times_exp(q, rx, ry, rz):
     """``q (x) exp(rv)`` for a rotation vector rv (rad), renormalised."""
-    t2 = rx * rx + ry * ry + rz * rz
-    if t2 < 1e-8:
-        c = 1.0 - t2 / 8.0 + t2 * t2 / 384.0
-        s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0
-    else:
-        t = math.sqrt(t2)
-        c = math.cos(0.5 * t)
-        s = math.sin(0.5 * t) / t
+    c, s = exp_coefficients(rx * rx + ry * ry + rz * rz)
     bx, by, bz = s * rx, s * ry, s * rz
     w, x, y, z = q
     nw = w * c - x * bx - y * by - z * bz

@@ -258,6 +258,14 @@ def quaternion_from_matrix(R, *, check=True):
     return q[0] if single else q
 
 
+def exp_coefficients(t2):
+    """(cos(t/2), sin(t/2)/t) for t^2 = ``t2`` (rad^2); a series below 1e-8 (exact to rounding)."""
+    if t2 < 1e-8:
+        return 1.0 - t2 / 8.0 + t2 * t2 / 384.0, 0.5 - t2 / 48.0 + t2 * t2 / 3840.0
+    t = math.sqrt(t2)
+    return math.cos(0.5 * t), math.sin(0.5 * t) / t
+
+
 def quaternion_from_rotation_vector(rv):
     """``exp`` of a rotation vector (rad): angle |rv| about rv/|rv| -> unit quaternion.
 
@@ -265,15 +273,7 @@ def quaternion_from_rotation_vector(rv):
     """
     if _is_scalar(rv):
         x, y, z = rv
-        t2 = x * x + y * y + z * z
-        if t2 < 1e-8:
-            # Series to O(t^6): exact to rounding for |rv| < 1e-4.
-            w = 1.0 - t2 / 8.0 + t2 * t2 / 384.0
-            s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0
-        else:
-            t = math.sqrt(t2)
-            w = math.cos(0.5 * t)
-            s = math.sin(0.5 * t) / t
+        w, s = exp_coefficients(x * x + y * y + z * z)
         return (w, s * x, s * y, s * z)
     rv = check_vector(rv, 'quaternion_from_rotation_vector', 'rv')
     t2 = np.sum(rv * rv, axis=-1)
