@@ -4,7 +4,8 @@
 
 For feeding attitude_node from a bag where ``ros2 bag play`` is not installed. Messages go out
 as the bag's serialized CDR (no re-encoding), each with ``/clock`` set to its record time
-first, so nodes with ``use_sim_time:=true`` follow the bag.
+first, so nodes with ``use_sim_time:=true`` follow the bag. DDS discovery stays on this host
+unless ROS_AUTOMATIC_DISCOVERY_RANGE is set otherwise in the environment.
 """
 import argparse
 import importlib
