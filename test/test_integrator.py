@@ -260,16 +260,20 @@ def test_real_data_against_ground_truth(name):
     motion_t = imu_t[meta['motion_start']['index']]
     gt_index = {int(s): k for k, s in enumerate(gt_t)}
     errs = {}
+    _, ia, ib = np.intersect1d(imu_t[start:], gt_t, return_indices=True)
     for method in ('exp', 'magnus4'):
         cfg = IntegratorConfig(integrator=method, initial_attitude_source='quaternion',
                                initial_quaternion=tuple(gt_q[0]), gyro_bias=bias)
         q, status = propagate(imu_t[start:], imu_w[start:], cfg)
+        errs[method, 'rms'] = math.degrees(math.sqrt(np.mean(Q.angle_between(q[ia], gt_q[ib]) ** 2)))
         for sec in (10, 30, 60):
             k = int(np.searchsorted(imu_t, motion_t + sec * 1_000_000_000))
             while int(imu_t[k]) not in gt_index:          # next sample with ground truth
                 k += 1
             errs[method, sec] = math.degrees(Q.angle_between(tuple(q[k - start]), tuple(gt_q[gt_index[int(imu_t[k])]])))
     print(name, {k: round(v, 4) for k, v in errs.items()})
+    # over every ground-truth sample magnus4 is no worse than exp (RMS; equal to 1e-3 deg on broad_11)
+    assert errs['magnus4', 'rms'] <= errs['exp', 'rms'] + 1e-3, errs
     for sec in (10, 30, 60):
         # Both are bias/noise limited here; they differ by the half-sample timing of the
         # zero-order hold (up to ~0.02 deg at a given instant, either sign): see docs/accuracy.md.
