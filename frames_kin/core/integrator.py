@@ -206,15 +206,11 @@ class AttitudeIntegrator:
                 wy -= b[1]
                 wz -= b[2]
                 dt = d * 1e-9
-                hist = self._hist
-                if self._method == 'exp':
+                if self._method == 'exp':          # inlined: the cheapest step, no call
+                    hist = self._hist
                     prev = hist[-1]
                     hist[-1] = (stamp_ns * 1e-9, wx, wy, wz)
                     self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)
-                elif len(hist) == 4:
-                    a, b, c = hist[1], hist[2], hist[3]
-                    hist[0], hist[1], hist[2], hist[3] = a, b, c, (stamp_ns * 1e-9, wx, wy, wz)
-                    self.q = _q_times_exp(self.q, *_magnus_cubic(hist))
                 else:
                     self._step(stamp_ns, dt, wx, wy, wz)
                 self.stamp_ns = stamp_ns

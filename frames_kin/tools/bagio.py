@@ -31,6 +31,11 @@ class ImuArrays:
         self.stamps, self.rates, self.accel = stamps, rates, accel
         self.rates_valid, self.frame_ids, self.raw_doubles = rates_valid, frame_ids, raw_doubles
 
+    def tail(self, k):
+        """A new ImuArrays of the messages from index k on (this one is left as it is)."""
+        return ImuArrays(self.stamps[k:], self.rates[k:], self.accel[k:], self.rates_valid[k:],
+                         self.frame_ids[k:], None if self.raw_doubles is None else self.raw_doubles[k:])
+
 
 def typestore():
     """The ROS 2 Jazzy typestore."""

@@ -125,7 +125,8 @@ def replay(args):
                  if args.truth_topic else None)
     q0 = None
     if args.init_from_truth:
-        q0 = init_from_truth(imu, truth, params, frames)
+        q0, first = init_from_truth(imu, truth, params, frames)
+        imu = imu.tail(first)
     try:
         res = pipeline.run(imu, params, frames, initial_q=q0)
     except FramesKinError as exc:
@@ -168,7 +169,8 @@ def replay(args):
 
 
 def init_from_truth(imu, truth, params, frames):
-    """q_frd_ned whose IMU frame starts at the first truth orientation (truth world = ned)."""
+    """(q_frd_ned, k): the IMU frame starts at the first truth orientation (truth world = ned)
+    at IMU message k, the first one not before the truth."""
     from ..core.frames_config import load_frames
     from ..core.quaternion import conjugate, multiply
     t_t, q_t, _ = truth
@@ -181,10 +183,7 @@ def init_from_truth(imu, truth, params, frames):
     k = int(np.searchsorted(imu.stamps, t_t[0]))
     if k >= len(imu.stamps):
         raise ToolError('the truth starts after the last IMU message')
-    imu.stamps, imu.rates, imu.accel = imu.stamps[k:], imu.rates[k:], imu.accel[k:]
-    imu.rates_valid, imu.frame_ids = imu.rates_valid[k:], imu.frame_ids[k:]
-    imu.raw_doubles = imu.raw_doubles[k:] if imu.raw_doubles is not None else None
-    return multiply(tuple(q_t[0]), conjugate(q_imu_frd))
+    return multiply(tuple(q_t[0]), conjugate(q_imu_frd)), k
 
 
 def write_outputs(writer, imu, res, quiet=False):
