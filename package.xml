@@ -3,10 +3,12 @@
 <package format="3">
   <name>frames_kin</name>
   <version>0.1.0</version>
-  <description>Attitude integration (q_frd_ned from gyro rates) and frame transforms for ROS 2: a pure-Python core, an rclpy node with a frame-tree service, and rosbags replay tools.</description>
+  <description>Attitude integration (q_frd_ned from gyro rates) and frame transforms for ROS 2: a numpy core (with optional C kernels), an rclpy node with a frame-tree service, and rosbags replay tools.</description>
   <maintainer email="frames-kin@example.org">frames_kin developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the optional C kernels (frames_kin/core/_kernels.c) build against the Python headers -->
+  <build_depend>python3-dev</build_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -3,7 +3,7 @@
 """ament_python build of frames_kin (colcon, or pip for the offline core and tools)."""
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 PACKAGE = 'frames_kin'
 
@@ -17,8 +17,13 @@ setup(
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
     ],
+    # Optional compiled kernels (frames_kin/core/_kernels.c): without a C compiler the build
+    # goes on and the package runs its pure-Python paths (see docs/kernels.md).
+    ext_modules=[Extension('frames_kin.core._kernels', ['frames_kin/core/_kernels.c'],
+                           extra_compile_args=['-O3', '-ffp-contract=off', '-pthread'],
+                           extra_link_args=['-pthread'], optional=True)],
     install_requires=['setuptools', 'numpy', 'pyyaml', 'rosbags'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='frames_kin developers',
     maintainer_email='frames-kin@example.org',
     description='Attitude integration and frame transforms for ROS 2.',

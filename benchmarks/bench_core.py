@@ -71,13 +71,22 @@ def run():
               s[0] / o[0] >= 5)
         t.add(f'{name}: vs transforms3d', us(o), f'transforms3d {us(x)}', f'{x[0] / o[0]:.1f}x faster',
               '-', None)
-    b = Table('Core conversions, batch of 100 000 (issue 3)', "Target: at least as fast as scipy's batch.")
+    from frames_kin.core._native import _default_threads, kernels
+    threads = _default_threads() if kernels is not None else 1
+    b = Table('Core conversions, batch of 100 000 (issue 3)',
+              "Target: at least as fast as scipy's batch. Ours take raw (N, 4) quaternion arrays and validate "
+              'them (finite, unit norm within 1e-3); the scipy peer is the method on a Rotation built beforehand. '
+              + (f'frames_kin splits quaternion -> DCM and rotate vectors across {threads} threads here '
+                 '(compiled kernels; scipy uses one); the "1 thread" rows show the kernels alone.'
+                 if kernels is not None else 'The compiled kernels are not built: numpy paths.'))
     rots = Rotation.random(100000, random_state=1)
     qs = np.roll(rots.as_quat(), 1, axis=1)
     Rs = rots.as_matrix()
     vs = np.random.default_rng(1).normal(size=(100000, 3))
     eul = rots.as_euler('ZYX')
     bcases = [('quaternion -> DCM', lambda: Q.matrix_from_quaternion(qs), lambda: rots.as_matrix()),
+              ('quaternion -> DCM, scipy from_quat included',
+               lambda: Q.matrix_from_quaternion(qs), lambda: Rotation.from_quat(qs, scalar_first=True).as_matrix()),
               ('DCM -> Euler 3-2-1', lambda: E.euler_from_matrix(Rs, 'ZYX'),
                lambda: Rotation.from_matrix(Rs).as_euler('ZYX')),
               ('Euler 3-2-1 -> quaternion', lambda: E.quaternion_from_euler(eul, 'ZYX'),
@@ -87,6 +96,14 @@ def run():
         o, s = per_run(ours), per_run(sp)
         b.add(name, ms(o), f'scipy {ms(s)}', f'{s[0] / o[0]:.2f}x', '>= 1x',
               s[0] / o[0] >= 1.0)
+    if kernels is not None and threads > 1:
+        try:
+            kernels.set_threads(1)
+            for name, ours, sp in (bcases[0], bcases[-1]):
+                o, s = per_run(ours), per_run(sp)
+                b.add(f'{name}, 1 thread', ms(o), f'scipy {ms(s)}', f'{s[0] / o[0]:.2f}x', '-', None)
+        finally:
+            kernels.set_threads(threads)
     c = Table('Computational considerations of seed 001 (issue 3)')
     from frames_kin.core import dcm
     Ms = [np.array(Q.matrix_from_quaternion(Q.normalize(tuple(x))))

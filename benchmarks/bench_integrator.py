@@ -9,7 +9,8 @@ import numpy as np
 from common import per_run, rate, scaled, Table, us
 from frames_kin.core import quaternion as Q
 from frames_kin.core.batch import propagate
-from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
+from frames_kin.core._native import kernels
+from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS, PurePythonIntegrator
 from frames_kin.core.motions import coning, constant_rate, fixed_axis
 
 T0 = 1_000_000_000_000
@@ -71,17 +72,20 @@ def run():
                         target, met)
     cost = Table('Integrator cost per sample (issue 4)',
                  'Sequential update() with all the stream checks, 20 000 coning samples at 100 Hz. Targets: '
-                 'exp <= 1.2x a bare inline loop of the same formula; magnus4 <= 3x exp; both >= 20x faster '
-                 'than ahrs AngularRate per sample.')
+                 'exp <= 1.2x a bare inline loop of the same formula (plain Python, the floor for Python code); '
+                 'magnus4 <= 3x exp; both >= 20x faster than ahrs AngularRate per sample. '
+                 + ('update() runs its compiled hot path (frames_kin/core/_kernels.c) for a good sample in order; '
+                    'the "pure Python" rows are the same class with its Python twin of that path.'
+                    if kernels is not None else 'The compiled kernels are not built: Python hot path.'))
     n = 20000
     t = np.arange(n) / 100.0
     q, w = coning(t)
     wl = w.tolist()
     stamps = [T0 + round(x * 1e9) for x in t]
 
-    def run_method(m):
+    def run_method(m, cls=AttitudeIntegrator):
         def f():
-            it = AttitudeIntegrator(IntegratorConfig(integrator=m))
+            it = cls(IntegratorConfig(integrator=m))
             for s, r in zip(stamps, wl):
                 it.update(s, r)
         return f
@@ -104,6 +108,13 @@ def run():
              ah / ex >= 20)
     cost.add('magnus4 vs ahrs AngularRate', us(mg_t), f'ahrs {us(ah_t)}', f'{ah / mg:.1f}x faster', '>= 20x',
              ah / mg >= 20)
+    if kernels is not None:
+        pe_t = scaled(per_run(run_method('exp', PurePythonIntegrator)), 1 / n)
+        pm_t = scaled(per_run(run_method('magnus4', PurePythonIntegrator)), 1 / n)
+        cost.add('exp, pure Python, vs bare inline loop', us(pe_t), f'inline {us(bare_t)}',
+                 f'{pe_t[0] / bare:.2f}x', '-', None)
+        cost.add('magnus4, pure Python, vs ahrs AngularRate', us(pm_t), f'ahrs {us(ah_t)}',
+                 f'{ah / pm_t[0]:.1f}x faster', '-', None)
     for m in ('exp', 'magnus4'):
         N = 1_000_000
         tt = np.arange(N) / 400.0

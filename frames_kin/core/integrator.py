@@ -19,6 +19,7 @@ with a reason; a rejected sample never changes the attitude. Counts by reason ar
 from dataclasses import dataclass, field, fields
 import math
 
+from ._native import kernels
 from .errors import ConfigError, InvalidInputError, StationarityError
 from .euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
                     quaternion_from_euler321)
@@ -135,11 +136,45 @@ class _Rest:
     a: list = field(default_factory=lambda: [0.0] * 3)
 
 
-class AttitudeIntegrator:
-    """Stateful propagator of ``q_frd_ned`` from stamped gyro samples (see module doc).
+class _PyIntegratorBase:
+    """The per-sample hot path in Python; ``_kernels.IntegratorBase`` is its compiled twin."""
 
-    Not thread-safe by itself: the node guards it with a lock and publishes snapshots.
-    """
+    def update(self, stamp_ns, rate, accel=None, rates_valid=True):
+        """Feed one sample: stamp (int ns), body rate (p, q, r) rad/s, optional specific force.
+
+        Returns ``'accepted'``, ``'initializing'`` (accepted, rest period running),
+        ``'time_jump_reset'`` / ``'gap_restart'`` (accepted as a new start), or the
+        rejection reason (one of ``REJECT_REASONS``).
+        """
+        last = self.stamp_ns
+        if rates_valid is True and last is not None and self._fast and self.initialized:
+            # Hot path: a good sample in order. NaN, inf and saturation all fail the chained
+            # comparisons and fall through to the full classification below.
+            wx, wy, wz = rate
+            mr = self._max_rate
+            d = stamp_ns - last
+            if 0 < d <= self._max_dt_ns and -mr <= wx <= mr and -mr <= wy <= mr and -mr <= wz <= mr:
+                b = self.bias
+                wx -= b[0]
+                wy -= b[1]
+                wz -= b[2]
+                dt = d * 1e-9
+                if self._method == 'exp':          # inlined: the cheapest step, no call
+                    hist = self._hist
+                    prev = hist[-1]
+                    hist[-1] = (stamp_ns * 1e-9, wx, wy, wz)
+                    self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)
+                else:
+                    self._step(stamp_ns, dt, wx, wy, wz)
+                self.stamp_ns = stamp_ns
+                self.last_dt = dt
+                self.counts['accepted'] += 1
+                return 'accepted'
+        return self._update_slow(stamp_ns, rate, accel, rates_valid)
+
+
+class _IntegratorLogic:
+    """Everything of AttitudeIntegrator but the hot path of ``update`` (a base supplies it)."""
 
     def __init__(self, config=None):
         """Create with an ``IntegratorConfig`` (defaults when None)."""
@@ -186,37 +221,9 @@ class AttitudeIntegrator:
 
     # -- the per-sample path --------------------------------------------------------------
 
-    def update(self, stamp_ns, rate, accel=None, rates_valid=True):
-        """Feed one sample: stamp (int ns), body rate (p, q, r) rad/s, optional specific force.
-
-        Returns ``'accepted'``, ``'initializing'`` (accepted, rest period running),
-        ``'time_jump_reset'`` / ``'gap_restart'`` (accepted as a new start), or the
-        rejection reason (one of ``REJECT_REASONS``).
-        """
+    def _update_slow(self, stamp_ns, rate, accel=None, rates_valid=True):
+        # The full classification of one sample (update's hot path declined it).
         last = self.stamp_ns
-        if rates_valid is True and last is not None and self._fast and self.initialized:
-            # Hot path: a good sample in order. NaN, inf and saturation all fail the chained
-            # comparisons and fall through to the full classification below.
-            wx, wy, wz = rate
-            mr = self._max_rate
-            d = stamp_ns - last
-            if 0 < d <= self._max_dt_ns and -mr <= wx <= mr and -mr <= wy <= mr and -mr <= wz <= mr:
-                b = self.bias
-                wx -= b[0]
-                wy -= b[1]
-                wz -= b[2]
-                dt = d * 1e-9
-                if self._method == 'exp':          # inlined: the cheapest step, no call
-                    hist = self._hist
-                    prev = hist[-1]
-                    hist[-1] = (stamp_ns * 1e-9, wx, wy, wz)
-                    self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)
-                else:
-                    self._step(stamp_ns, dt, wx, wy, wz)
-                self.stamp_ns = stamp_ns
-                self.last_dt = dt
-                self.counts['accepted'] += 1
-                return 'accepted'
         counts = self.counts
         if not rates_valid:
             counts['no_rates'] += 1
@@ -413,6 +420,24 @@ class AttitudeIntegrator:
     def angular_velocity(self):
         """Latest bias-corrected body rate ``w_frd_ned`` (rad/s, frd), (0, 0, 0) before any."""
         return tuple(self._hist[-1][1:]) if self._hist else (0.0, 0.0, 0.0)
+
+
+class AttitudeIntegrator(_IntegratorLogic, kernels.IntegratorBase if kernels else _PyIntegratorBase):
+    """Stateful propagator of ``q_frd_ned`` from stamped gyro samples (see module doc).
+
+    ``update(stamp_ns, rate, accel=None, rates_valid=True)`` feeds one sample: stamp (int ns),
+    body rate (p, q, r) rad/s in frd, optional specific force (m/s^2, frd) for levelling. It
+    returns ``'accepted'``, ``'initializing'`` (accepted, rest period running),
+    ``'time_jump_reset'`` / ``'gap_restart'`` (accepted as a new start), or the rejection
+    reason (one of ``REJECT_REASONS``). A good sample in order takes the compiled hot path
+    where ``_kernels`` is built, else the same steps in Python (``PurePythonIntegrator``).
+
+    Not thread-safe by itself: the node guards it with a lock and publishes snapshots.
+    """
+
+
+class PurePythonIntegrator(_IntegratorLogic, _PyIntegratorBase):
+    """``AttitudeIntegrator`` with its hot path in Python: the fallback and the tests' twin."""
 
 
 def _q_times_exp(q, rx, ry, rz):

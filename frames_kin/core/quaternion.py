@@ -13,8 +13,9 @@ import math
 
 import numpy as np
 
+from ._native import kernels
 from .checks import (check_array, check_matrix, check_quaternion, check_vector,
-                     scalar_quaternion, scalar_vector)
+                     QUATERNION_NORM_TOLERANCE, scalar_quaternion, scalar_vector)
 from .errors import InvalidInputError
 
 __all__ = [
@@ -57,6 +58,12 @@ def _mul_np(p, q):
                      pw * qx + px * qw + py * qz - pz * qy,
                      pw * qy - px * qz + py * qw + pz * qx,
                      pw * qz + px * qy - py * qx + pz * qw], axis=-1)
+
+
+def _c_rows(a, width):
+    # Arrays the compiled kernels take as they are: contiguous float64, shape (width,) or (N, width).
+    return (type(a) is np.ndarray and a.dtype == np.float64 and 1 <= a.ndim <= 2
+            and a.shape[-1] == width and a.flags.c_contiguous)
 
 
 def conjugate(q):
@@ -145,6 +152,13 @@ def rotate_vector(q, v):
         return (vx + w * tx + y * tz - z * ty,
                 vy + w * ty + z * tx - x * tz,
                 vz + w * tz + x * ty - y * tx)
+    if kernels is not None and _c_rows(q, 4) and _c_rows(v, 3) and (q.ndim == 2 or v.ndim == 2):
+        n = max(q.shape[0] if q.ndim == 2 else 1, v.shape[0] if v.ndim == 2 else 1)
+        if q.size in (4, 4 * n) and v.size in (3, 3 * n):
+            out = np.empty((n, 3))
+            if kernels.rotate_vectors(q, v, out, QUATERNION_NORM_TOLERANCE) < 0:
+                return out
+            # a bad row: the checks below say which and why
     q, n2 = check_quaternion(q, 'rotate_vector', normalize=False)
     v = check_vector(v, 'rotate_vector', 'v')
     shape = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
@@ -171,6 +185,11 @@ def matrix_from_quaternion(q):
         return ((1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy)),
                 (2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx)),
                 (2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)))
+    if kernels is not None and _c_rows(q, 4) and q.ndim == 2:
+        out = np.empty((q.shape[0], 3, 3))
+        if kernels.quat_to_matrix(q, out, QUATERNION_NORM_TOLERANCE) < 0:
+            return out
+        # a bad row: the checks below say which and why
     q, n2 = check_quaternion(q, 'matrix_from_quaternion', normalize=False)
     # arithmetic on columns, one interleaving copy at the end (numpy is slow on short
     # trailing axes); 2/|q|^2 folds the normalisation in

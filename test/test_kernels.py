@@ -1,0 +1,260 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The compiled kernels (frames_kin/core/_kernels.c) against their Python/numpy twins.
+
+The integrator's hot path must be bit-identical to the Python one on every stream, good or
+bad; the batch conversions equal the numpy path to rounding and raise the same errors.
+"""
+import math
+import os
+import subprocess
+import sys
+import tracemalloc
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from conftest import REPO
+from frames_kin.core import quaternion as Q
+from frames_kin.core._native import kernels
+from frames_kin.core.errors import InvalidInputError
+from frames_kin.core.integrator import (AttitudeIntegrator, IntegratorConfig, METHODS,
+                                        PurePythonIntegrator)
+from frames_kin.core.motions import coning
+
+T0 = 1_700_000_000_000_000_000
+
+
+@pytest.fixture(autouse=True)
+def need_kernels():
+    if kernels is None:
+        msg = ('frames_kin.core._kernels is not built (no C compiler at build time, or '
+               'FRAMES_KIN_PURE_PYTHON=1); the pure-Python paths are in use')
+        if os.environ.get('CI') == 'true':
+            pytest.fail(msg)
+        pytest.skip(msg)
+
+
+def messy_stream(seed, n=3000, hz=200.0):
+    """Coning samples with every bad-sample class and input type mixed in."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / hz
+    _, w = coning(t)
+    stamps = [T0 + round(x * 1e9) for x in t]
+    rates = w.tolist()
+    extra = [{} for _ in range(n)]
+    for k in rng.choice(np.arange(10, n), 150, replace=False):
+        kind = rng.integers(12)
+        if kind == 0:
+            rates[k] = [math.nan, 0.0, 0.0]
+        elif kind == 1:
+            rates[k] = [0.0, -math.inf, 0.0]
+        elif kind == 2:
+            rates[k] = [0.0, 0.0, 99.0]                      # saturated
+        elif kind == 3:
+            stamps[k] = stamps[k - 1]                        # duplicate
+        elif kind == 4:
+            stamps[k] = stamps[k - 1] - 1_000_000            # a little backwards
+        elif kind == 5:
+            extra[k] = {'rates_valid': False}                 # covariance[0] == -1
+        elif kind == 6:
+            rates[k] = tuple(rates[k])
+        elif kind == 7:
+            rates[k] = np.array(rates[k])                    # not a list: the Python path
+        elif kind == 8:
+            rates[k] = [1, 0, 0]                             # ints
+        elif kind == 9:
+            rates[k] = [np.float64(x) for x in rates[k]]
+        elif kind == 10:
+            stamps[k] = np.int64(stamps[k])
+        else:
+            stamps[k] = 0                                    # zero stamp
+    # a gap and a bag loop
+    for k in range(n // 2, n):
+        stamps[k] += 2_000_000_000
+    for k in range(3 * n // 4, n):
+        stamps[k] -= 20_000_000_000
+    return stamps, rates, extra
+
+
+def run(cls, config, stream, positional_valid=False):
+    it = cls(config)
+    out = []
+    for s, r, kw in zip(*stream):
+        if positional_valid and kw:
+            st = it.update(s, r, None, kw['rates_valid'])
+        else:
+            st = it.update(s, r, **kw)
+        out.append((st, it.q, it.stamp_ns, it.last_dt, tuple(it._hist[-1]) if it._hist else None))
+    return out, dict(it.counts), it.bias
+
+
+@pytest.mark.parametrize('method', METHODS)
+@pytest.mark.parametrize('seed', [1, 2, 3])
+def test_hot_path_is_bit_identical_to_python(method, seed):
+    cfg = IntegratorConfig(integrator=method, gyro_bias=(0.001, -0.002, 0.0005))
+    stream = messy_stream(seed)
+    c_out, c_counts, _ = run(AttitudeIntegrator, cfg, stream, positional_valid=seed == 2)
+    p_out, p_counts, _ = run(PurePythonIntegrator, cfg, stream, positional_valid=seed == 2)
+    assert c_counts == p_counts
+    assert c_counts['accepted'] > 2000 and c_counts['time_jump_reset'] >= 1 and c_counts['gap_restart'] >= 1
+    assert min(c_counts[k] for k in ('non_finite', 'saturated', 'duplicate_stamp', 'backwards_stamp',
+                                     'no_rates', 'zero_stamp')) >= 1
+    for k, (a, b) in enumerate(zip(c_out, p_out)):
+        assert a == b, f'sample {k}: compiled {a} != python {b}'
+
+
+def test_bias_estimation_start_is_identical():
+    t = np.arange(1200) / 100.0
+    _, w = coning(t)
+    w[:300] = 0.01 * np.array([1.0, -2.0, 0.5])      # rest period with a bias
+    cfg = IntegratorConfig(integrator='magnus4', bias_estimation_duration=2.5)
+    stream = ([T0 + round(x * 1e9) for x in t], w.tolist(), [{}] * len(t))
+    c_out, _, c_bias = run(AttitudeIntegrator, cfg, stream)
+    p_out, _, p_bias = run(PurePythonIntegrator, cfg, stream)
+    assert c_out == p_out and c_bias == p_bias
+    assert c_bias == pytest.approx((0.01, -0.02, 0.005), abs=1e-15)
+
+
+def test_hot_path_is_the_compiled_one():
+    assert issubclass(AttitudeIntegrator, kernels.IntegratorBase)
+    assert not issubclass(PurePythonIntegrator, kernels.IntegratorBase)
+
+
+def test_state_attributes_round_trip_and_refuse_bad_values():
+    it = AttitudeIntegrator(IntegratorConfig(integrator='exp'))
+    it.q = [0.5, 0.5, 0.5, 0.5]
+    assert it.q == (0.5, 0.5, 0.5, 0.5) and type(it.q) is tuple
+    it.stamp_ns = T0
+    assert it.stamp_ns == T0
+    it.stamp_ns = None
+    assert it.stamp_ns is None
+    with pytest.raises(ValueError, match='q must have 4 numbers'):
+        it.q = (1.0, 0.0, 0.0)
+    with pytest.raises(TypeError):
+        it.bias = (0.0, 'x', 0.0)
+    assert it.q == (0.5, 0.5, 0.5, 0.5)              # unchanged by the refused set
+    with pytest.raises(TypeError):
+        it.update(T0)
+    with pytest.raises(TypeError):
+        it.update(T0, (0.0, 0.0, 0.0), bogus=1)
+
+
+def test_no_reference_leak_on_the_hot_path():
+    cfg = IntegratorConfig(integrator='magnus4')
+    stamps, rates, extra = messy_stream(5, n=4000)
+    it = AttitudeIntegrator(cfg)
+    for s, r, kw in zip(stamps[:2000], rates, extra):
+        it.update(s, r, **kw)
+    probe = [0.1, 0.2, 0.3]
+    before = sys.getrefcount(probe)
+    tracemalloc.start()
+    m0 = tracemalloc.get_traced_memory()[0]
+    t = stamps[1999]
+    for k in range(50000):
+        t += 5_000_000
+        it.update(t, probe)
+    grown = tracemalloc.get_traced_memory()[0] - m0
+    tracemalloc.stop()
+    assert sys.getrefcount(probe) == before
+    assert grown < 20_000, f'{grown} bytes kept after 50 000 samples'
+
+
+# -- batch conversions ----------------------------------------------------------------------
+
+def numpy_path(monkeypatch, fn, *args):
+    with monkeypatch.context() as m:
+        m.setattr(Q, 'kernels', None)
+        return fn(*args)
+
+
+@pytest.mark.parametrize('n', [0, 1, 2, 3, 7, 40000, 100001])
+def test_batch_matrix_equals_numpy_path_and_scipy(monkeypatch, n):
+    rots = Rotation.random(n, random_state=n) if n else None
+    q = np.roll(rots.as_quat(), 1, axis=1) * 1.0004 if n else np.empty((0, 4))
+    got = Q.matrix_from_quaternion(q)
+    want = numpy_path(monkeypatch, Q.matrix_from_quaternion, q)
+    assert got.shape == want.shape == (n, 3, 3)
+    np.testing.assert_allclose(got, want, rtol=0, atol=2e-15)
+    if n:
+        np.testing.assert_allclose(got, rots.as_matrix(), rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize('nq, nv', [(1, 5), (5, 1), (6, 6), (70000, 70000), (1, 70000), (70000, 1)])
+def test_batch_rotate_equals_numpy_path_and_scipy(monkeypatch, nq, nv):
+    rots = Rotation.random(nq, random_state=nq + nv)
+    q = np.roll(rots.as_quat(), 1, axis=1)
+    v = np.random.default_rng(nv).normal(size=(nv, 3)) * 10.0
+    got = Q.rotate_vector(q, v)
+    want = numpy_path(monkeypatch, Q.rotate_vector, q, v)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(got, rots.apply(v) if nq > 1 or nv == 1 else rots[0].apply(v),
+                               rtol=0, atol=1e-13)
+    # 1-D single rows broadcast the same way
+    one = Q.rotate_vector(q[0], v) if nq == 1 else Q.rotate_vector(q, v[0]) if nv == 1 else None
+    if one is not None:
+        np.testing.assert_array_equal(one, got)
+
+
+def test_threads_do_not_change_the_numbers():
+    q = np.roll(Rotation.random(200000, random_state=4).as_quat(), 1, axis=1)
+    v = np.random.default_rng(4).normal(size=(200000, 3))
+    try:
+        results = []
+        for n in (1, 2, 3, 8):
+            assert kernels.set_threads(n) == n
+            results.append((Q.matrix_from_quaternion(q), Q.rotate_vector(q, v)))
+        for m, r in results[1:]:
+            np.testing.assert_array_equal(m, results[0][0])
+            np.testing.assert_array_equal(r, results[0][1])
+    finally:
+        from frames_kin.core._native import _default_threads
+        kernels.set_threads(_default_threads())
+
+
+@pytest.mark.parametrize('row', [0, 5, 39999, 99999])
+@pytest.mark.parametrize('bad', ['nan', 'inf', 'norm'])
+def test_batch_bad_rows_raise_like_the_numpy_path(monkeypatch, row, bad):
+    q = np.roll(Rotation.random(100000, random_state=7).as_quat(), 1, axis=1)
+    v = np.ones((100000, 3))
+    if bad == 'nan':
+        q[row, 2] = np.nan
+    elif bad == 'inf':
+        q[row, 0] = np.inf
+    else:
+        q[row] *= 1.01
+    for fn, args in ((Q.matrix_from_quaternion, (q,)), (Q.rotate_vector, (q, v))):
+        with pytest.raises(InvalidInputError) as got:
+            fn(*args)
+        with pytest.raises(InvalidInputError) as want:
+            numpy_path(monkeypatch, fn, *args)
+        assert type(got.value) is type(want.value) and str(got.value) == str(want.value)
+        assert str(row) in str(got.value)
+    v[row, 1] = np.nan
+    q[row] = (1.0, 0.0, 0.0, 0.0)
+    with pytest.raises(InvalidInputError, match=f'v holds a non-finite value at index .*{row}'):
+        Q.rotate_vector(q, v)
+
+
+def test_other_layouts_take_the_numpy_path(monkeypatch):
+    q = np.roll(Rotation.random(50, random_state=9).as_quat(), 1, axis=1)
+    want = numpy_path(monkeypatch, Q.matrix_from_quaternion, q)
+    for arr, rows in ((q.astype(np.float32), slice(None)), (np.asfortranarray(q), slice(None)),
+                      (q[::2], slice(None, None, 2)), (q[3], 3)):
+        np.testing.assert_allclose(Q.matrix_from_quaternion(arr), want[rows], rtol=0,
+                                   atol=1e-6 if rows == slice(None) and isinstance(arr, np.ndarray)
+                                   and arr.dtype == np.float32 else 1e-15)
+
+
+def test_pure_python_switch():
+    env = dict(os.environ, FRAMES_KIN_PURE_PYTHON='1', PYTHONPATH=f'{REPO}:{os.environ.get("PYTHONPATH", "")}')
+    code = ('from frames_kin.core import _native, integrator as I; '
+            'print(_native.kernels, I.AttitudeIntegrator.__mro__[2].__name__)')
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ['None', '_PyIntegratorBase']
+    env['FRAMES_KIN_PURE_PYTHON'] = '0'
+    env['FRAMES_KIN_THREADS'] = 'two'
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0 and 'FRAMES_KIN_THREADS must be a whole number' in out.stderr
