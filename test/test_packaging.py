@@ -51,6 +51,20 @@ def test_package_xml_declares_dependencies():
         assert d in deps, d
 
 
+def test_unreleased_rosdep_keys_are_defined_in_the_repo():
+    # rosdistro has no key for rosbags; rosdep/frames_kin.yaml defines every such key we use
+    import yaml
+    root = ET.parse(REPO / 'package.xml').getroot()
+    pip_keys = {e.text for e in root if e.tag.endswith('depend') and e.text.endswith('-pip')}
+    defined = yaml.safe_load((REPO / 'rosdep' / 'frames_kin.yaml').read_text())
+    assert pip_keys and pip_keys <= set(defined), (pip_keys, set(defined))
+    for key in pip_keys:
+        for os_name in ('ubuntu', 'debian'):
+            assert defined[key][os_name]['pip']['packages'], (key, os_name)
+    readme = (REPO / 'README.md').read_text()
+    assert 'rosdep/frames_kin.yaml' in readme
+
+
 def test_launch_file_parses_and_uses_launch_ros():
     src = (REPO / 'launch' / 'attitude.launch.py').read_text()
     tree = ast.parse(src)
