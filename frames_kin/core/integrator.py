@@ -146,6 +146,8 @@ class _PyIntegratorBase:
         ``'time_jump_reset'`` / ``'gap_restart'`` (accepted as a new start), or the
         rejection reason (one of ``REJECT_REASONS``).
         """
+        if type(stamp_ns) is not int:          # numpy integers: plain ints in the state, as in C
+            stamp_ns = int(stamp_ns)
         last = self.stamp_ns
         if rates_valid is True and last is not None and self._fast and self.initialized:
             # Hot path: a good sample in order. NaN, inf and saturation all fail the chained
@@ -154,10 +156,10 @@ class _PyIntegratorBase:
             mr = self._max_rate
             d = stamp_ns - last
             if 0 < d <= self._max_dt_ns and -mr <= wx <= mr and -mr <= wy <= mr and -mr <= wz <= mr:
-                b = self.bias
-                wx -= b[0]
-                wy -= b[1]
-                wz -= b[2]
+                b = self.bias                      # float(): plain floats in the state, as in C
+                wx = float(wx) - b[0]
+                wy = float(wy) - b[1]
+                wz = float(wz) - b[2]
                 dt = d * 1e-9
                 if self._method == 'exp':          # inlined: the cheapest step, no call
                     hist = self._hist
@@ -202,8 +204,8 @@ class _IntegratorLogic:
     def reset(self, q_frd_ned=None):
         """Back to the initial attitude (or ``q_frd_ned``) with no history; bias re-estimated."""
         c = self.config
-        self.q = tuple(q_frd_ned) if q_frd_ned is not None else c.initial_q()
-        self.bias = c.gyro_bias
+        self.q = tuple(map(float, q_frd_ned if q_frd_ned is not None else c.initial_q()))
+        self.bias = tuple(map(float, c.gyro_bias))
         self.stamp_ns = None         # stamp of the last accepted sample
         self.last_dt = 0.0
         self._hist = []              # recent (t_s, wx, wy, wz) bias-corrected, for magnus4/rk4
@@ -215,7 +217,7 @@ class _IntegratorLogic:
 
     def set_attitude(self, q_frd_ned):
         """Replace the attitude now, keeping bias and stamps (the set-attitude service)."""
-        self.q = tuple(q_frd_ned)
+        self.q = tuple(map(float, q_frd_ned))
         self._R = None
         self._eul = None
 
@@ -223,6 +225,8 @@ class _IntegratorLogic:
 
     def _update_slow(self, stamp_ns, rate, accel=None, rates_valid=True):
         # The full classification of one sample (update's hot path declined it).
+        if type(stamp_ns) is not int:
+            stamp_ns = int(stamp_ns)
         last = self.stamp_ns
         counts = self.counts
         if not rates_valid:
@@ -232,6 +236,8 @@ class _IntegratorLogic:
         if not abs(wx) + abs(wy) + abs(wz) < math.inf:
             counts['non_finite'] += 1
             return 'non_finite'
+        # plain floats from here on (numpy scalars sum differently in Python >= 3.12's sum())
+        wx, wy, wz = float(wx), float(wy), float(wz)
         if stamp_ns <= 0:
             counts['zero_stamp'] += 1
             return 'zero_stamp'
@@ -322,7 +328,7 @@ class _IntegratorLogic:
                 raise StationarityError('initial_attitude_source is accelerometer but no '
                                         'finite accelerometer samples arrived in the rest period')
             yaw = math.radians(c.initial_euler_deg[2])
-            self.q = level_from_accel([a / r.na for a in r.a], yaw)
+            self.q = tuple(map(float, level_from_accel([a / r.na for a in r.a], yaw)))
         self.initialized = True
         self._rest = None
         # The last rest sample is the first integration node.
