@@ -258,3 +258,25 @@ def test_pure_python_switch():
     env['FRAMES_KIN_THREADS'] = 'two'
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode != 0 and 'FRAMES_KIN_THREADS must be a whole number' in out.stderr
+
+
+def test_build_without_a_compiler_falls_back_to_python(tmp_path):
+    # setup.py declares the extension optional: a failing compiler must not fail the build
+    import shutil
+    for name in ('setup.py', 'setup.cfg', 'package.xml'):
+        shutil.copy(REPO / name, tmp_path / name)
+    for name in ('frames_kin', 'resource', 'config', 'launch'):
+        shutil.copytree(REPO / name, tmp_path / name, ignore=shutil.ignore_patterns('*.so', '__pycache__'))
+    env = dict(os.environ, CC='false', LDSHARED='false')
+    out = subprocess.run([sys.executable, 'setup.py', 'build', '--build-base', 'b'], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    lib = next((tmp_path / 'b').glob('lib*'))
+    assert not list(lib.rglob('_kernels*')), 'a kernel was built with a failing compiler'
+    code = ('from frames_kin.core import _native, integrator as I, quaternion as Q; import numpy as np; '
+            'it = I.AttitudeIntegrator(); it.update(10**9, (0.0, 0.0, 2.5)); it.update(14 * 10**8, (0.0, 0.0, 2.5)); '
+            'print(_native.kernels, round(it.euler321[2], 12), Q.matrix_from_quaternion(np.eye(4)).shape)')
+    run = subprocess.run([sys.executable, '-c', code], cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(lib)),
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ['None', '1.0', '(4,', '3,', '3)']
