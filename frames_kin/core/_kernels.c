@@ -22,7 +22,6 @@
 #include <structmember.h>
 #include <math.h>
 #include <stdint.h>
-#include <limits.h>
 #include <string.h>
 
 /* ---------------------------------------------------------------- batch conversions ---- */
@@ -214,85 +213,89 @@ set_threads(PyObject *mod, PyObject *arg)
     return PyLong_FromLong(n_threads);
 }
 
+/* The k arrays of a kernel call (the last one written) and its tolerance: args[0..k-1], args[k].
+ * On failure nothing is held. */
+static int
+batch_args(PyObject *const *args, Py_ssize_t nargs, int k, const char *const *names, Py_buffer *views,
+           double *tol, const char *usage)
+{
+    if (nargs != k + 1) {
+        PyErr_SetString(PyExc_TypeError, usage);
+        return -1;
+    }
+    *tol = PyFloat_AsDouble(args[k]);
+    if (*tol == -1.0 && PyErr_Occurred())
+        return -1;
+    for (int i = 0; i < k; i++) {
+        if (get_buffer(args[i], &views[i], i == k - 1, names[i]) < 0) {
+            while (i-- > 0)
+                PyBuffer_Release(&views[i]);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static void
+release_all(Py_buffer *views, int k)
+{
+    for (int i = 0; i < k; i++)
+        PyBuffer_Release(&views[i]);
+}
+
+/* Runs fn over n rows without the GIL, releases the views; -1 or the first invalid row. */
+static PyObject *
+run_batch(RowsFn fn, Batch *B, Py_ssize_t n, double tol, Py_buffer *views, int k)
+{
+    Py_ssize_t bad = -1;
+    B->lo = (1.0 - tol) * (1.0 - tol);
+    B->hi = (1.0 + tol) * (1.0 + tol);
+    Py_BEGIN_ALLOW_THREADS
+    if (!for_rows(fn, B, n))
+        for (bad = 0; bad < n && row_ok(B->q + bad * B->sq, B->lo, B->hi)
+                      && (B->v == NULL || vec_ok(B->v + bad * B->sv)); bad++)
+            ;
+    Py_END_ALLOW_THREADS
+    release_all(views, k);
+    return PyLong_FromSsize_t(bad);
+}
+
 static PyObject *
 quat_to_matrix(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
 {
-    Py_buffer qb, ob;
-    if (nargs != 3) {
-        PyErr_SetString(PyExc_TypeError, "quat_to_matrix(q, out, tol)");
+    static const char *const names[] = {"q", "out"};
+    Py_buffer vw[2];
+    double tol;
+    if (batch_args(args, nargs, 2, names, vw, &tol, "quat_to_matrix(q, out, tol)") < 0)
         return NULL;
-    }
-    double tol = PyFloat_AsDouble(args[2]);
-    if (tol == -1.0 && PyErr_Occurred())
-        return NULL;
-    if (get_buffer(args[0], &qb, 0, "q") < 0)
-        return NULL;
-    if (get_buffer(args[1], &ob, 1, "out") < 0) {
-        PyBuffer_Release(&qb);
-        return NULL;
-    }
-    Py_ssize_t n = qb.len / 32, bad = -1;
-    if (ob.len != n * 72 || qb.len != n * 32) {
-        PyBuffer_Release(&qb);
-        PyBuffer_Release(&ob);
+    Py_ssize_t n = vw[0].len / 32;
+    if (vw[0].len != n * 32 || vw[1].len != n * 72) {
+        release_all(vw, 2);
         PyErr_SetString(PyExc_ValueError, "quat_to_matrix: need q (N, 4) and out (N, 3, 3)");
         return NULL;
     }
-    Batch B = {(const double *)qb.buf, NULL, (double *)ob.buf, 4, 0,
-               (1.0 - tol) * (1.0 - tol), (1.0 + tol) * (1.0 + tol)};
-    Py_BEGIN_ALLOW_THREADS
-    if (!for_rows(q2m_rows, &B, n))
-        for (bad = 0; bad < n && row_ok(B.q + 4 * bad, B.lo, B.hi); bad++)
-            ;
-    Py_END_ALLOW_THREADS
-    PyBuffer_Release(&qb);
-    PyBuffer_Release(&ob);
-    return PyLong_FromSsize_t(bad);
+    Batch B = {(const double *)vw[0].buf, NULL, (double *)vw[1].buf, 4, 0, 0.0, 0.0};
+    return run_batch(q2m_rows, &B, n, tol, vw, 2);
 }
 
 static PyObject *
 rotate_vectors(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
 {
-    Py_buffer qb, vb, ob;
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "rotate_vectors(q, v, out, tol)");
+    static const char *const names[] = {"q", "v", "out"};
+    Py_buffer vw[3];
+    double tol;
+    if (batch_args(args, nargs, 3, names, vw, &tol, "rotate_vectors(q, v, out, tol)") < 0)
         return NULL;
-    }
-    double tol = PyFloat_AsDouble(args[3]);
-    if (tol == -1.0 && PyErr_Occurred())
-        return NULL;
-    if (get_buffer(args[0], &qb, 0, "q") < 0)
-        return NULL;
-    if (get_buffer(args[1], &vb, 0, "v") < 0) {
-        PyBuffer_Release(&qb);
-        return NULL;
-    }
-    if (get_buffer(args[2], &ob, 1, "out") < 0) {
-        PyBuffer_Release(&qb);
-        PyBuffer_Release(&vb);
-        return NULL;
-    }
-    Py_ssize_t nq = qb.len / 32, nv = vb.len / 24, n = nq > nv ? nq : nv, bad = -1;
-    if (qb.len != nq * 32 || vb.len != nv * 24 || (nq != n && nq != 1) || (nv != n && nv != 1)
-        || ob.len != n * 24) {
-        PyBuffer_Release(&qb);
-        PyBuffer_Release(&vb);
-        PyBuffer_Release(&ob);
+    Py_ssize_t nq = vw[0].len / 32, nv = vw[1].len / 24, n = nq > nv ? nq : nv;
+    if (vw[0].len != nq * 32 || vw[1].len != nv * 24 || (nq != n && nq != 1) || (nv != n && nv != 1)
+        || vw[2].len != n * 24) {
+        release_all(vw, 3);
         PyErr_SetString(PyExc_ValueError, "rotate_vectors: need q (N|1, 4), v (N|1, 3), out (N, 3)");
         return NULL;
     }
-    Batch B = {(const double *)qb.buf, (const double *)vb.buf, (double *)ob.buf,
-               nq == 1 ? 0 : 4, nv == 1 ? 0 : 3,
-               (1.0 - tol) * (1.0 - tol), (1.0 + tol) * (1.0 + tol)};
-    Py_BEGIN_ALLOW_THREADS
-    if (!for_rows(rot_rows, &B, n))
-        for (bad = 0; bad < n && row_ok(B.q + bad * B.sq, B.lo, B.hi) && vec_ok(B.v + bad * B.sv); bad++)
-            ;
-    Py_END_ALLOW_THREADS
-    PyBuffer_Release(&qb);
-    PyBuffer_Release(&vb);
-    PyBuffer_Release(&ob);
-    return PyLong_FromSsize_t(bad);
+    Batch B = {(const double *)vw[0].buf, (const double *)vw[1].buf, (double *)vw[2].buf,
+               nq == 1 ? 0 : 4, nv == 1 ? 0 : 3, 0.0, 0.0};
+    return run_batch(rot_rows, &B, n, tol, vw, 3);
 }
 
 /* ---------------------------------------------------------------- integrator step ---- */
@@ -445,12 +448,13 @@ hot_step(Base *self, PyObject *stamp_obj, PyObject *rate)
             return 0;
         w[i] = PyFloat_AS_DOUBLE(items[i]);
     }
-    /* Python: d = stamp_ns - last on ints; exact while |d| < 2**63 */
-    if ((stamp > 0 && self->stamp_ns < stamp - LLONG_MAX) || (stamp < 0 && self->stamp_ns > stamp + LLONG_MAX))
+    /* Accepted stamps are > 0, so with last > 0 and stamp > last the difference cannot
+     * overflow; anything else (never a hot sample) goes to Python's arbitrary-size ints. */
+    if (self->stamp_ns <= 0 || stamp <= self->stamp_ns)
         return 0;
     long long d = stamp - self->stamp_ns;
     double mr = self->max_rate;
-    if (!(d > 0 && (double)d <= self->max_dt_ns && -mr <= w[0] && w[0] <= mr && -mr <= w[1]
+    if (!((double)d <= self->max_dt_ns && -mr <= w[0] && w[0] <= mr && -mr <= w[1]
           && w[1] <= mr && -mr <= w[2] && w[2] <= mr))
         return 0;
     PyObject *hist = self->hist;
@@ -763,7 +767,7 @@ static PyMethodDef module_methods[] = {
 
 static struct PyModuleDef module_def = {
     PyModuleDef_HEAD_INIT, "_kernels", "Compiled kernels of frames_kin.core (optional).", -1,
-    module_methods
+    module_methods, NULL, NULL, NULL, NULL
 };
 
 PyMODINIT_FUNC
