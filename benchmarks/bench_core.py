@@ -71,8 +71,7 @@ def run():
               s[0] / o[0] >= 5)
         t.add(f'{name}: vs transforms3d', us(o), f'transforms3d {us(x)}', f'{x[0] / o[0]:.1f}x faster',
               '-', None)
-    from frames_kin.core._native import _default_threads, kernels
-    threads = _default_threads() if kernels is not None else 1
+    from frames_kin.core._native import kernels, threads
     b = Table('Core conversions, batch of 100 000 (issue 3)',
               "Target: at least as fast as scipy's batch. Ours take raw (N, 4) quaternion arrays and validate "
               'them (finite, unit norm within 1e-3); the scipy peer is the method on a Rotation built beforehand. '

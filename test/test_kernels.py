@@ -209,8 +209,8 @@ def test_threads_do_not_change_the_numbers():
             np.testing.assert_array_equal(m, results[0][0])
             np.testing.assert_array_equal(r, results[0][1])
     finally:
-        from frames_kin.core._native import _default_threads
-        kernels.set_threads(_default_threads())
+        from frames_kin.core._native import threads
+        kernels.set_threads(threads)
 
 
 @pytest.mark.parametrize('row', [0, 5, 39999, 99999])
@@ -258,6 +258,10 @@ def test_pure_python_switch():
     env['FRAMES_KIN_THREADS'] = 'two'
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode != 0 and 'FRAMES_KIN_THREADS must be a whole number' in out.stderr
+    env['FRAMES_KIN_THREADS'] = '3'
+    out = subprocess.run([sys.executable, '-c', 'from frames_kin.core import _native; print(_native.threads)'],
+                         env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and out.stdout.split() == ['3'], out.stderr
 
 
 def test_build_without_a_compiler_falls_back_to_python(tmp_path):

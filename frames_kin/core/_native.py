@@ -25,9 +25,11 @@ def _default_threads():
     return min(cpus, 4)
 
 
+#: Threads a large batch is split across, as configured at import (1 without the kernels).
+threads = 1
 if kernels is not None:
     try:
-        kernels.set_threads(int(os.environ.get('FRAMES_KIN_THREADS', '') or _default_threads()))
+        threads = kernels.set_threads(int(os.environ.get('FRAMES_KIN_THREADS', '') or _default_threads()))
     except ValueError:
         raise ValueError('FRAMES_KIN_THREADS must be a whole number, got '
                          f'{os.environ["FRAMES_KIN_THREADS"]!r}') from None
