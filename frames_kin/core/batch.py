@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .integrator import _poly_increment, _q_times_exp, AttitudeIntegrator
-from .quaternion import _mul_np, quaternion_from_rotation_vector
+from .quaternion import _mul_np, _mul_tuple, quaternion_from_rotation_vector
 
 __all__ = ['propagate']
 
@@ -159,12 +159,5 @@ def _prefix(q0, steps):
     cq = tuple(q0)
     for i in range(nb):
         carry[i] = cq
-        cq = _q_mul(cq, tuple(inner[i, -1]))
+        cq = _mul_tuple(cq, tuple(inner[i, -1]))
     return _mul_np(carry[:, None, :], inner).reshape(nb * b, 4)[:m]
-
-
-def _q_mul(p, q):
-    pw, px, py, pz = p
-    qw, qx, qy, qz = q
-    return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)

@@ -21,7 +21,8 @@ import math
 import threading
 
 from .errors import (ConnectivityError, ExtrapolationError, FrameLookupError, FrameTreeError)
-from .quaternion import slerp
+from .quaternion import _mul_tuple as _qmul, _rotate_tuple as _rot, slerp
+from .vectors import _cross_tuple as _cross
 
 __all__ = ['FrameTree', 'Motion']
 
@@ -29,27 +30,6 @@ __all__ = ['FrameTree', 'Motion']
 QUATERNION_TOLERANCE = 1e-3
 _ZERO = (0.0, 0.0, 0.0)
 _IDENT = (1.0, 0.0, 0.0, 0.0)
-
-
-def _qmul(p, q):
-    pw, px, py, pz = p
-    qw, qx, qy, qz = q
-    return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)
-
-
-def _rot(q, v):
-    w, x, y, z = q
-    vx, vy, vz = v
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz,
-            vz + w * tz + x * ty - y * tx)
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 class Motion:

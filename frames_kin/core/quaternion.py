@@ -37,15 +37,33 @@ def _is_scalar(a):
     return type(a) is tuple or type(a) is list
 
 
+def _mul_tuple(p, q):
+    # Hamilton product of two 4-sequences, no checks: the kernel of every scalar product.
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return (pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw)
+
+
+def _rotate_tuple(q, v):
+    # q (x) v (x) q* for a unit 4-sequence q and a 3-sequence v, no checks:
+    # v' = v + 2w (u x v) + 2 u x (u x v) (u = vector part), 15 mul + 15 add.
+    w, x, y, z = q
+    vx, vy, vz = v
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + y * tz - z * ty,
+            vy + w * ty + z * tx - x * tz,
+            vz + w * tz + x * ty - y * tx)
+
+
 def multiply(p, q):
     """Hamilton product ``p (x) q`` (no unit-norm requirement)."""
     if _is_scalar(p) and _is_scalar(q):
-        pw, px, py, pz = p
-        qw, qx, qy, qz = q
-        return (pw * qw - px * qx - py * qy - pz * qz,
-                pw * qx + px * qw + py * qz - pz * qy,
-                pw * qy - px * qz + py * qw + pz * qx,
-                pw * qz + px * qy - py * qx + pz * qw)
+        return _mul_tuple(p, q)
     p = check_array(p, (4,), 'multiply', 'p')
     q = check_array(q, (4,), 'multiply', 'q')
     return _mul_np(p, q)
@@ -146,6 +164,8 @@ def rotate_vector(q, v):
             w, x, y, z = scalar_quaternion(q, 'rotate_vector')
         if not abs(vx) + abs(vy) + abs(vz) < math.inf:
             scalar_vector(v, 'rotate_vector', 'v')
+        # _rotate_tuple's formula, inlined: calling it costs 0.25 us here (1.57x the bare
+        # formula against the 1.5x target of issue 3)
         tx = 2.0 * (y * vz - z * vy)
         ty = 2.0 * (z * vx - x * vz)
         tz = 2.0 * (x * vy - y * vx)

@@ -26,10 +26,15 @@ def dot(u, v):
     return np.sum(check_vector(u, 'dot', 'u') * check_vector(v, 'dot', 'v'), axis=-1)
 
 
+def _cross_tuple(u, v):
+    # u x v of two 3-sequences, no checks: the kernel of every scalar cross product.
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
 def cross(u, v):
     """``u x v`` (right-handed)."""
     if _s(u) and _s(v):
-        return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+        return _cross_tuple(u, v)
     return np.cross(check_vector(u, 'cross', 'u'), check_vector(v, 'cross', 'v'))
 
 
