@@ -33,6 +33,8 @@ REJECT_REASONS = ('no_rates', 'non_finite', 'zero_stamp', 'duplicate_stamp', 'ba
                   'saturated')
 #: Events that are not rejections.
 EVENTS = ('time_jump_reset', 'gap_restart', 'moving_start', 'euler_angles_switched')
+#: What ``update`` returns for an accepted sample: the statuses the node publishes on.
+ACCEPTED_STATUSES = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart')
 
 
 @dataclass(frozen=True)

@@ -32,10 +32,8 @@ from .params import integrator_config, PARAMETERS
 from ..core.errors import FramesKinError
 from ..core.euler import quaternion_from_euler321
 from ..core.frames_config import load_frames
-from ..core.integrator import AttitudeIntegrator, REJECT_REASONS
+from ..core.integrator import ACCEPTED_STATUSES, AttitudeIntegrator, REJECT_REASONS
 from ..paths import share_file
-
-PUBLISHED = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart')
 
 
 class AttitudeNode(Node):
@@ -149,7 +147,7 @@ class AttitudeNode(Node):
         with self._lock:
             status = self.integrator.update(stamp, w, a,
                                             rates_valid=msg.angular_velocity_covariance[0] != -1.0)
-            if status not in PUBLISHED:
+            if status not in ACCEPTED_STATUSES:
                 return
             if status == 'time_jump_reset':
                 self.tree.clear_history(self._p['body_frame'])

@@ -14,11 +14,10 @@ from ..core.batch import propagate
 from ..core.errors import FramesKinError
 from ..core.euler import euler_from_quaternion
 from ..core.frames_config import load_frames
+from ..core.integrator import ACCEPTED_STATUSES
 from ..core.quaternion import _mul_np, rotate_vector
 from ..core.rosframes import q_flu_enu_from_q_frd_ned
 from ..ros.params import integrator_config, PARAMETERS
-
-PUBLISHED = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart')
 
 
 def defaults():
@@ -69,7 +68,8 @@ def run(imu, params, frames_file, initial_q=None):
     idx = np.nonzero(known)[0]
     q, status = propagate(imu.stamps[idx], rates[idx], cfg, accel=accel[idx],
                           rates_valid=imu.rates_valid[idx])
-    pub = np.isin(status.astype(str), PUBLISHED)
+    status = status.astype(str)
+    pub = np.isin(status, ACCEPTED_STATUSES)
     out_idx = idx[pub]
     q = q[pub]
     euler = euler_from_quaternion(q, 'XYZ', extrinsic=True) if len(q) else np.zeros((0, 3))
@@ -84,7 +84,7 @@ def run(imu, params, frames_file, initial_q=None):
         sel = fr_out == f
         q_imu_world[sel] = _mul_np(q[sel], np.asarray(qm)[None, :])
         q_imu[sel] = _mul_np(q_world_ned[None, :], q_imu_world[sel])
-    counts = {s: int(np.sum(status.astype(str) == s)) for s in set(status.astype(str))}
+    counts = {str(s): int(c) for s, c in zip(*np.unique(status, return_counts=True))}
     counts['unknown_frame'] = int(n - len(idx))
     return Result(index=out_idx, stamps=imu.stamps[out_idx], q=q, euler=euler, q_imu=q_imu, q_imu_world=q_imu_world,
                   q_enu=q_flu_enu_from_q_frd_ned(q) if len(q) else q, frames=fr_out, params=p,
