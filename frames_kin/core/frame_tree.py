@@ -20,14 +20,13 @@ from collections import deque
 import math
 import threading
 
+from .checks import QUATERNION_NORM_TOLERANCE
 from .errors import (ConnectivityError, ExtrapolationError, FrameLookupError, FrameTreeError)
 from .quaternion import _mul_tuple as _qmul, _rotate_tuple as _rot, slerp
 from .vectors import _cross_tuple as _cross
 
 __all__ = ['FrameTree', 'Motion']
 
-#: tf2's rule: quaternions further than this from unit norm are rejected.
-QUATERNION_TOLERANCE = 1e-3
 _ZERO = (0.0, 0.0, 0.0)
 _IDENT = (1.0, 0.0, 0.0, 0.0)
 
@@ -183,9 +182,9 @@ class FrameTree:
         if not all(math.isfinite(x) for x in q + p + w + v):
             raise FrameTreeError(f'edge {child!r}: non-finite value in {q + p + w + v}')
         n = math.sqrt(sum(x * x for x in q))
-        if abs(n - 1.0) > QUATERNION_TOLERANCE:
+        if abs(n - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise FrameTreeError(f'edge {child!r}: quaternion {q} has norm {n:.6g}; it must be '
-                                 f'within {QUATERNION_TOLERANCE:g} of 1')
+                                 f'within {QUATERNION_NORM_TOLERANCE:g} of 1')
         return tuple(x / n for x in q), p, w, v
 
     def add_frame(self, child, parent, q=_IDENT, p=_ZERO, *, w=None, v=None,

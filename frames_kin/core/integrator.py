@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, fields
 import math
 
 from ._native import kernels
+from .checks import QUATERNION_NORM_TOLERANCE
 from .errors import ConfigError, InvalidInputError, StationarityError
 from .euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
                     quaternion_from_euler321)
@@ -79,8 +80,8 @@ class IntegratorConfig:
                 bad(name, f'must be {n} finite numbers')
             object.__setattr__(self, name, tuple(float(x) for x in v))
         qn = math.sqrt(sum(x * x for x in self.initial_quaternion))
-        if abs(qn - 1.0) > 1e-3:
-            bad('initial_quaternion', f'norm {qn:.6g} is not within 1e-3 of 1')
+        if abs(qn - 1.0) > QUATERNION_NORM_TOLERANCE:
+            bad('initial_quaternion', f'norm {qn:.6g} is not within {QUATERNION_NORM_TOLERANCE:g} of 1')
         for name in ('leveling_duration', 'bias_estimation_duration', 'constant_dt'):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
                 bad(name, 'must be finite and >= 0')

@@ -29,6 +29,7 @@ from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
 from .convert import ns_to_stamp, quat_from_msg, quat_to_msg, stamp_to_ns, vec_from_msg, vec_to_msg
 from .params import integrator_config, PARAMETERS
+from ..core.checks import QUATERNION_NORM_TOLERANCE
 from ..core.errors import FramesKinError
 from ..core.euler import quaternion_from_euler321
 from ..core.frames_config import load_frames
@@ -237,8 +238,8 @@ class AttitudeNode(Node):
             if req.mode == req.QUATERNION:
                 q = quat_from_msg(req.orientation)
                 n = math.sqrt(sum(c * c for c in q))
-                if not abs(n - 1.0) <= 1e-3:
-                    raise ValueError(f'orientation norm {n:.6g} is not within 1e-3 of 1')
+                if not abs(n - 1.0) <= QUATERNION_NORM_TOLERANCE:
+                    raise ValueError(f'orientation norm {n:.6g} is not within {QUATERNION_NORM_TOLERANCE:g} of 1')
                 q = tuple(c / n for c in q)
             elif req.mode == req.EULER_DEG:
                 e = vec_from_msg(req.euler_deg)
