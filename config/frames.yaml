@@ -15,6 +15,9 @@
 #   velocity:    [vx, vy, vz] m/s of the origin, seen from and in the parent.
 #   dynamic:     true for the edge attitude_node writes (frd in ned, from the integrator).
 #   doc:         free text.
+# The tree has exactly one root (here ned; eci with the Earth frames below). A parent that is
+# not defined as a frame would start a second tree: it is refused unless listed under
+#   roots: [ned, other_root]
 frames:
   - name: frd
     parent: ned
@@ -28,6 +31,11 @@ frames:
     parent: ned
     rotation: {quaternion: [0.0, 0.7071067811865476, 0.7071067811865476, 0.0]}
     doc: world East-North-Up (ROS REP-103); 180 deg about (x + y)/sqrt(2) from ned
+  - name: base_link
+    parent: flu
+    doc: >-
+      the robot body frame of REP-105 (FLU axes), the frame_id many drivers stamp IMU
+      messages with; the same axes as flu. On a robot stack TF may define it too (same edge).
   - name: imu_link
     parent: frd
     translation: [0.0, 0.0, 0.0]

@@ -30,6 +30,7 @@ def run(method, motion, hz, seconds=60.0, **kw):
 
 # theory: global order of each method per motion (constant rate: exact for exp/magnus4)
 ORDER = {
+    'magnus6': {'fixed_axis': 6, 'coning': 6},
     'magnus4': {'fixed_axis': 4, 'coning': 4},
     'exp': {'fixed_axis': 1, 'coning': 2},          # coning: periodic first-order errors cancel
     'rk4': {'fixed_axis': 2, 'coning': 2},          # linear rate between samples

@@ -121,10 +121,10 @@ def send_stream(c, samples, frame='imu_link'):
     c.spin(3.0, lambda: len(c.pose) >= n0 + len(samples))
 
 
-def offline(samples, frame='imu_link'):
+def offline(samples, frame='imu_link', integrator='magnus4'):
     tree = load_frames(REPO / 'config' / 'frames.yaml')
     mount = tree.lookup('frd', frame)
-    it = AttitudeIntegrator(IntegratorConfig(integrator='magnus4'))
+    it = AttitudeIntegrator(IntegratorConfig(integrator=integrator))
     out = []
     for s, w in samples:
         it.update(s, mount.vector(w), mount.vector((0.0, 0.0, 9.81)))
@@ -339,7 +339,8 @@ def test_use_sim_time_and_clock_jump_back(ros):
             c.send(back + k * 5_000_000, w)
             c.spin(0.01)
         assert c.spin(5.0, lambda: len(c.pose) == n0 + 5)
-        ref, _ = offline([(back + k * 5_000_000, w) for k, (s, w) in enumerate(samples[:5])])
+        ref, _ = offline([(back + k * 5_000_000, w) for k, (s, w) in enumerate(samples[:5])],
+                         integrator=IntegratorConfig().integrator)
         o = c.pose[-1].pose.orientation
         assert np.abs(np.array((o.w, o.x, o.y, o.z)) - ref[-1]).max() < 1e-12
     finally:

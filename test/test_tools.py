@@ -53,7 +53,7 @@ def test_golden_coning(tmp_path, capsys):
         eul = [r.deserialize(raw, c.msgtype) for c, _, raw in r.messages(
             connections=[c for c in r.connections if c.topic == '/attitude/euler'])]
     assert topics == {'/attitude/pose': bagio.POSE, '/attitude/euler': bagio.V3STAMPED,
-                      '/imu/data': bagio.IMU, '/attitude/pose_enu': bagio.POSE}
+                      '/attitude/twist': bagio.TWIST, '/imu/data': bagio.IMU, '/attitude/pose_enu': bagio.POSE}
     assert np.array_equal(imu.stamps, t_ref)
     from frames_kin.core.euler import euler321_from_quaternion
     for m, q in zip(eul, q_new):
@@ -148,9 +148,11 @@ def test_bad_params_file(tmp_path, capsys):
     p.write_text('attitude_node:\n  ros__parameters:\n    integrator: rk45\n')
     assert replay([str(DATA / 'coning_100hz'), '--params', str(p), '-o', str(tmp_path / 'o')]) == 2
     assert "'integrator'" in capsys.readouterr().err
+    # an unknown key is warned about with the closest name, as the node warns (and goes on)
     p.write_text('attitude_node:\n  ros__parameters:\n    integratr: exp\n')
-    assert replay([str(DATA / 'coning_100hz'), '--params', str(p), '-o', str(tmp_path / 'o')]) == 2
-    assert 'unknown parameters' in capsys.readouterr().err
+    assert replay([str(DATA / 'coning_100hz'), '--params', str(p), '-o', str(tmp_path / 'o')]) == 0
+    err = capsys.readouterr().err
+    assert "unknown parameters 'integratr' (did you mean 'integrator'?)" in err, err
 
 
 def test_cli_help_and_version():
@@ -227,10 +229,14 @@ def test_play_into_node_equals_replay(tmp_path):
     rclpy.init()
     node = Node('frames_kin_record')
     got = {}
-    node.create_subscription(PoseStamped, 'attitude/pose', lambda m: got.__setitem__(
+    sub = node.create_subscription(PoseStamped, 'attitude/pose', lambda m: got.__setitem__(
         m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec, m.pose.orientation), 1000)
     proc = NodeProcess('-p', 'use_sim_time:=true')
     try:
+        import time
+        t_end = time.monotonic() + 20           # the node's publisher matched with our subscriber
+        while time.monotonic() < t_end and not sub.get_publisher_count():
+            rclpy.spin_once(node, timeout_sec=0.05)
         play = subprocess.Popen([sys.executable, '-m', 'frames_kin.tools.play', str(DATA / 'coning_100hz'),
                                  '--topics', '/imu/data_raw', '--wait-subscribers', '1'], cwd=REPO,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -15,7 +15,9 @@
  *   Batches of 32768 rows and more are split across set_threads(n) threads (rows are
  *   independent: the numbers do not depend on the split).
  * - IntegratorBase: the per-sample hot path of integrator.AttitudeIntegrator.update for a good
- *   sample in order (exp and magnus4). Everything else goes to the subclass's _update_slow.
+ *   sample in order (exp, magnus4, magnus6; both rate models; magnus.py repeated step for
+ *   step), and _run_batch, the loop of AttitudeIntegrator.run. Everything else goes to the
+ *   subclass's _update_slow.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -300,7 +302,8 @@ rotate_vectors(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
 
 /* ---------------------------------------------------------------- integrator step ---- */
 
-enum { M_EXP = 0, M_MAGNUS4 = 1, M_OTHER = 2 };
+enum { M_EXP = 0, M_MAGNUS4 = 1, M_MAGNUS6 = 2, M_OTHER = 3 };
+#define MAX_NODES 8
 
 typedef struct {
     PyObject_HEAD
@@ -310,16 +313,25 @@ typedef struct {
     double max_rate;
     double max_dt_ns;
     long long stamp_ns;
+    long long epoch_ns;      /* node times are (stamp - epoch) * 1e-9 s */
+    long long offset_ns;     /* gyro_time_offset */
     int has_stamp;
     int initialized;
     int fast;
     int method;
+    char average;            /* rate_model 'average' */
     PyObject *method_name;
     PyObject *hist;          /* list of (t_s, wx, wy, wz) */
     PyObject *counts;        /* dict reason -> int */
 } Base;
 
-static PyObject *s_accepted, *s_update_slow, *s_step, *s_exp, *s_magnus4, *s_rates_valid, *s_accel;
+static PyObject *s_accepted, *s_update_slow, *s_step, *s_exp, *s_magnus4, *s_magnus6, *s_rates_valid,
+    *s_accel;
+/* magnus.GAUSS_POINTS and the step constants, computed as the Python module does */
+static double GP2[2], GP3[3], K2, K3A, K3B;
+/* magnus.SPACING_RATIO */
+#define RATIO4 0.25
+#define RATIO6 0.7
 
 /* integrator._q_times_exp: q (x) exp(r), renormalised; quaternion.exp_coefficients inlined */
 static void
@@ -347,40 +359,130 @@ q_times_exp(double *q, double rx, double ry, double rz)
     q[3] = nz * n;
 }
 
-/* integrator._magnus_cubic: h[k] = (t, wx, wy, wz) of the 4 nodes, oldest first */
-static void
-magnus_cubic(double h4[4][4], double *phi)
+/* magnus.usable_window on the n nodes nd (oldest first) */
+static int
+usable_window(double (*nd)[4], int n, int k, int avg)
 {
-    double tm = h4[0][0], dx = h4[0][1], dy = h4[0][2], dz = h4[0][3];
-    double t0 = h4[1][0], cx = h4[1][1], cy = h4[1][2], cz = h4[1][3];
-    double t1 = h4[2][0], ax = h4[2][1], ay = h4[2][2], az = h4[2][3];
-    double t2 = h4[3][0], bx = h4[3][1], by = h4[3][2], bz = h4[3][3];
-    double h = t2 - t1, u1 = t0 - t1, u0 = tm - t1;
-    double ih = 1.0 / h, r02 = 1.0 / (u1 - h), iu1 = 1.0 / u1, r23 = 1.0 / (u0 - u1);
-    double r13 = 1.0 / (u0 - h), iu0 = 1.0 / u0;
-    double d1x = (bx - ax) * ih, d1y = (by - ay) * ih, d1z = (bz - az) * ih;
-    double ex = (cx - bx) * r02, ey = (cy - by) * r02, ez = (cz - bz) * r02;
-    double f2x = (ex - d1x) * iu1, f2y = (ey - d1y) * iu1, f2z = (ez - d1z) * iu1;
-    double f3x = (((dx - cx) * r23 - ex) * r13 - f2x) * iu0;
-    double f3y = (((dy - cy) * r23 - ey) * r13 - f2y) * iu0;
-    double f3z = (((dz - cz) * r23 - ez) * r13 - f2z) * iu0;
-    double hh = h * h, h3 = hh * h, h4_ = h3 * h, k1 = h * u1, k2 = -(h + u1);
-    double C0x = ax * h, C0y = ay * h, C0z = az * h;
-    double C1x = (d1x - h * f2x + k1 * f3x) * hh, C1y = (d1y - h * f2y + k1 * f3y) * hh;
-    double C1z = (d1z - h * f2z + k1 * f3z) * hh;
-    double C2x = (f2x + k2 * f3x) * h3, C2y = (f2y + k2 * f3y) * h3, C2z = (f2z + k2 * f3z) * h3;
-    double C3x = f3x * h4_, C3y = f3y * h4_, C3z = f3z * h4_;
-    double Ax = (C1x + C2x) / 12.0 + 0.075 * C3x;
-    double Ay = (C1y + C2y) / 12.0 + 0.075 * C3y;
-    double Az = (C1z + C2z) / 12.0 + 0.075 * C3z;
-    double Bx = C2x / 60.0 + C3x / 48.0, By = C2y / 60.0 + C3y / 48.0, Bz = C2z / 60.0 + C3z / 48.0;
-    double k = 1.0 / 168.0;
-    phi[0] = C0x + C1x / 2.0 + C2x / 3.0 + C3x / 4.0 + C0y * Az - C0z * Ay + C1y * Bz - C1z * By
-             + k * (C2y * C3z - C2z * C3y);
-    phi[1] = C0y + C1y / 2.0 + C2y / 3.0 + C3y / 4.0 + C0z * Ax - C0x * Az + C1z * Bx - C1x * Bz
-             + k * (C2z * C3x - C2x * C3z);
-    phi[2] = C0z + C1z / 2.0 + C2z / 3.0 + C3z / 4.0 + C0x * Ay - C0y * Ax + C1x * By - C1y * Bx
-             + k * (C2x * C3y - C2y * C3x);
+    int lo = avg ? 1 : 2;
+    int cap = avg ? n - 1 : n;
+    int kk = k < cap ? k : cap;
+    while (kk > lo) {
+        int m = avg ? kk + 1 : kk;
+        double t_new = nd[n - 1][0];
+        double d_min = t_new - nd[n - 2][0], d_max = d_min;
+        for (int j = n - 2; j > n - m; j--) {
+            double d = nd[j][0] - nd[j - 1][0];
+            if (d < d_min)
+                d_min = d;
+            else if (d > d_max)
+                d_max = d;
+        }
+        if (d_min >= (kk >= 5 ? RATIO6 : RATIO4) * d_max)
+            return kk;
+        kk--;
+    }
+    return lo;
+}
+
+/* magnus._magnus4 / _magnus6 on the rates at the Gauss points */
+static void
+magnus4(double h, const double *a, const double *b, double *phi)
+{
+    double hh = 0.5 * h;
+    double a1x = hh * (a[0] + b[0]), a1y = hh * (a[1] + b[1]), a1z = hh * (a[2] + b[2]);
+    double k = K2 * h;
+    double a2x = k * (b[0] - a[0]), a2y = k * (b[1] - a[1]), a2z = k * (b[2] - a[2]);
+    phi[0] = a1x + (a1y * a2z - a1z * a2y) / 12.0;
+    phi[1] = a1y + (a1z * a2x - a1x * a2z) / 12.0;
+    phi[2] = a1z + (a1x * a2y - a1y * a2x) / 12.0;
+}
+
+static void
+magnus6(double h, const double *a, const double *b, const double *c, double *phi)
+{
+    double a1x = h * b[0], a1y = h * b[1], a1z = h * b[2];
+    double k = K3A * h;
+    double a2x = k * (c[0] - a[0]), a2y = k * (c[1] - a[1]), a2z = k * (c[2] - a[2]);
+    k = K3B * h;
+    double a3x = k * (c[0] - 2.0 * b[0] + a[0]);
+    double a3y = k * (c[1] - 2.0 * b[1] + a[1]);
+    double a3z = k * (c[2] - 2.0 * b[2] + a[2]);
+    double c1x = a2y * a1z - a2z * a1y;
+    double c1y = a2z * a1x - a2x * a1z;
+    double c1z = a2x * a1y - a2y * a1x;
+    double ux = 2.0 * a3x + c1x, uy = 2.0 * a3y + c1y, uz = 2.0 * a3z + c1z;
+    double c2x = -(uy * a1z - uz * a1y) / 60.0;
+    double c2y = -(uz * a1x - ux * a1z) / 60.0;
+    double c2z = -(ux * a1y - uy * a1x) / 60.0;
+    double px = a2x + c2x, py = a2y + c2y, pz = a2z + c2z;
+    double qx = -20.0 * a1x - a3x + c1x, qy = -20.0 * a1y - a3y + c1y, qz = -20.0 * a1z - a3z + c1z;
+    phi[0] = a1x + a3x / 12.0 + (py * qz - pz * qy) / 240.0;
+    phi[1] = a1y + a3y / 12.0 + (pz * qx - px * qz) / 240.0;
+    phi[2] = a1z + a3z / 12.0 + (px * qy - py * qx) / 240.0;
+}
+
+/* magnus.step over the last interval of the n nodes nd (oldest first), k rate coefficients */
+static void
+poly_step(double (*nd)[4], int n, int k, int avg, int gauss, double *phi)
+{
+    double t0 = nd[n - 2][0];
+    double h = nd[n - 1][0] - t0;
+    int m = avg ? k + 1 : k;
+    double y[MAX_NODES], c[3][MAX_NODES];
+    for (int j = 0; j < m; j++)
+        y[j] = nd[n - 1 - j][0] - t0;
+    int first;
+    if (avg) {
+        for (int i = 0; i < 3; i++) {
+            c[i][0] = 0.0;
+            for (int j = 0; j < k; j++)
+                c[i][j + 1] = nd[n - 1 - j][1 + i];
+        }
+        first = 2;
+    } else {
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < k; j++)
+                c[i][j] = nd[n - 1 - j][1 + i];
+        first = 1;
+    }
+    for (int o = first; o < m; o++) {
+        for (int j = m - 1; j >= o; j--) {
+            double r = 1.0 / (y[j] - y[j - o]);
+            for (int i = 0; i < 3; i++)
+                c[i][j] = (c[i][j] - c[i][j - 1]) * r;
+        }
+    }
+    double pts[3][3];
+    const double *gp = gauss == 2 ? GP2 : GP3;
+    for (int g = 0; g < gauss; g++) {
+        double x = gp[g] * h;
+        double p[3] = {c[0][m - 1], c[1][m - 1], c[2][m - 1]};
+        if (avg) {
+            double d[3] = {0.0, 0.0, 0.0};
+            for (int j = m - 2; j >= 0; j--) {
+                double u = x - y[j];
+                for (int i = 0; i < 3; i++)
+                    d[i] = d[i] * u + p[i];
+                if (j)
+                    for (int i = 0; i < 3; i++)
+                        p[i] = p[i] * u + c[i][j];
+            }
+            for (int i = 0; i < 3; i++)
+                pts[g][i] = d[i];
+        } else {
+            for (int j = m - 2; j >= 0; j--) {
+                double u = x - y[j];
+                for (int i = 0; i < 3; i++)
+                    p[i] = p[i] * u + c[i][j];
+            }
+            for (int i = 0; i < 3; i++)
+                pts[g][i] = p[i];
+        }
+    }
+    if (gauss == 2)
+        magnus4(h, pts[0], pts[1], phi);
+    else
+        magnus6(h, pts[0], pts[1], pts[2], phi);
 }
 
 static int
@@ -421,7 +523,86 @@ bump_accepted(Base *self)
     return r;
 }
 
-/* 1: accepted on the hot path; 0: not a hot-path sample (nothing changed); -1: error */
+/* The hot path for a sample given as C values. 1: accepted on the hot path; 0: not a
+ * hot-path sample (nothing changed); -1: error. stamp_obj may be NULL (made when needed). */
+static int
+hot_values(Base *self, long long stamp, const double *w, PyObject *stamp_obj)
+{
+    if (!self->has_stamp || !self->fast || !self->initialized || self->method == M_OTHER)
+        return 0;
+    /* Accepted stamps are > 0, so with last > 0 and stamp > last the difference cannot
+     * overflow; anything else (never a hot sample) goes to Python's arbitrary-size ints. */
+    if (self->stamp_ns <= 0 || stamp <= self->stamp_ns)
+        return 0;
+    long long d = stamp - self->stamp_ns;
+    double mr = self->max_rate;
+    if (!((double)d <= self->max_dt_ns && -mr <= w[0] && w[0] <= mr && -mr <= w[1]
+          && w[1] <= mr && -mr <= w[2] && w[2] <= mr))
+        return 0;
+    PyObject *hist = self->hist;
+    if (hist == NULL || !PyList_CheckExact(hist) || PyList_GET_SIZE(hist) < 1)
+        return 0;
+    double wx = w[0] - self->bias[0], wy = w[1] - self->bias[1], wz = w[2] - self->bias[2];
+    double dt = (double)d * 1e-9;
+    double t = (double)(stamp - self->epoch_ns) * 1e-9;
+    Py_ssize_t len = PyList_GET_SIZE(hist);
+    int avg = self->average != 0;
+    int k = self->method == M_MAGNUS6 ? 6 : 4;
+    int size = avg ? k + 1 : k;
+    if (self->method == M_EXP) {
+        double prev[4];
+        if (node_values(PyList_GET_ITEM(hist, len - 1), prev) < 0)
+            return 0;
+        PyObject *node = make_node(t, wx, wy, wz);
+        if (node == NULL || PyList_SetItem(hist, len - 1, node) < 0)   /* steals node */
+            return -1;
+        if (avg)
+            q_times_exp(self->q, wx * dt, wy * dt, wz * dt);
+        else
+            q_times_exp(self->q, prev[1] * dt, prev[2] * dt, prev[3] * dt);
+    } else if (len >= size) {
+        double nd[MAX_NODES][4];
+        for (int j = 0; j < size - 1; j++)
+            if (node_values(PyList_GET_ITEM(hist, len - size + 1 + j), nd[j]) < 0)
+                return 0;
+        nd[size - 1][0] = t;
+        nd[size - 1][1] = wx;
+        nd[size - 1][2] = wy;
+        nd[size - 1][3] = wz;
+        PyObject *node = make_node(t, wx, wy, wz);
+        if (node == NULL)
+            return -1;
+        int r = PyList_Append(hist, node);
+        Py_DECREF(node);
+        if (r < 0 || PySequence_DelSlice(hist, 0, PyList_GET_SIZE(hist) - size) < 0)
+            return -1;
+        double phi[3];
+        poly_step(nd, size, usable_window(nd, size, k, avg), avg, self->method == M_MAGNUS6 ? 3 : 2, phi);
+        q_times_exp(self->q, phi[0], phi[1], phi[2]);
+    } else {
+        /* Magnus start-up (fewer nodes than the window): the Python step */
+        PyObject *so = stamp_obj ? (Py_INCREF(stamp_obj), stamp_obj) : PyLong_FromLongLong(stamp);
+        PyObject *a1 = PyFloat_FromDouble(dt), *a2 = PyFloat_FromDouble(wx);
+        PyObject *a3 = PyFloat_FromDouble(wy), *a4 = PyFloat_FromDouble(wz), *r = NULL;
+        if (so && a1 && a2 && a3 && a4)
+            r = PyObject_CallMethodObjArgs((PyObject *)self, s_step, so, a1, a2, a3, a4, NULL);
+        Py_XDECREF(so);
+        Py_XDECREF(a1);
+        Py_XDECREF(a2);
+        Py_XDECREF(a3);
+        Py_XDECREF(a4);
+        if (r == NULL)
+            return -1;
+        Py_DECREF(r);
+    }
+    self->stamp_ns = stamp;
+    self->last_dt = dt;
+    if (bump_accepted(self) < 0)
+        return -1;
+    return 1;
+}
+
+/* hot_values for Python arguments (an exact int stamp and a 3-tuple/list of floats) */
 static int
 hot_step(Base *self, PyObject *stamp_obj, PyObject *rate)
 {
@@ -448,68 +629,7 @@ hot_step(Base *self, PyObject *stamp_obj, PyObject *rate)
             return 0;
         w[i] = PyFloat_AS_DOUBLE(items[i]);
     }
-    /* Accepted stamps are > 0, so with last > 0 and stamp > last the difference cannot
-     * overflow; anything else (never a hot sample) goes to Python's arbitrary-size ints. */
-    if (self->stamp_ns <= 0 || stamp <= self->stamp_ns)
-        return 0;
-    long long d = stamp - self->stamp_ns;
-    double mr = self->max_rate;
-    if (!((double)d <= self->max_dt_ns && -mr <= w[0] && w[0] <= mr && -mr <= w[1]
-          && w[1] <= mr && -mr <= w[2] && w[2] <= mr))
-        return 0;
-    PyObject *hist = self->hist;
-    if (hist == NULL || !PyList_CheckExact(hist) || PyList_GET_SIZE(hist) < 1)
-        return 0;
-    double wx = w[0] - self->bias[0], wy = w[1] - self->bias[1], wz = w[2] - self->bias[2];
-    double dt = (double)d * 1e-9;
-    double t = (double)stamp * 1e-9;
-    Py_ssize_t len = PyList_GET_SIZE(hist);
-    if (self->method == M_EXP) {
-        double prev[4];
-        if (node_values(PyList_GET_ITEM(hist, len - 1), prev) < 0)
-            return 0;
-        PyObject *node = make_node(t, wx, wy, wz);
-        if (node == NULL || PyList_SetItem(hist, len - 1, node) < 0)   /* steals node */
-            return -1;
-        q_times_exp(self->q, prev[1] * dt, prev[2] * dt, prev[3] * dt);
-    } else if (len >= 4) {
-        double h4[4][4];
-        for (int k = 0; k < 3; k++)
-            if (node_values(PyList_GET_ITEM(hist, len - 3 + k), h4[k]) < 0)
-                return 0;
-        h4[3][0] = t;
-        h4[3][1] = wx;
-        h4[3][2] = wy;
-        h4[3][3] = wz;
-        PyObject *node = make_node(t, wx, wy, wz);
-        if (node == NULL)
-            return -1;
-        int r = PyList_Append(hist, node);
-        Py_DECREF(node);
-        if (r < 0 || PySequence_DelSlice(hist, 0, PyList_GET_SIZE(hist) - 4) < 0)
-            return -1;
-        double phi[3];
-        magnus_cubic(h4, phi);
-        q_times_exp(self->q, phi[0], phi[1], phi[2]);
-    } else {
-        /* magnus4 start-up (fewer than four nodes): the Python step */
-        PyObject *a1 = PyFloat_FromDouble(dt), *a2 = PyFloat_FromDouble(wx);
-        PyObject *a3 = PyFloat_FromDouble(wy), *a4 = PyFloat_FromDouble(wz), *r = NULL;
-        if (a1 && a2 && a3 && a4)
-            r = PyObject_CallMethodObjArgs((PyObject *)self, s_step, stamp_obj, a1, a2, a3, a4, NULL);
-        Py_XDECREF(a1);
-        Py_XDECREF(a2);
-        Py_XDECREF(a3);
-        Py_XDECREF(a4);
-        if (r == NULL)
-            return -1;
-        Py_DECREF(r);
-    }
-    self->stamp_ns = stamp;
-    self->last_dt = dt;
-    if (bump_accepted(self) < 0)
-        return -1;
-    return 1;
+    return hot_values(self, stamp, w, stamp_obj);
 }
 
 static PyObject *
@@ -550,6 +670,143 @@ Base_update(Base *self, PyObject *const *args, size_t nargsf, PyObject *kwnames)
     for (Py_ssize_t i = 0; i < nargs + nk; i++)
         stack[i + 1] = args[i];
     return PyObject_VectorcallMethod(s_update_slow, stack, nargs + 1, kwnames);
+}
+
+/* integrator.q_at_stamp into out */
+static int
+q_at_stamp(Base *self, double *out)
+{
+    memcpy(out, self->q, sizeof(self->q));
+    if (self->offset_ns == 0 || self->hist == NULL || !PyList_CheckExact(self->hist)
+        || PyList_GET_SIZE(self->hist) < 1)
+        return 0;
+    double nd[4];
+    if (node_values(PyList_GET_ITEM(self->hist, PyList_GET_SIZE(self->hist) - 1), nd) < 0) {
+        PyErr_SetString(PyExc_TypeError, "_hist nodes must be (t, wx, wy, wz) float tuples");
+        return -1;
+    }
+    double d = (double)(-self->offset_ns) * 1e-9;
+    q_times_exp(out, nd[1] * d, nd[2] * d, nd[3] * d);
+    return 0;
+}
+
+/* angular_velocity (the last node's rates) into out */
+static int
+last_rate(Base *self, double *out)
+{
+    out[0] = out[1] = out[2] = 0.0;
+    if (self->hist == NULL || !PyList_CheckExact(self->hist) || PyList_GET_SIZE(self->hist) < 1)
+        return 0;
+    double nd[4];
+    if (node_values(PyList_GET_ITEM(self->hist, PyList_GET_SIZE(self->hist) - 1), nd) < 0) {
+        PyErr_SetString(PyExc_TypeError, "_hist nodes must be (t, wx, wy, wz) float tuples");
+        return -1;
+    }
+    memcpy(out, nd + 1, 3 * sizeof(double));
+    return 0;
+}
+
+/* _run_batch(stamps, rates, accel, valid, q_out, w_out, code_out, codes): update() per row,
+ * the hot path in C and every other sample through _update_slow, as the Python twin does. */
+static PyObject *
+Base_run_batch(Base *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError,
+                        "_run_batch(stamps, rates, accel, valid, q_out, w_out, code_out, codes)");
+        return NULL;
+    }
+    Py_buffer vs = {0}, vr = {0}, va = {0}, vv = {0}, vq = {0}, vw = {0}, vc = {0};
+    PyObject *codes = args[7], *res = NULL;
+    int have_a = args[2] != Py_None, have_v = args[3] != Py_None;
+    if (PyObject_GetBuffer(args[0], &vs, PyBUF_C_CONTIGUOUS) < 0)
+        return NULL;
+    if (PyObject_GetBuffer(args[1], &vr, PyBUF_C_CONTIGUOUS) < 0)
+        goto done;
+    if (have_a && PyObject_GetBuffer(args[2], &va, PyBUF_C_CONTIGUOUS) < 0)
+        goto done;
+    if (have_v && PyObject_GetBuffer(args[3], &vv, PyBUF_C_CONTIGUOUS) < 0)
+        goto done;
+    if (PyObject_GetBuffer(args[4], &vq, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0)
+        goto done;
+    if (PyObject_GetBuffer(args[5], &vw, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0)
+        goto done;
+    if (PyObject_GetBuffer(args[6], &vc, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0)
+        goto done;
+    Py_ssize_t n = vs.len / 8;
+    if (vs.len != n * 8 || vr.len != n * 24 || (have_a && va.len != n * 24) || (have_v && vv.len != n)
+        || vq.len != n * 32 || vw.len != n * 24 || vc.len != n || !PyDict_Check(codes)) {
+        PyErr_SetString(PyExc_ValueError, "_run_batch: need stamps (N,) int64, rates (N, 3), accel "
+                        "(N, 3) or None, valid (N,) uint8 or None, q_out (N, 4), w_out (N, 3), "
+                        "code_out (N,) int8");
+        goto done;
+    }
+    const long long *st = (const long long *)vs.buf;
+    const double *rt = (const double *)vr.buf, *ac = have_a ? (const double *)va.buf : NULL;
+    const unsigned char *ok = have_v ? (const unsigned char *)vv.buf : NULL;
+    double *qo = (double *)vq.buf, *wo = (double *)vw.buf;
+    signed char *co = (signed char *)vc.buf;
+    PyObject *acc_code = PyDict_GetItemWithError(codes, s_accepted);
+    if (acc_code == NULL) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_KeyError, "codes has no 'accepted'");
+        goto done;
+    }
+    long code_accepted = PyLong_AsLong(acc_code);
+    if (code_accepted == -1 && PyErr_Occurred())
+        goto done;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int r = (ok == NULL || ok[i]) ? hot_values(self, st[i], rt + 3 * i, NULL) : 0;
+        if (r < 0)
+            goto done;
+        if (r > 0) {
+            co[i] = (signed char)code_accepted;
+        } else {
+            PyObject *so = PyLong_FromLongLong(st[i]);
+            PyObject *ro = Py_BuildValue("(ddd)", rt[3 * i], rt[3 * i + 1], rt[3 * i + 2]);
+            PyObject *ao = ac ? Py_BuildValue("(ddd)", ac[3 * i], ac[3 * i + 1], ac[3 * i + 2])
+                              : (Py_INCREF(Py_None), Py_None);
+            PyObject *vo = (ok == NULL || ok[i]) ? Py_True : Py_False;
+            PyObject *status = NULL;
+            if (so && ro && ao)
+                status = PyObject_CallMethodObjArgs((PyObject *)self, s_update_slow, so, ro, ao, vo, NULL);
+            Py_XDECREF(so);
+            Py_XDECREF(ro);
+            Py_XDECREF(ao);
+            if (status == NULL)
+                goto done;
+            PyObject *c = PyDict_GetItemWithError(codes, status);
+            Py_DECREF(status);
+            if (c == NULL) {
+                if (!PyErr_Occurred())
+                    PyErr_SetString(PyExc_KeyError, "_update_slow returned an unknown status");
+                goto done;
+            }
+            long cv = PyLong_AsLong(c);
+            if (cv == -1 && PyErr_Occurred())
+                goto done;
+            co[i] = (signed char)cv;
+        }
+        if (q_at_stamp(self, qo + 4 * i) < 0 || last_rate(self, wo + 3 * i) < 0)
+            goto done;
+    }
+    Py_INCREF(Py_None);
+    res = Py_None;
+done:
+    PyBuffer_Release(&vs);
+    if (vr.obj)
+        PyBuffer_Release(&vr);
+    if (va.obj)
+        PyBuffer_Release(&va);
+    if (vv.obj)
+        PyBuffer_Release(&vv);
+    if (vq.obj)
+        PyBuffer_Release(&vq);
+    if (vw.obj)
+        PyBuffer_Release(&vw);
+    if (vc.obj)
+        PyBuffer_Release(&vc);
+    return res;
 }
 
 static PyObject *
@@ -705,7 +962,8 @@ set_method(Base *self, PyObject *v, void *c)
         return -1;
     }
     self->method = PyUnicode_Compare(v, s_exp) == 0 ? M_EXP
-                   : PyUnicode_Compare(v, s_magnus4) == 0 ? M_MAGNUS4 : M_OTHER;
+                   : PyUnicode_Compare(v, s_magnus4) == 0 ? M_MAGNUS4
+                   : PyUnicode_Compare(v, s_magnus6) == 0 ? M_MAGNUS6 : M_OTHER;
     Py_INCREF(v);
     Py_XSETREF(self->method_name, v);
     return 0;
@@ -725,6 +983,9 @@ static PyMemberDef Base_members[] = {
     {"last_dt", T_DOUBLE, offsetof(Base, last_dt), 0, "dt of the last step, s"},
     {"_max_rate", T_DOUBLE, offsetof(Base, max_rate), 0, NULL},
     {"_max_dt_ns", T_DOUBLE, offsetof(Base, max_dt_ns), 0, NULL},
+    {"_epoch_ns", T_LONGLONG, offsetof(Base, epoch_ns), 0, NULL},
+    {"_offset_ns", T_LONGLONG, offsetof(Base, offset_ns), 0, NULL},
+    {"_average", T_BOOL, offsetof(Base, average), 0, NULL},
     {"_hist", T_OBJECT, offsetof(Base, hist), 0, NULL},
     {"counts", T_OBJECT, offsetof(Base, counts), 0, NULL},
     {NULL}
@@ -733,6 +994,8 @@ static PyMemberDef Base_members[] = {
 static PyMethodDef Base_methods[] = {
     {"update", (PyCFunction)(void (*)(void))Base_update, METH_FASTCALL | METH_KEYWORDS,
      "update(stamp_ns, rate, accel=None, rates_valid=True): see AttitudeIntegrator.update"},
+    {"_run_batch", (PyCFunction)(void (*)(void))Base_run_batch, METH_FASTCALL,
+     "_run_batch(stamps, rates, accel, valid, q_out, w_out, code_out, codes): see AttitudeIntegrator.run"},
     {NULL}
 };
 
@@ -782,9 +1045,19 @@ PyInit__kernels(void)
     INTERN(s_step, "_step");
     INTERN(s_exp, "exp");
     INTERN(s_magnus4, "magnus4");
+    INTERN(s_magnus6, "magnus6");
     INTERN(s_rates_valid, "rates_valid");
     INTERN(s_accel, "accel");
 #undef INTERN
+    double s3 = sqrt(3.0), s15 = sqrt(15.0);
+    GP2[0] = 0.5 - s3 / 6.0;
+    GP2[1] = 0.5 + s3 / 6.0;
+    GP3[0] = 0.5 - s15 / 10.0;
+    GP3[1] = 0.5;
+    GP3[2] = 0.5 + s15 / 10.0;
+    K2 = s3;
+    K3A = s15 / 3.0;
+    K3B = 10.0 / 3.0;
     PyObject *base = PyType_FromSpec(&Base_spec);
     if (base == NULL || PyModule_AddObject(m, "IntegratorBase", base) < 0) {
         Py_XDECREF(base);

@@ -286,6 +286,11 @@ class FrameTree:
                 return ''
         raise self._unknown(frame)
 
+    def roots(self):
+        """The frames that have no parent, sorted."""
+        with self._lock:
+            return sorted(self._roots)
+
     def has_frame(self, frame):
         """True if the frame is in the tree."""
         return frame in self._edges or frame in self._roots
@@ -336,6 +341,13 @@ class FrameTree:
         if run is not None:
             segs.append(run)
         return tuple(segs)
+
+    def is_static(self, target, source):
+        """True when every edge between the two frames is static (the result never changes
+        until the tree does); raises like ``lookup`` for unknown or unconnected frames."""
+        with self._lock:
+            up_t, up_s, _, _, _ = self._path(target, source)
+            return all(self._edges[f].kind == 'static' for f in up_t + up_s)
 
     def lookup(self, target, source, stamp_ns=0):
         """``M_target_source`` (pose and velocity of source in target) at ``stamp_ns``.

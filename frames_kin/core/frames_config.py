@@ -57,9 +57,17 @@ def _rotation(entry, where):
 
 
 def tree_from_config(data, history_s=10.0, source='frames config'):
-    """A ``FrameTree`` from the parsed YAML mapping."""
+    """A ``FrameTree`` from the parsed YAML mapping.
+
+    The tree must have exactly one root, or exactly the roots listed under ``roots``: a
+    parent name that no entry defines (a typo) is refused, with the closest frame names.
+    """
     if not isinstance(data, dict) or not isinstance(data.get('frames'), list):
         raise ConfigError(f'{source}: expected a mapping with a list under "frames"')
+    unknown = set(data) - {'frames', 'earth', 'roots'}
+    if unknown:
+        raise ConfigError(f'{source}: unknown top-level keys {sorted(unknown)} (expected frames, '
+                          'earth, roots)')
     tree = FrameTree(history_s=history_s)
     for i, entry in enumerate(data['frames']):
         name = entry.get('name') if isinstance(entry, dict) else None
@@ -82,7 +90,32 @@ def tree_from_config(data, history_s=10.0, source='frames config'):
     earth = data.get('earth')
     if earth:
         _add_earth(tree, earth, source)
+    _check_roots(tree, data, source)
     return tree
+
+
+def _check_roots(tree, data, source):
+    roots = tree.roots()
+    allowed = data.get('roots')
+    if allowed is not None:
+        if not (isinstance(allowed, list) and all(isinstance(r, str) for r in allowed)):
+            raise ConfigError(f'{source}: roots must be a list of frame names, got {allowed!r}')
+        if set(roots) != set(allowed):
+            raise ConfigError(f'{source}: the tree has roots {roots}, but roots lists {sorted(allowed)}')
+        return
+    if len(roots) <= 1:
+        return
+    import difflib
+    named = [e.get('name') for e in data['frames'] if isinstance(e, dict)]
+    lines = []
+    for r in roots:
+        kids = [e.get('name') for e in data['frames'] if isinstance(e, dict) and e.get('parent') == r]
+        close = difflib.get_close_matches(r, [n for n in named if isinstance(n, str) and n != r], n=1)
+        lines.append(f'{r!r} (parent of {", ".join(map(repr, kids)) or "the Earth frames"}'
+                     + (f'; did you mean {close[0]!r}?)' if close else ')'))
+    raise ConfigError(f'{source}: a frames file has one root, this one has {len(roots)}: '
+                      + ', '.join(lines) + '. A parent must be defined as a frame; list the '
+                      'roots under "roots:" if several trees are intended')
 
 
 def _add_earth(tree, earth, source):

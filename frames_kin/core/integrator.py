@@ -7,18 +7,27 @@
 with a reason; a rejected sample never changes the attitude. Counts by reason are in
 ``counts``. Methods (``IntegratorConfig.integrator``):
 
-- ``magnus4`` (default): causal 4th-order Magnus step on the cubic through the last four
-  rate samples (no look-ahead); exact for constant rate, handles coning (commutator term).
+- ``magnus6`` (default): causal 6th-order Magnus step on the quintic rate through the last six
+  samples (``core.magnus``); ``magnus4``: the same on the cubic through four. Both handle
+  coning and fall back to fewer samples where the stamps are unevenly spaced.
 - ``exp``: exact exponential step with the previous rate held over dt (zero-order hold).
 - ``rk4``: classical RK4 on q' = 1/2 q (x) w, w linear between samples, renormalised.
 - ``euler``: first-order q += 1/2 q (x) w dt, renormalised.
 - ``dcm``: first-order R_frd_ned += -~w R_frd_ned dt, Gram-Schmidt every N steps (deck).
 - ``euler_angles``: first-order Euler-rate kinematics; inside the gimbal-lock band it steps
   the quaternion instead (counted as ``euler_angles_switched``) and resumes after.
+
+``rate_model`` says what a sample is: ``instantaneous`` (the rate at its stamp) or ``average``
+(the mean rate over the interval since the previous sample, as delta-angle IMUs deliver it).
+Under ``average`` every method integrates the increments: ``exp`` is then the exact step of
+the increment, and the Magnus methods interpolate the accumulated angle exactly.
+``gyro_time_offset`` (s) is added to every stamp: the attitude after a sample holds at
+stamp + offset, and ``q_at_stamp`` moves it back to the stamp with the latest rate.
 """
 from dataclasses import dataclass, field, fields
 import math
 
+from . import magnus
 from ._native import kernels
 from .checks import QUATERNION_NORM_TOLERANCE
 from .errors import ConfigError, InvalidInputError, StationarityError
@@ -27,8 +36,11 @@ from .euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS
 from .kinematics import body_rate_relative_to_ned
 from .quaternion import exp_coefficients, matrix_from_quaternion, quaternion_from_matrix
 
-METHODS = ('magnus4', 'exp', 'rk4', 'euler', 'dcm', 'euler_angles')
-INITIAL_SOURCES = ('euler', 'quaternion', 'accelerometer')
+METHODS = ('magnus6', 'magnus4', 'exp', 'rk4', 'euler', 'dcm', 'euler_angles')
+#: The Magnus methods: rate coefficients of the full window, Gauss points of the step.
+POLY_METHODS = {'magnus4': (4, 2), 'magnus6': (6, 3)}
+RATE_MODELS = ('instantaneous', 'average')
+INITIAL_SOURCES = ('auto', 'euler', 'quaternion', 'accelerometer')
 #: Rejection reasons, in the order they are checked.
 REJECT_REASONS = ('no_rates', 'non_finite', 'zero_stamp', 'duplicate_stamp', 'backwards_stamp',
                   'saturated')
@@ -36,6 +48,10 @@ REJECT_REASONS = ('no_rates', 'non_finite', 'zero_stamp', 'duplicate_stamp', 'ba
 EVENTS = ('time_jump_reset', 'gap_restart', 'moving_start', 'euler_angles_switched')
 #: What ``update`` returns for an accepted sample: the statuses the node publishes on.
 ACCEPTED_STATUSES = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart')
+#: Every status ``update`` returns; ``run`` reports them as indices into this tuple.
+STATUSES = ACCEPTED_STATUSES + REJECT_REASONS
+
+_IDENTITY = (1.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -43,12 +59,17 @@ class IntegratorConfig:
     """Every integrator option; the names are the ROS parameter names (config/params.yaml).
 
     Units: rad/s for rates, s for durations, degrees only where the name says ``_deg``.
+    ``initial_attitude_source: auto`` takes the quaternion when ``initial_quaternion`` is set
+    (not the identity), else the Euler angles; a source that would ignore a set value is
+    refused, naming both parameters.
     """
 
-    integrator: str = 'magnus4'
-    initial_attitude_source: str = 'euler'
+    integrator: str = 'magnus6'
+    rate_model: str = 'instantaneous'
+    gyro_time_offset: float = 0.0                    # s added to every stamp (< 0: samples lag)
+    initial_attitude_source: str = 'auto'
     initial_euler_deg: tuple = (0.0, 0.0, 0.0)       # roll, pitch, yaw of frd in ned
-    initial_quaternion: tuple = (1.0, 0.0, 0.0, 0.0)  # w, x, y, z of q_frd_ned
+    initial_quaternion: tuple = _IDENTITY            # w, x, y, z of q_frd_ned
     leveling_duration: float = 0.5                  # s of accelerometer averaging
     gyro_bias: tuple = (0.0, 0.0, 0.0)               # rad/s, subtracted from every rate
     bias_estimation_duration: float = 0.0            # s at rest to average the bias; 0 = off
@@ -68,6 +89,8 @@ class IntegratorConfig:
             raise ConfigError(f'integrator parameter {name!r} = {getattr(self, name)!r}: {why}')
         if self.integrator not in METHODS:
             bad('integrator', f'unknown method; choose one of {", ".join(METHODS)}')
+        if self.rate_model not in RATE_MODELS:
+            bad('rate_model', f'choose one of {", ".join(RATE_MODELS)}')
         if self.initial_attitude_source not in INITIAL_SOURCES:
             bad('initial_attitude_source', f'choose one of {", ".join(INITIAL_SOURCES)}')
         for name, n in (('initial_euler_deg', 3), ('initial_quaternion', 4), ('gyro_bias', 3)):
@@ -79,6 +102,13 @@ class IntegratorConfig:
             if not ok:
                 bad(name, f'must be {n} finite numbers')
             object.__setattr__(self, name, tuple(float(x) for x in v))
+        for name in ('gyro_time_offset', 'leveling_duration', 'bias_estimation_duration',
+                     'constant_dt', 'max_dt', 'time_jump_threshold', 'max_rate',
+                     'stationarity_max_std', 'latitude_deg'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                bad(name, 'must be a number')
+            object.__setattr__(self, name, float(v))
         qn = math.sqrt(sum(x * x for x in self.initial_quaternion))
         if abs(qn - 1.0) > QUATERNION_NORM_TOLERANCE:
             bad('initial_quaternion', f'norm {qn:.6g} is not within {QUATERNION_NORM_TOLERANCE:g} of 1')
@@ -88,21 +118,49 @@ class IntegratorConfig:
         for name in ('max_dt', 'time_jump_threshold', 'max_rate', 'stationarity_max_std'):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0.0):
                 bad(name, 'must be finite and > 0')
+        if not (math.isfinite(self.gyro_time_offset) and abs(self.gyro_time_offset) <= 1.0):
+            bad('gyro_time_offset', 'must be within [-1, 1] s')
         if not -90.0 <= self.latitude_deg <= 90.0:
             bad('latitude_deg', 'must be in [-90, 90]')
         if self.moving_start not in ('retry', 'raise'):
             bad('moving_start', "must be 'retry' or 'raise'")
         if int(self.dcm_orthonormalize_every) < 1:
             bad('dcm_orthonormalize_every', 'must be >= 1')
+        object.__setattr__(self, 'initial_attitude_source', self._resolve_source())
         if self.initial_attitude_source == 'accelerometer' and self.leveling_duration <= 0.0:
             bad('leveling_duration', 'must be > 0 when levelling from the accelerometer')
+
+    def _resolve_source(self):
+        """``auto`` resolved, and a set value that the source would ignore refused."""
+        src = self.initial_attitude_source
+        q_set = self.initial_quaternion != _IDENTITY
+        e_set = self.initial_euler_deg != (0.0, 0.0, 0.0)
+        rp_set = self.initial_euler_deg[:2] != (0.0, 0.0)
+        if src == 'auto':
+            if q_set and e_set:
+                raise ConfigError('initial_quaternion and initial_euler_deg are both set: give '
+                                  'one of them (or initial_attitude_source to choose)')
+            return 'quaternion' if q_set else 'euler'
+        if src == 'euler' and q_set:
+            raise ConfigError("initial_quaternion is set but initial_attitude_source is 'euler', "
+                              "which ignores it: set initial_attitude_source to 'quaternion' (or "
+                              "'auto'), or remove initial_quaternion")
+        if src == 'quaternion' and e_set:
+            raise ConfigError('initial_euler_deg is set but initial_attitude_source is '
+                              "'quaternion', which ignores it: remove one of them")
+        if src == 'accelerometer' and (q_set or rp_set):
+            raise ConfigError("initial_attitude_source is 'accelerometer', which levels roll and "
+                              'pitch from the accelerometer and takes only the yaw of '
+                              'initial_euler_deg: initial_quaternion and the roll/pitch of '
+                              'initial_euler_deg would be ignored')
+        return src
 
     @classmethod
     def from_dict(cls, d):
         """Build from a parameter dict (unknown keys ignored, so node params can be passed)."""
         names = {f.name for f in fields(cls)}
-        return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()
-                      if k in names})
+        return cls(**{k: (tuple(v) if isinstance(v, (list, tuple)) or hasattr(v, 'tolist') else v)
+                      for k, v in d.items() if k in names})
 
     def initial_q(self):
         """The configured initial ``q_frd_ned`` (from Euler degrees or the quaternion)."""
@@ -158,17 +216,21 @@ class _PyIntegratorBase:
             wx, wy, wz = rate
             mr = self._max_rate
             d = stamp_ns - last
-            if 0 < d <= self._max_dt_ns and -mr <= wx <= mr and -mr <= wy <= mr and -mr <= wz <= mr:
+            hist = self._hist
+            if (0 < d <= self._max_dt_ns and -mr <= wx <= mr and -mr <= wy <= mr and -mr <= wz <= mr
+                    and hist):
                 b = self.bias                      # float(): plain floats in the state, as in C
                 wx = float(wx) - b[0]
                 wy = float(wy) - b[1]
                 wz = float(wz) - b[2]
                 dt = d * 1e-9
                 if self._method == 'exp':          # inlined: the cheapest step, no call
-                    hist = self._hist
                     prev = hist[-1]
-                    hist[-1] = (stamp_ns * 1e-9, wx, wy, wz)
-                    self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)
+                    hist[-1] = ((stamp_ns - self._epoch_ns) * 1e-9, wx, wy, wz)
+                    if self._average:
+                        self.q = _q_times_exp(self.q, wx * dt, wy * dt, wz * dt)
+                    else:
+                        self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)
                 else:
                     self._step(stamp_ns, dt, wx, wy, wz)
                 self.stamp_ns = stamp_ns
@@ -176,6 +238,19 @@ class _PyIntegratorBase:
                 self.counts['accepted'] += 1
                 return 'accepted'
         return self._update_slow(stamp_ns, rate, accel, rates_valid)
+
+    def _run_batch(self, stamps, rates, accel, valid, q_out, w_out, code_out, codes):
+        # The compiled twin loops in C; both call update() per sample, so the rules are one.
+        for k in range(len(stamps)):
+            st = self.update(int(stamps[k]), tuple(float(x) for x in rates[k]),
+                             None if accel is None else tuple(float(x) for x in accel[k]),
+                             True if valid is None else bool(valid[k]))
+            code_out[k] = codes[st]
+            q_out[k] = self.q_at_stamp
+            w_out[k] = self.angular_velocity
+
+
+_STATUS_CODE = {s: i for i, s in enumerate(STATUSES)}
 
 
 class _IntegratorLogic:
@@ -192,6 +267,9 @@ class _IntegratorLogic:
     def _configure(self):
         c = self.config
         self._method = c.integrator
+        self._poly = POLY_METHODS.get(c.integrator)
+        self._average = c.rate_model == 'average'
+        self._offset_ns = int(round(c.gyro_time_offset * 1e9))
         self._lat = math.radians(c.latitude_deg)
         self._cdt = c.constant_dt
         self._max_dt_ns = c.max_dt * 1e9
@@ -202,7 +280,8 @@ class _IntegratorLogic:
                                  if c.initial_attitude_source == 'accelerometer' else 0.0)
         self._init_window_ns = max(self._bias_window_ns, self._level_window_ns)
         self._ortho_every = int(c.dcm_orthonormalize_every)
-        self._fast = c.integrator in ('exp', 'magnus4') and not c.earth_rate and c.constant_dt == 0.0
+        self._fast = (c.integrator in ('exp', 'magnus4', 'magnus6') and not c.earth_rate
+                      and c.constant_dt == 0.0)
 
     def reset(self, q_frd_ned=None):
         """Back to the initial attitude (or ``q_frd_ned``) with no history; bias re-estimated."""
@@ -211,18 +290,64 @@ class _IntegratorLogic:
         self.bias = tuple(map(float, c.gyro_bias))
         self.stamp_ns = None         # stamp of the last accepted sample
         self.last_dt = 0.0
-        self._hist = []              # recent (t_s, wx, wy, wz) bias-corrected, for magnus4/rk4
+        self._epoch_ns = 0           # node times are (stamp - epoch) s: small, so exact enough
+        self._hist = []              # recent (t_s, wx, wy, wz) bias-corrected rates
+        self._q_start = None         # attitude at _hist[0] while a Magnus start-up re-integrates
         self._R = None               # DCM state for 'dcm'
         self._eul = None             # Euler-angle state for 'euler_angles'
         self._steps = 0
+        self._attitude_set = False   # set_attitude since the reset: levelling must not undo it
         self._rest = _Rest() if self._init_window_ns > 0.0 else None
         self.initialized = self._rest is None
 
     def set_attitude(self, q_frd_ned):
-        """Replace the attitude now, keeping bias and stamps (the set-attitude service)."""
-        self.q = tuple(map(float, q_frd_ned))
+        """Make ``q_frd_ned`` the attitude at the last stamp (the set-attitude service).
+
+        Bias, stamps and a running rest period go on; the set holds (the Magnus start-up and
+        accelerometer levelling do not overwrite it) and integration continues from it.
+        """
+        self._set_output(tuple(map(float, q_frd_ned)))
+        self._restart_window()
+        self._attitude_set = True
+
+    def reconfigure(self, config):
+        """Apply a new ``IntegratorConfig`` mid-stream, continuing from the current attitude.
+
+        The attitude at the last stamp, the stamps, the counts and an estimated bias carry
+        over (``gyro_bias`` applies when it changed); the step window restarts at the last
+        sample, so the new method takes over without a jump. A running rest period restarts
+        under the new settings; a finished one is not repeated.
+        """
+        old = self.config
+        q_out = self.q_at_stamp
+        self.config = config
+        self._configure()
+        self._set_output(q_out)
+        if config.gyro_bias != old.gyro_bias:
+            self.bias = tuple(map(float, config.gyro_bias))
+        if not self.initialized:
+            self._rest = _Rest() if self._init_window_ns > 0.0 else None
+            self.initialized = self._rest is None
+            self._hist = []
+        if self._hist and self.stamp_ns is not None:
+            _, wx, wy, wz = self._hist[-1]
+            self._hist = [((self.stamp_ns - self._epoch_ns) * 1e-9, wx, wy, wz)]
+        self._restart_window()
+
+    def _restart_window(self):
+        # The step window starts again at the last sample (its rate stays the held one).
+        self._hist = self._hist[-1:]
+        self._q_start = None
         self._R = None
         self._eul = None
+
+    def _set_output(self, q_out):
+        # The state that gives q_at_stamp == q_out (the state holds at stamp + offset).
+        if self._offset_ns and self._hist:
+            d = self._offset_ns * 1e-9
+            _, wx, wy, wz = self._hist[-1]
+            q_out = _q_times_exp(q_out, wx * d, wy * d, wz * d)
+        self.q = q_out
 
     # -- the per-sample path --------------------------------------------------------------
 
@@ -281,16 +406,22 @@ class _IntegratorLogic:
         wz -= b[2]
         if self.config.earth_rate:
             wx, wy, wz = body_rate_relative_to_ned((wx, wy, wz), self.q, self._lat)
-        if last is None:
-            self.stamp_ns = stamp_ns
-            self._hist = [(stamp_ns * 1e-9, wx, wy, wz)]
-            self.last_dt = 0.0
+        if last is None or not self._hist:
+            self._start_history(stamp_ns, wx, wy, wz)
             return event or 'accepted'
         dt = self._cdt if self._cdt > 0.0 else (stamp_ns - last) * 1e-9
         self._step(stamp_ns, dt, wx, wy, wz)
         self.stamp_ns = stamp_ns
         self.last_dt = dt
         return event or 'accepted'
+
+    def _start_history(self, stamp_ns, wx, wy, wz):
+        # The first node of a (re)start: nothing to integrate yet.
+        self.stamp_ns = stamp_ns
+        self._epoch_ns = stamp_ns
+        self._hist = [(0.0, wx, wy, wz)]
+        self._q_start = None
+        self.last_dt = 0.0
 
     def _rest_sample(self, stamp_ns, wx, wy, wz, accel):
         r = self._rest
@@ -326,7 +457,7 @@ class _IntegratorLogic:
                 self._rest = _Rest()
                 return 'initializing'
             self.bias = tuple(mean)
-        if c.initial_attitude_source == 'accelerometer':
+        if c.initial_attitude_source == 'accelerometer' and not self._attitude_set:
             if r.na == 0:
                 raise StationarityError('initial_attitude_source is accelerometer but no '
                                         'finite accelerometer samples arrived in the rest period')
@@ -339,37 +470,32 @@ class _IntegratorLogic:
         w = (wx - b[0], wy - b[1], wz - b[2])
         if c.earth_rate:
             w = body_rate_relative_to_ned(w, self.q, self._lat)
-        self._hist = [(stamp_ns * 1e-9, w[0], w[1], w[2])]
-        self.stamp_ns = stamp_ns
+        self._start_history(stamp_ns, w[0], w[1], w[2])
         return 'accepted'
 
     def _step(self, stamp_ns, dt, wx, wy, wz):
-        m = self._method
-        t = stamp_ns * 1e-9 if self._cdt == 0.0 else self._hist[-1][0] + dt
         hist = self._hist
-        if m == 'magnus4':
+        t = (stamp_ns - self._epoch_ns) * 1e-9 if self._cdt == 0.0 else hist[-1][0] + dt
+        if self._poly is not None:
+            k, g = self._poly
+            avg = self._average
             hist.append((t, wx, wy, wz))
-            if len(hist) > 4:
+            if len(hist) > (k + 1 if avg else k):
                 del hist[0]
-                phi = _magnus_cubic(hist)
+                phi = magnus.step(hist, magnus.usable_window(hist, k, avg), avg, g)
                 self.q = _q_times_exp(self.q, phi[0], phi[1], phi[2])
             else:
-                # Start-up: re-integrate every interval so far from the first node with the
-                # polynomial through all nodes, so the first steps are 4th order too.
-                if len(hist) == 2:
-                    self._q_start = self.q
-                q = self._q_start
-                for i in range(len(hist) - 1):
-                    phi = _poly_increment(hist, i)
-                    q = _q_times_exp(q, phi[0], phi[1], phi[2])
-                self.q = q
+                self._magnus_startup(k, g, avg)
             return
-        _, px, py, pz = hist[-1]          # the previous sample's rate, held over dt
+        _, px, py, pz = hist[-1]          # instantaneous: the previous rate, held over dt
         hist[-1] = (t, wx, wy, wz)
+        if self._average:                 # the sample is the mean over this interval
+            px, py, pz = wx, wy, wz
+        m = self._method
         if m == 'exp':
             self.q = _q_times_exp(self.q, px * dt, py * dt, pz * dt)
         elif m == 'rk4':
-            self.q = _rk4(self.q, (px, py, pz), (wx, wy, wz), dt)
+            self.q = _rk4(self.q, (px, py, pz), (wx, wy, wz), dt)   # equal under average
         elif m == 'euler':
             w, x, y, z = self.q
             h = 0.5 * dt
@@ -381,6 +507,27 @@ class _IntegratorLogic:
             self._dcm_step(px, py, pz, dt)
         else:
             self._euler_angles_step(px, py, pz, dt)
+
+    def _magnus_startup(self, k, g, avg):
+        # Fewer samples than the full window: while they are evenly spaced, re-integrate every
+        # interval from the first node with the polynomial through all of them, so the first
+        # steps are of the method's order too; otherwise plain steps on what the rule allows.
+        hist = self._hist
+        n = len(hist)
+        if n == 2:
+            self._q_start = self.q
+        if self._q_start is not None:
+            kk = n - 1 if avg else n
+            if magnus.usable_window(hist, kk, avg) == kk:
+                q = self._q_start
+                for e in range(1, n):
+                    phi = magnus.step(hist, kk, avg, g, e)
+                    q = _q_times_exp(q, phi[0], phi[1], phi[2])
+                self.q = q
+                return
+            self._q_start = None
+        phi = magnus.step(hist, magnus.usable_window(hist, k, avg), avg, g)
+        self.q = _q_times_exp(self.q, phi[0], phi[1], phi[2])
 
     def _dcm_step(self, px, py, pz, dt):
         # R_frd_ned rows; dR = -~w R dt, then Gram-Schmidt on the rows every N steps.
@@ -413,12 +560,51 @@ class _IntegratorLogic:
         self._eul = (roll + dr * dt, pitch + dp * dt, yaw + dy * dt)
         self.q = quaternion_from_euler321(*self._eul)
 
+    # -- batch ----------------------------------------------------------------------------
+
+    def run(self, stamps_ns, rates, accel=None, rates_valid=None):
+        """Feed whole arrays; returns ``(q, w, codes)``, as ``update`` sample by sample gives them.
+
+        ``stamps_ns`` (N,) int64 ns, ``rates`` (N, 3) rad/s frd, ``accel`` (N, 3) m/s^2 or None,
+        ``rates_valid`` (N,) bool or None. ``q`` (N, 4): ``q_at_stamp`` after each sample
+        (unchanged by a rejected one); ``w`` (N, 3): ``angular_velocity`` after it; ``codes``
+        (N,) int8 indices into ``STATUSES``. The compiled twin runs the loop in C (the slow
+        cases call back into Python).
+        """
+        import numpy as np
+        stamps = np.ascontiguousarray(stamps_ns, dtype=np.int64)
+        w = np.ascontiguousarray(rates, dtype=float)
+        n = len(stamps)
+        if w.shape != (n, 3):
+            raise InvalidInputError(f'run: rates must have shape ({n}, 3), got {w.shape}')
+        a = None if accel is None else np.ascontiguousarray(accel, dtype=float)
+        if a is not None and a.shape != (n, 3):
+            raise InvalidInputError(f'run: accel must have shape ({n}, 3), got {a.shape}')
+        v = None if rates_valid is None else np.ascontiguousarray(rates_valid, dtype=np.uint8)
+        if v is not None and v.shape != (n,):
+            raise InvalidInputError(f'run: rates_valid must have shape ({n},), got {v.shape}')
+        q = np.empty((n, 4))
+        w_out = np.empty((n, 3))
+        codes = np.empty(n, dtype=np.int8)
+        self._run_batch(stamps, w, a, v, q, w_out, codes, _STATUS_CODE)
+        return q, w_out, codes
+
     # -- introspection --------------------------------------------------------------------
 
     @property
+    def q_at_stamp(self):
+        """``q_frd_ned`` at the last accepted stamp: the state moved back by ``gyro_time_offset``
+        with the latest rate (the state itself holds at stamp + offset)."""
+        if not self._offset_ns or not self._hist:
+            return self.q
+        d = -self._offset_ns * 1e-9
+        _, wx, wy, wz = self._hist[-1]
+        return _q_times_exp(self.q, wx * d, wy * d, wz * d)
+
+    @property
     def euler321(self):
-        """(roll, pitch, yaw) rad of the current ``q_frd_ned``."""
-        return euler321_from_quaternion(self.q)
+        """(roll, pitch, yaw) rad of ``q_at_stamp``."""
+        return euler321_from_quaternion(self.q_at_stamp)
 
     @property
     def rejected(self):
@@ -438,8 +624,9 @@ class AttitudeIntegrator(_IntegratorLogic, kernels.IntegratorBase if kernels els
     body rate (p, q, r) rad/s in frd, optional specific force (m/s^2, frd) for levelling. It
     returns ``'accepted'``, ``'initializing'`` (accepted, rest period running),
     ``'time_jump_reset'`` / ``'gap_restart'`` (accepted as a new start), or the rejection
-    reason (one of ``REJECT_REASONS``). A good sample in order takes the compiled hot path
-    where ``_kernels`` is built, else the same steps in Python (``PurePythonIntegrator``).
+    reason (one of ``REJECT_REASONS``). ``run`` feeds whole arrays through the same rules. A
+    good sample in order takes the compiled hot path where ``_kernels`` is built, else the
+    same steps in Python (``PurePythonIntegrator``).
 
     Not thread-safe by itself: the node guards it with a lock and publishes snapshots.
     """
@@ -462,52 +649,6 @@ def _q_times_exp(q, rx, ry, rz):
     return (nw * n, nx * n, ny * n, nz * n)
 
 
-def _magnus_cubic(hist):
-    """Rotation vector over the last interval of 4 nodes (t, wx, wy, wz), oldest first.
-
-    The rate is the cubic through the nodes; with C_i = c_i h^(i+1) its monomial coefficients
-    about the interval start (Newton divided differences, nodes taken end, start, older,
-    oldest), Omega1 = sum C_i/(i+1) and Omega2 = 1/2 sum_{i<j} (j-i)/((i+1)(j+1)(i+j+2))
-    C_i x C_j, exact for the cubic. Plain floats: this is the per-sample hot path.
-    """
-    (tm, dx, dy, dz), (t0, cx, cy, cz), (t1, ax, ay, az), (t2, bx, by, bz) = hist
-    h = t2 - t1
-    u1 = t0 - t1
-    u0 = tm - t1
-    ih = 1.0 / h
-    r02 = 1.0 / (u1 - h)
-    iu1 = 1.0 / u1
-    r23 = 1.0 / (u0 - u1)
-    r13 = 1.0 / (u0 - h)
-    iu0 = 1.0 / u0
-    d1x, d1y, d1z = (bx - ax) * ih, (by - ay) * ih, (bz - az) * ih
-    ex, ey, ez = (cx - bx) * r02, (cy - by) * r02, (cz - bz) * r02
-    f2x, f2y, f2z = (ex - d1x) * iu1, (ey - d1y) * iu1, (ez - d1z) * iu1
-    f3x = (((dx - cx) * r23 - ex) * r13 - f2x) * iu0
-    f3y = (((dy - cy) * r23 - ey) * r13 - f2y) * iu0
-    f3z = (((dz - cz) * r23 - ez) * r13 - f2z) * iu0
-    hh = h * h
-    h3 = hh * h
-    h4 = h3 * h
-    k1 = h * u1
-    k2 = -(h + u1)
-    C0x, C0y, C0z = ax * h, ay * h, az * h
-    C1x, C1y, C1z = (d1x - h * f2x + k1 * f3x) * hh, (d1y - h * f2y + k1 * f3y) * hh, (d1z - h * f2z + k1 * f3z) * hh
-    C2x, C2y, C2z = (f2x + k2 * f3x) * h3, (f2y + k2 * f3y) * h3, (f2z + k2 * f3z) * h3
-    C3x, C3y, C3z = f3x * h4, f3y * h4, f3z * h4
-    Ax = (C1x + C2x) / 12.0 + 0.075 * C3x
-    Ay = (C1y + C2y) / 12.0 + 0.075 * C3y
-    Az = (C1z + C2z) / 12.0 + 0.075 * C3z
-    Bx, By, Bz = C2x / 60.0 + C3x / 48.0, C2y / 60.0 + C3y / 48.0, C2z / 60.0 + C3z / 48.0
-    k = 1.0 / 168.0
-    return (C0x + C1x / 2.0 + C2x / 3.0 + C3x / 4.0 + C0y * Az - C0z * Ay + C1y * Bz - C1z * By
-            + k * (C2y * C3z - C2z * C3y),
-            C0y + C1y / 2.0 + C2y / 3.0 + C3y / 4.0 + C0z * Ax - C0x * Az + C1z * Bx - C1x * Bz
-            + k * (C2z * C3x - C2x * C3z),
-            C0z + C1z / 2.0 + C2z / 3.0 + C3z / 4.0 + C0x * Ay - C0y * Ax + C1x * By - C1y * Bx
-            + k * (C2x * C3y - C2y * C3x))
-
-
 def _gram_schmidt_rows(R):
     """Gram-Schmidt on the rows of a 3x3 tuple (R_frd_ned's rows are frd axes in ned)."""
     r1, r2 = R[0], R[1]
@@ -519,22 +660,6 @@ def _gram_schmidt_rows(R):
     r2 = (r2[0] / n2, r2[1] / n2, r2[2] / n2)
     r3 = (r1[1] * r2[2] - r1[2] * r2[1], r1[2] * r2[0] - r1[0] * r2[2], r1[0] * r2[1] - r1[1] * r2[0])
     return (r1, r2, r3)
-
-
-def _poly_increment(nodes, i):
-    """Magnus rotation vector over [t_i, t_i+1] for the polynomial through all ``nodes``."""
-    import numpy as np
-    t = np.array([n[0] for n in nodes])
-    w = np.array([n[1:] for n in nodes])
-    h = t[i + 1] - t[i]
-    tau = (t - t[i]) / h
-    V = np.vander(tau, len(nodes), increasing=True)
-    C = np.linalg.solve(V, w) * h                    # C_k = c_k h^(k+1)
-    phi = sum(C[k] / (k + 1) for k in range(len(nodes)))
-    for a in range(len(nodes)):
-        for b in range(a + 1, len(nodes)):
-            phi = phi + 0.5 * (b - a) / ((a + 1) * (b + 1) * (a + b + 2)) * np.cross(C[a], C[b])
-    return tuple(float(x) for x in phi)
 
 
 def _rk4(q, w0, w1, dt):

@@ -2,9 +2,14 @@
 # SPDX-License-Identifier: Apache-2.0
 """attitude_node: the rclpy adapter over the core integrator and frame tree (no maths here).
 
-Subscribes ``imu/data_raw``; publishes ``attitude/pose``, ``attitude/euler``, ``imu/data``,
-``attitude/pose_enu`` (optional) and ``/diagnostics``; serves ``transform_vector``,
-``set_attitude``, ``reset_attitude`` and ``list_frames``. See docs/node.md.
+Subscribes ``imu/data_raw``; publishes ``attitude/pose``, ``attitude/euler``,
+``attitude/twist``, ``imu/data``, ``attitude/pose_enu`` (optional) and ``/diagnostics``;
+serves ``transform_vector``, ``set_attitude``, ``reset_attitude`` and ``list_frames``.
+Topics, parameters, QoS and the stream rules: docs/node.md.
+
+Threads: the IMU samples go through a ``Pump`` (its own thread and wait set, serialized
+messages in and out); the executor serves the services, parameters and the diagnostics
+timer. The integrator is guarded by ``_lock``; the frame tree has its own lock.
 """
 import math
 import sys
@@ -13,195 +18,312 @@ import time
 
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.clock import JumpThreshold
+from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu
 from std_srvs.srv import Trigger
 
 from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
+from . import cdr
 from .convert import ns_to_stamp, quat_from_msg, quat_to_msg, stamp_to_ns, vec_from_msg, vec_to_msg
-from .params import integrator_config, PARAMETERS
+from .health import EventLog, judge, Window
+from .params import (check_range, coerce, config_errors, config_warnings, integrator_config,
+                     NODE_NAME, PARAMETERS, unknown_keys_warning)
+from .pump import Pump
 from ..core.checks import QUATERNION_NORM_TOLERANCE
-from ..core.errors import FramesKinError
-from ..core.euler import quaternion_from_euler321
+from ..core.errors import ConfigError, FramesKinError
+from ..core.euler import euler321_from_quaternion, quaternion_from_euler321
 from ..core.frames_config import load_frames
 from ..core.integrator import ACCEPTED_STATUSES, AttitudeIntegrator, REJECT_REASONS
+from ..core.quaternion import multiply
 from ..paths import share_file
+
+#: Parameters set at start only (the frames file, the tree's history, the topics' frame ids).
+READ_ONLY = tuple(n for n, v in PARAMETERS.items() if v[2])
 
 
 class AttitudeNode(Node):
-    """One integrator, one frame tree; IMU on the default group, services on their own."""
+    """One integrator, one frame tree; IMU on a pump thread, services on the executor."""
 
     def __init__(self, **kwargs):
         """Declare parameters, load the frames file, create the interfaces (raises FramesKinError)."""
-        super().__init__('attitude_node', **kwargs)
-        for name, (default, desc, ro, rng) in PARAMETERS.items():
-            d = ParameterDescriptor(description=desc, read_only=ro)
-            if rng is not None:
-                d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]),
-                                                             to_value=float(rng[1]))]
-            self.declare_parameter(name, default, d)
-        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+        super().__init__(NODE_NAME, **kwargs)
+        p = self._declare_parameters()
         self._p = p
         self._lock = threading.Lock()
+        config_errors(p)
         self.integrator = AttitudeIntegrator(integrator_config(p))
         self.tree = load_frames(p['frames_file'] or share_file('config', 'frames.yaml'), history_s=p['history_s'])
         for f in (p['world_frame'], p['body_frame']):
             if not self.tree.has_frame(f):
-                raise FramesKinError(f'frame {f!r} (world_frame/body_frame) is not in the frames file')
+                raise ConfigError(f'frame {f!r} (world_frame/body_frame) is not in the frames file')
         if self.tree.parent(p['body_frame']) != p['world_frame']:
-            raise FramesKinError(f"body_frame {p['body_frame']!r} must be a dynamic child of "
-                                 f"world_frame {p['world_frame']!r} in the frames file")
-        self.rejected = {'unknown_frame': 0}
-        self._mount = {}                  # frame id -> Motion of that frame in the body
+            raise ConfigError(f"body_frame {p['body_frame']!r} must be a dynamic child of "
+                              f"world_frame {p['world_frame']!r} in the frames file")
+        self._check_frames(p)
+        for w in config_warnings(p):
+            self.get_logger().warn(w)
+        self.rejected = {'unknown_frame': 0, 'malformed': 0}
+        self._events = EventLog(lambda text: self.get_logger().warn(text))
+        self._window = Window()
+        self._mount = {}                  # frame id -> (Motion of that frame in the body, imu/data rotation)
+        self._imu_frame_warned = set()
         self._n_in = 0
+        self._n_out = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
         self._last_rx = None
+        self._encoders()
         self.add_on_set_parameters_callback(self._on_params)
 
         # depth 100: a subscriber may fall 0.25 s behind at 400 Hz before it loses samples
         self.pub_pose = self.create_publisher(PoseStamped, 'attitude/pose', 100)
         self.pub_euler = self.create_publisher(Vector3Stamped, 'attitude/euler', 100)
+        self.pub_twist = self.create_publisher(TwistStamped, 'attitude/twist', 100)
         self.pub_imu = self.create_publisher(Imu, 'imu/data', 100)
         self.pub_enu = self.create_publisher(PoseStamped, 'attitude/pose_enu', 100)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        # sensor-data QoS (best effort, volatile) with a deeper queue than its 5: service calls
-        # on the same executor must not push IMU samples out (measured: 5.7% lost at 400 Hz)
+        # sensor-data QoS (best effort, volatile) with a deeper queue than its 5, so that a
+        # burst never pushes samples out; the pump drains every ready sample per wake-up
         imu_qos = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
                              history=HistoryPolicy.KEEP_LAST, depth=200)
-        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, imu_qos)
+        self.pump = Pump(self, Imu, 'imu/data_raw', imu_qos, self._on_raw, on_error=self._on_pump_error)
         svc = MutuallyExclusiveCallbackGroup()
         self.create_service(TransformVector, 'transform_vector', self._srv_transform, callback_group=svc)
         self.create_service(SetAttitude, 'set_attitude', self._srv_set, callback_group=svc)
         self.create_service(Trigger, 'reset_attitude', self._srv_reset, callback_group=svc)
         self.create_service(ListFrames, 'list_frames', self._srv_list, callback_group=svc)
-        self.create_timer(p['diagnostics_period'], self._diagnostics, callback_group=svc)
+        # wall time: with use_sim_time the status must go on when /clock stops
+        self.create_timer(p['diagnostics_period'], self._diagnostics, callback_group=svc,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         # keep the handle: rcl calls back into it, and a collected handle crashes the node
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=None, min_backward=Duration(seconds=-p['time_jump_threshold']),
                           on_clock_change=True),
             post_callback=self._on_clock_jump)
-        self.get_logger().info(f"attitude_node up: integrator {p['integrator']}, frames "
-                               f"{', '.join(self.tree.frames())}")
+        self.get_logger().info(f"attitude_node up: integrator {p['integrator']} ({p['rate_model']} "
+                               f"rates), frames {', '.join(self.tree.frames())}")
 
     # -- parameters ---------------------------------------------------------------------
+
+    def _declare_parameters(self):
+        # Numeric parameters are dynamically typed so that an integer where a float is meant
+        # (-p max_rate:=35, [0, 0, 90]) is taken, as the bag tools take it; coerce() is the
+        # one rule for both, and the stored value is the coerced one.
+        overrides = getattr(self, '_parameter_overrides', {})
+        w = unknown_keys_warning([k for k in overrides if not k.startswith('qos_overrides.')
+                                  and k != 'start_type_description_service'], 'parameters')
+        if w:
+            self.get_logger().warn(w)
+        values, fix = {}, []
+        for name, (default, desc, ro, rng) in PARAMETERS.items():
+            numeric = not isinstance(default, (str, bool))
+            d = ParameterDescriptor(description=desc, read_only=ro, dynamic_typing=numeric)
+            raw = self.declare_parameter(name, default, d).value
+            try:
+                values[name] = coerce(name, raw)
+                if rng is not None:
+                    check_range(name, values[name])
+            except ConfigError as exc:
+                raise ConfigError(f'{exc} (set with -p or a params file)') from None
+            if numeric and Parameter(name, value=raw).type_ != Parameter(name, value=values[name]).type_:
+                fix.append(Parameter(name, value=values[name]))
+        if fix:
+            self.set_parameters(fix)          # before the callback: the stored types become ours
+        return values
+
+    def _check_frames(self, p):
+        """imu_frame and imu_data_world_frame name frames connected to the body and the world
+        (ConfigError otherwise): a typo would reject every sample or blank imu/data."""
+        checks = [('imu_data_world_frame', p['imu_data_world_frame'], p['world_frame'])]
+        if p['imu_frame']:
+            checks.append(('imu_frame', p['imu_frame'], p['body_frame']))
+        for name, frame, other in checks:
+            try:
+                self.tree.lookup(other, frame)
+            except FramesKinError as exc:
+                raise ConfigError(f'{name} {frame!r}: {exc}') from None
 
     def _on_params(self, params):
         new = dict(self._p)
         for prm in params:
-            if prm.name in PARAMETERS and PARAMETERS[prm.name][2]:
+            if prm.name not in PARAMETERS:
+                continue                       # use_sim_time and rclpy's own
+            if prm.name in READ_ONLY:
                 return SetParametersResult(successful=False, reason=f'{prm.name} is read-only')
-            default = PARAMETERS.get(prm.name, (None,))[0]
-            if default is not None and type(prm.value) is not type(default) and not (
-                    isinstance(default, list) and isinstance(prm.value, (list, tuple))):
-                return SetParametersResult(successful=False, reason=(
-                    f'{prm.name} must be a {type(default).__name__}, got {type(prm.value).__name__}'))
-            new[prm.name] = list(prm.value) if isinstance(prm.value, (list, tuple)) else prm.value
+            try:
+                v = coerce(prm.name, prm.value)
+                if PARAMETERS[prm.name][3] is not None:
+                    check_range(prm.name, v)
+                new[prm.name] = v
+            except ConfigError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
         try:
             cfg = integrator_config(new)
+            config_errors(new)
+            self._check_frames(new)
         except FramesKinError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         with self._lock:
-            old = self.integrator
-            if cfg != old.config:
-                it = AttitudeIntegrator(cfg)
-                it.q, it.bias, it.stamp_ns, it.counts = old.q, old.bias, old.stamp_ns, old.counts
-                it.initialized = old.initialized or it.initialized
-                if it.initialized:
-                    it._rest = None
-                self.integrator = it
+            if cfg != self.integrator.config:
+                self.integrator.reconfigure(cfg)
             self._p = new
             self._mount.clear()
+            self._imu_frame_warned.clear()
+        for w in config_warnings(new):
+            self.get_logger().warn(w)
         return SetParametersResult(successful=True)
 
     # -- the IMU path ---------------------------------------------------------------------
 
-    def _mount_of(self, frame_id):
-        m = self._mount.get(frame_id)
+    def _encoders(self):
+        p = self._p
+        self._enc_pose = cdr.StampedEncoder(p['world_frame'], 7)
+        self._enc_euler = cdr.StampedEncoder(p['body_frame'], 3)
+        self._enc_twist = cdr.StampedEncoder(p['body_frame'], 6)
+        self._enc_enu = cdr.StampedEncoder('enu', 7)
+        enu = p['publish_enu'] and self.tree.has_frame('enu') and self.tree.has_frame('flu')
+        if p['publish_enu'] and not enu:
+            self.get_logger().warn('publish_enu is true but the frames file has no enu or flu frame: '
+                                   'attitude/pose_enu is not published')
+        self._enu_rot = None
+        if enu and self.tree.is_static('enu', p['world_frame']) and self.tree.is_static(p['body_frame'], 'flu'):
+            self._enu_rot = (self.tree.lookup('enu', p['world_frame']).q, self.tree.lookup(p['body_frame'], 'flu').q)
+        self._enu_on = enu
+
+    def _mount_of(self, frame):
+        # (motion of the IMU frame in the body, (q_W_world, q_body_imu) for imu/data or None
+        # when the path is not static); FramesKinError for an unknown frame
+        m = self._mount.get(frame)
         if m is None:
-            m = self.tree.lookup(self._p['body_frame'], frame_id)
-            self._mount[frame_id] = m
+            p = self._p
+            mount = self.tree.lookup(p['body_frame'], frame)
+            W = p['imu_data_world_frame']
+            fixed = None
+            if self.tree.is_static(p['body_frame'], frame) and self.tree.is_static(W, p['world_frame']):
+                fixed = (self.tree.lookup(W, p['world_frame']).q, mount.q)
+            m = (mount, fixed)
+            self._mount[frame] = m
         return m
 
-    def _on_imu(self, msg):
+    def _on_raw(self, raw):
+        """One serialized Imu from the pump."""
         self._n_in += 1
         self._rate_n += 1
+        self._window.received += 1
         self._last_rx = time.monotonic()
-        frame = self._p['imu_frame'] or msg.header.frame_id
+        d = cdr.decode_imu(raw)
+        if d is None:
+            d = self._decode_slow(raw)
+            if d is None:
+                return
+        view, w_imu, cov0, a_imu = d
+        p = self._p
+        frame = p['imu_frame'] or view.frame_id
+        if p['imu_frame'] and view.frame_id != p['imu_frame'] and view.frame_id not in self._imu_frame_warned:
+            self._imu_frame_warned.add(view.frame_id)
+            self.get_logger().warn(f"imu_frame {p['imu_frame']!r} overrides header.frame_id "
+                                   f'{view.frame_id!r} of the IMU messages')
         try:
-            mount = self._mount_of(frame)
+            mount, fixed = self._mount_of(frame)
         except FramesKinError as exc:
             self.rejected['unknown_frame'] += 1
-            self.get_logger().warn(f'IMU sample rejected: {exc}', throttle_duration_sec=5.0)
+            self._events.event('unknown_frame', str(exc))
             return
-        stamp = stamp_to_ns(msg.header.stamp)
-        w = mount.vector(vec_from_msg(msg.angular_velocity))
-        a = mount.vector(vec_from_msg(msg.linear_acceleration))
+        stamp = view.stamp_ns
+        w = mount.vector(w_imu)
+        a = mount.vector(a_imu)
+        it = self.integrator
+        body = p['body_frame']
         with self._lock:
-            status = self.integrator.update(stamp, w, a,
-                                            rates_valid=msg.angular_velocity_covariance[0] != -1.0)
+            status = it.update(stamp, w, a, cov0 != -1.0)
             if status not in ACCEPTED_STATUSES:
+                self._events.event(status)
                 return
-            if status == 'time_jump_reset':
-                self.tree.clear_history(self._p['body_frame'])
-            q = self.integrator.q
-            rpy = self.integrator.euler321
-            w_body = self.integrator.angular_velocity
+            if status != 'accepted' and status != 'initializing':
+                self._events.event(status, it.last_message)
+                if status == 'time_jump_reset':
+                    self.tree.clear_history(body)
+            q = it.q_at_stamp
+            w_body = it.angular_velocity
             try:
-                self.tree.set_dynamic(self._p['body_frame'], stamp, q, w=w_body)
+                self.tree.set_dynamic(body, stamp, q, w=w_body)
             except FramesKinError:
-                self.tree.clear_history(self._p['body_frame'])
-                self.tree.set_dynamic(self._p['body_frame'], stamp, q, w=w_body)
-        self._publish(msg, stamp, q, rpy, frame)
+                self.tree.clear_history(body)
+                self.tree.set_dynamic(body, stamp, q, w=w_body)
+        self._window.accepted += 1
+        self._n_out += 1
+        if self._n_out % p['output_decimation']:
+            return
+        self._publish(stamp, q, w_body, view, frame, fixed)
 
-    def _publish(self, msg, stamp, q, rpy, frame):
-        p = self._p
-        pose = PoseStamped()
-        pose.header.stamp = msg.header.stamp
-        pose.header.frame_id = p['world_frame']
-        quat_to_msg(q, pose.pose.orientation)
-        self.pub_pose.publish(pose)
-        eul = Vector3Stamped()
-        eul.header.stamp = msg.header.stamp
-        eul.header.frame_id = p['body_frame']
-        vec_to_msg(rpy, eul.vector)
-        self.pub_euler.publish(eul)
-        var = p['orientation_stddev'] ** 2
-        cov = [var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, var]
-        out = Imu()
-        out.header = msg.header
-        out.angular_velocity = msg.angular_velocity
-        out.angular_velocity_covariance = msg.angular_velocity_covariance
-        out.linear_acceleration = msg.linear_acceleration
-        out.linear_acceleration_covariance = msg.linear_acceleration_covariance
+    def _decode_slow(self, raw):
+        # Not little-endian CDR of the fixed layout: rclpy's deserializer, same fields.
         try:
-            q_imu = self.tree.lookup(p['imu_data_world_frame'], frame, stamp).q
-            quat_to_msg(q_imu, out.orientation)
-            out.orientation_covariance = cov
-        except FramesKinError:
-            out.orientation_covariance = [-1.0] + [0.0] * 8
-        self.pub_imu.publish(out)
-        if p['publish_enu'] and self.tree.has_frame('enu') and self.tree.has_frame('flu'):
+            m = deserialize_message(raw, Imu)
+        except Exception as exc:
+            self.rejected['malformed'] += 1
+            self._events.event('malformed', f'{type(exc).__name__}: {exc}')
+            return None
+        from rclpy.serialization import serialize_message
+        d = cdr.decode_imu(bytes(serialize_message(m)))
+        if d is None:
+            self.rejected['malformed'] += 1
+            self._events.event('malformed')
+        return d
+
+    def _publish(self, stamp, q, w_body, view, frame, fixed):
+        """The outputs of one accepted sample (``view`` None: no imu/data, as after a set)."""
+        p = self._p
+        self.pub_pose.publish(self._enc_pose.encode(stamp, (0.0, 0.0, 0.0, q[1], q[2], q[3], q[0])))
+        self.pub_euler.publish(self._enc_euler.encode(stamp, euler321_from_quaternion(q)))
+        self.pub_twist.publish(self._enc_twist.encode(stamp, (0.0, 0.0, 0.0) + tuple(w_body)))
+        if view is not None:
             try:
-                enu = PoseStamped()
-                enu.header.stamp = msg.header.stamp
-                enu.header.frame_id = 'enu'
-                quat_to_msg(self.tree.lookup('enu', 'flu', stamp).q, enu.pose.orientation)
-                self.pub_enu.publish(enu)
+                if fixed is not None:
+                    qi = multiply(multiply(fixed[0], q), fixed[1])
+                else:
+                    qi = self.tree.lookup(p['imu_data_world_frame'], frame, stamp).q
+                var = p['orientation_stddev'] ** 2
+                out = cdr.imu_with_orientation(view, (qi[1], qi[2], qi[3], qi[0]),
+                                               (var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, var))
+            except FramesKinError:
+                out = cdr.imu_with_orientation(view, (0.0, 0.0, 0.0, 1.0), (-1.0,) + (0.0,) * 8)
+            self.pub_imu.publish(out)
+        if self._enu_on:
+            try:
+                if self._enu_rot is not None:
+                    qe = multiply(multiply(self._enu_rot[0], q), self._enu_rot[1])
+                else:
+                    qe = self.tree.lookup('enu', 'flu', stamp).q
+                if qe[0] < 0.0:
+                    qe = (-qe[0], -qe[1], -qe[2], -qe[3])
+                self.pub_enu.publish(self._enc_enu.encode(stamp, (0.0, 0.0, 0.0, qe[1], qe[2], qe[3], qe[0])))
             except FramesKinError:
                 pass
 
+    def _on_pump_error(self, exc):
+        self.get_logger().error(f'IMU sample dropped by an internal error: {type(exc).__name__}: {exc}',
+                                throttle_duration_sec=5.0)
+
     def _on_clock_jump(self, jump):
+        # The IMU pump may have seen the new time base first (its samples jump back too, and
+        # the integrator resets on them): reset only an integrator that is still ahead.
         if jump.clock_change != 0 or jump.delta.nanoseconds < 0:
+            now = self.get_clock().now().nanoseconds
             with self._lock:
+                last = self.integrator.stamp_ns
+                if last is None or last - now <= self.integrator.config.time_jump_threshold * 1e9:
+                    return
                 self.integrator.reset()
                 self.tree.clear_history(self._p['body_frame'])
             self.get_logger().warn('clock jumped back: attitude reset to the initial attitude')
@@ -212,17 +334,17 @@ class AttitudeNode(Node):
         try:
             if req.kind not in (req.POINT, req.VECTOR, req.VELOCITY):
                 raise ValueError(f'kind {req.kind} is not POINT (0), VECTOR (1) or VELOCITY (2)')
-            vals = vec_from_msg(req.vector) + vec_from_msg(req.point)
-            if not all(math.isfinite(x) for x in vals):
+            v = vec_from_msg(req.vector)
+            pt = vec_from_msg(req.point)
+            if not all(math.isfinite(x) for x in v + pt):
                 raise ValueError('vector or point holds a non-finite value')
             m = self.tree.lookup(req.target_frame, req.source_frame, stamp_to_ns(req.stamp))
-            v = vec_from_msg(req.vector)
             if req.kind == req.POINT:
                 out = m.point(v)
             elif req.kind == req.VECTOR:
                 out = m.vector(v)
             else:
-                out = m.velocity(v, vec_from_msg(req.point))
+                out = m.velocity(v, pt)
             if not all(math.isfinite(x) for x in out):
                 raise ValueError('the result overflowed (values too large)')
             vec_to_msg(out, res.vector)
@@ -248,13 +370,25 @@ class AttitudeNode(Node):
                 q = quaternion_from_euler321(*(math.radians(x) for x in e))
             else:
                 raise ValueError(f'mode {req.mode} is not QUATERNION (0) or EULER_DEG (1)')
+            body = self._p['body_frame']
             with self._lock:
                 self.integrator.set_attitude(q)
+                stamp = self.integrator.stamp_ns
+                if stamp is None:
+                    stamp = self.get_clock().now().nanoseconds
+                q_now = self.integrator.q_at_stamp
+                w_body = self.integrator.angular_velocity
+                # the set is a discontinuity: no interpolation across it
+                self.tree.clear_history(body)
+                if stamp > 0:
+                    self.tree.set_dynamic(body, stamp, q_now, w=w_body)
+            if stamp > 0:
+                self._publish(stamp, q_now, w_body, None, None, None)
             quat_to_msg(q, res.orientation)
             res.success, res.message = True, 'attitude set'
         except ValueError as exc:
             res.success, res.message = False, str(exc)
-            quat_to_msg(self.integrator.q, res.orientation)
+            quat_to_msg(self.integrator.q_at_stamp, res.orientation)
         return res
 
     def _srv_reset(self, req, res):
@@ -286,21 +420,21 @@ class AttitudeNode(Node):
         self.input_rate = self._rate_n / dt if dt > 0 else 0.0
         self._rate_t0, self._rate_n = now, 0
         c = self.counts()
-        rejected = sum(c[k] for k in REJECT_REASONS) + c['unknown_frame']
-        st = DiagnosticStatus(name='attitude_node: attitude integrator', hardware_id='frames_kin')
-        since = (now - self._last_rx) if self._last_rx is not None else float('inf')
-        if self._n_in and rejected == self._n_in:
-            st.level, st.message = DiagnosticStatus.ERROR, 'all IMU samples rejected'
-        elif since > self._p['no_data_timeout']:
-            st.level, st.message = DiagnosticStatus.WARN, 'no IMU data'
-        else:
-            st.level, st.message = DiagnosticStatus.OK, 'integrating'
+        rejected = sum(c[k] for k in REJECT_REASONS) + c['unknown_frame'] + c['malformed']
+        received, accepted = self._window.take()
+        since = (now - self._last_rx) if self._last_rx is not None else math.inf
         it = self.integrator
-        vals = {'integrator': it.config.integrator, 'input_rate_hz': f'{self.input_rate:.2f}',
+        level, message = judge(received, accepted, since, self._p['no_data_timeout'], it.initialized)
+        st = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: attitude integrator',
+                              hardware_id='frames_kin', level=bytes([level]), message=message)
+        vals = {'integrator': it.config.integrator, 'rate_model': it.config.rate_model,
+                'input_rate_hz': f'{self.input_rate:.2f}',
                 'last_dt_s': f'{it.last_dt:.9f}', 'received': str(self._n_in),
-                'rejected': str(rejected), 'bias_rad_s': ' '.join(f'{b:.6g}' for b in it.bias),
+                'rejected': str(rejected), 'window_received': str(received),
+                'window_accepted': str(accepted),
+                'bias_rad_s': ' '.join(f'{b:.6g}' for b in it.bias),
                 'initialized': str(it.initialized),
-                'time_since_last_sample_s': f'{since:.3f}' if since != float('inf') else 'never'}
+                'time_since_last_sample_s': f'{since:.3f}' if since != math.inf else 'never'}
         vals.update({f'count_{k}': str(v) for k, v in c.items()})
         st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
         arr = DiagnosticArray()
@@ -317,13 +451,16 @@ def main(args=None):
         node = AttitudeNode()
     except FramesKinError as exc:
         print(f'attitude_node: configuration error: {exc}', file=sys.stderr)
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
         return 2
     # Measured here: MultiThreadedExecutor(2) dropped ~90% of a 100 Hz IMU stream as soon as a
-    # service client was connected; SingleThreadedExecutor delivered 600 of 600. The service
-    # callbacks take microseconds, so one thread never holds the IMU path for long.
+    # service client was connected; the IMU has its own thread now (Pump), the executor
+    # serves services, parameters and the timer.
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    node.pump.start()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -334,6 +471,7 @@ def main(args=None):
         if rclpy.ok():
             raise
     finally:
+        node.pump.stop()
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()

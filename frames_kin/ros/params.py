@@ -1,21 +1,37 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""Parameter declarations of attitude_node: names, defaults, ranges, read-only flags.
+"""Parameters of attitude_node: names, defaults, ranges, read-only flags, and the rules that
+the node and the bag tools share (no rclpy here: the tools import this module).
 
-The same names are read by the bag tools from config/params.yaml
-(``attitude_node: ros__parameters: ...``), so both run one configuration.
+One set of rules for both:
+- types: a float parameter takes an integer (``max_rate: 35``), a float array takes integers;
+  anything else of the wrong type is refused naming the parameter;
+- a params file is read the way rcl reads it: sections ``/**``, ``attitude_node``,
+  ``/ns/attitude_node`` (and rcl's ``*`` / ``**`` wildcards) apply in file order;
+- unknown keys are warned about (with the closest known name), not fatal;
+- a value that another parameter makes ineffective is refused or warned about
+  (``config_warnings``, and ``IntegratorConfig`` for the initial attitude).
 """
+from array import array
 from dataclasses import fields
+import difflib
+import re
 
+from ..core.errors import ConfigError
 from ..core.integrator import IntegratorConfig, METHODS
 
 _D = IntegratorConfig()
+NODE_NAME = 'attitude_node'
 
 # name: (default, description, read_only, (min, max) or None)
 PARAMETERS = {
     'integrator': (_D.integrator, f'attitude propagation method: {", ".join(METHODS)}', False, None),
+    'rate_model': (_D.rate_model, 'a gyro sample is the rate at its stamp (instantaneous) or the mean '
+                   'since the previous sample (average: delta-angle IMUs)', False, None),
+    'gyro_time_offset': (_D.gyro_time_offset, 's added to every gyro stamp (< 0 when samples lag); '
+                         'frames-kin-replay --estimate-time-offset measures it', False, (-1.0, 1.0)),
     'initial_attitude_source': (_D.initial_attitude_source,
-                                'initial attitude from euler | quaternion | accelerometer', False, None),
+                                'initial attitude from auto | euler | quaternion | accelerometer', False, None),
     'initial_euler_deg': (list(_D.initial_euler_deg), '[roll, pitch, yaw] deg of frd in ned', False, None),
     'initial_quaternion': (list(_D.initial_quaternion), '[w, x, y, z] q_frd_ned', False, None),
     'leveling_duration': (_D.leveling_duration, 's of accelerometer averaging for levelling', False, (0.0, 60.0)),
@@ -41,18 +57,95 @@ PARAMETERS = {
     'imu_data_world_frame': ('enu', 'world frame of the imu/data orientation (REP-145)', False, None),
     'publish_enu': (True, 'also publish attitude/pose_enu (flu in enu)', False, None),
     'orientation_stddev': (0.01, 'rad, 1-sigma put into orientation covariances', False, (0.0, 10.0)),
-    'diagnostics_period': (1.0, 's between /diagnostics messages', True, (0.05, 60.0)),
+    'diagnostics_period': (1.0, 's between /diagnostics messages (wall time)', True, (0.05, 60.0)),
     'no_data_timeout': (1.0, 's without samples before diagnostics WARN', False, (0.01, 3600.0)),
+    'output_decimation': (1, 'publish every N-th accepted sample (every one is integrated)', False,
+                          (1, 100000)),
 }
 
 INTEGRATOR_KEYS = tuple(f.name for f in fields(IntegratorConfig))
+#: Keys a params file may hold besides ours (rclpy's own).
+ROS_KEYS = ('use_sim_time',)
 
 
-def load_params_yaml(path, node_name='attitude_node'):
-    """Read ``ros__parameters`` of ``node_name`` (or ``/**``) from a ROS parameter YAML."""
+def defaults():
+    """Every parameter at its default (lists copied)."""
+    return {k: (list(v[0]) if isinstance(v[0], list) else v[0]) for k, v in PARAMETERS.items()}
+
+
+def coerce(name, value):
+    """``value`` as the type of parameter ``name`` (ints into floats); ConfigError otherwise."""
+    default = PARAMETERS[name][0]
+    if isinstance(default, bool):
+        if isinstance(value, bool):
+            return value
+    elif isinstance(default, int):
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif isinstance(default, float):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif isinstance(default, str):
+        if isinstance(value, str):
+            return value
+    elif isinstance(default, list):
+        if isinstance(value, (list, tuple, array)) and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+            return [float(x) for x in value]
+        raise ConfigError(f'parameter {name!r} must be a list of {len(default)} numbers, got {value!r}')
+    want = 'a number' if isinstance(default, float) else f'a {type(default).__name__}'
+    raise ConfigError(f'parameter {name!r} must be {want}, got {type(value).__name__} {value!r}')
+
+
+def check_range(name, value):
+    """ConfigError when a numeric parameter is outside its declared range."""
+    rng = PARAMETERS[name][3]
+    if rng is not None and not rng[0] <= value <= rng[1]:
+        raise ConfigError(f'parameter {name!r} = {value!r} is outside [{rng[0]:g}, {rng[1]:g}]')
+
+
+def unknown_keys_warning(keys, where):
+    """A warning for keys that are not parameters of the node ('' when there are none)."""
+    unknown = sorted(set(keys) - set(PARAMETERS) - set(ROS_KEYS))
+    if not unknown:
+        return ''
+    hints = []
+    for k in unknown:
+        close = difflib.get_close_matches(k, PARAMETERS, n=1)
+        hints.append(f'{k!r}' + (f' (did you mean {close[0]!r}?)' if close else ''))
+    return f'{where}: ignoring unknown parameters {", ".join(hints)}'
+
+
+def _section_matches(key, fqn):
+    """rcl's rule: a section key names a node by its fully qualified name, with wildcards
+    ``*`` (one name token) and ``**`` (any number of namespace levels)."""
+    k = key if key.startswith('/') else '/' + key
+    parts = []
+    for part in k.strip('/').split('/'):
+        parts.append('(/[^/]+)*' if part == '**' else '/[^/]+' if part == '*' else '/' + re.escape(part))
+    return re.match('^' + ''.join(parts) + '$', fqn) is not None
+
+
+def _sections(data, prefix=''):
+    """(node key, ros__parameters) of a params mapping, nested namespace keys joined."""
+    for k, v in data.items():
+        if not isinstance(v, dict):
+            continue
+        key = f'{prefix}/{str(k).strip("/")}' if prefix else str(k)
+        if isinstance(v.get('ros__parameters'), dict):
+            yield key, v['ros__parameters']
+        else:
+            yield from _sections(v, key)
+
+
+def load_params_yaml(path, node=None):
+    """``(values, warnings)``: the parameters a params file gives attitude_node.
+
+    ``node``: the node's fully qualified name (``/ns/attitude_node``). By default the sections
+    for any namespace are taken when they name one node; several namespaces need ``node``.
+    Values are coerced and range-checked; ConfigError names the file and the problem.
+    """
     import yaml
-
-    from ..core.errors import ConfigError
     try:
         with open(path, encoding='utf-8') as f:
             data = yaml.safe_load(f) or {}
@@ -60,17 +153,73 @@ def load_params_yaml(path, node_name='attitude_node'):
         raise ConfigError(f'params file {path}: {exc.strerror}') from None
     except yaml.YAMLError as exc:
         raise ConfigError(f'params file {path}: not valid YAML: {exc}') from None
-    for key in (node_name, '/' + node_name, '/**'):
-        sect = data.get(key)
-        if isinstance(sect, dict) and isinstance(sect.get('ros__parameters'), dict):
-            out = dict(sect['ros__parameters'])
-            unknown = set(out) - set(PARAMETERS) - {'use_sim_time'}
-            if unknown:
-                raise ConfigError(f'params file {path}: unknown parameters {sorted(unknown)}')
-            return out
-    raise ConfigError(f'params file {path}: no "{node_name}: ros__parameters:" section')
+    if not isinstance(data, dict):
+        raise ConfigError(f'params file {path}: expected a mapping of node names')
+    sections = list(_sections(data))
+    if node is None:
+        named = sorted({('/' + k.lstrip('/')) for k, _ in sections
+                        if '*' not in k and k.rstrip('/').split('/')[-1] == NODE_NAME})
+        if len(named) > 1:
+            raise ConfigError(f'params file {path}: sections for several {NODE_NAME} nodes '
+                              f'({", ".join(named)}): choose one (--node)')
+        node = named[0] if named else '/' + NODE_NAME
+    use = [v for k, v in sections if _section_matches(k, node)]
+    if not use:
+        raise ConfigError(f'params file {path}: no section applies to {node} (expected '
+                          f'"{NODE_NAME}:", "/**:" or "/<namespace>/{NODE_NAME}:" with ros__parameters)')
+    raw = {}
+    for sect in use:
+        raw.update(sect)
+    warnings = []
+    w = unknown_keys_warning(raw, f'params file {path}')
+    if w:
+        warnings.append(w)
+    out = {}
+    for k, v in raw.items():
+        if k in PARAMETERS:
+            try:
+                out[k] = coerce(k, v)
+                if not isinstance(out[k], (str, bool, list)):
+                    check_range(k, out[k])
+            except ConfigError as exc:
+                raise ConfigError(f'params file {path}: {exc}') from None
+        elif k in ROS_KEYS:
+            out[k] = v
+    return out, warnings
 
 
 def integrator_config(values):
     """IntegratorConfig from a parameter dict (raises ConfigError naming the parameter)."""
     return IntegratorConfig.from_dict({k: values[k] for k in INTEGRATOR_KEYS if k in values})
+
+
+def config_errors(values):
+    """Combinations refused because one parameter would silently cancel another."""
+    v = dict(defaults(), **values)
+    if v['bias_estimation_duration'] > 0.0 and any(b != 0.0 for b in v['gyro_bias']):
+        raise ConfigError(f"gyro_bias {v['gyro_bias']} is set but bias_estimation_duration "
+                          f"{v['bias_estimation_duration']:g} s replaces it with the rest-period "
+                          'estimate: set one of them')
+
+
+def config_warnings(values):
+    """Parameters that have no effect under the others (each message names both)."""
+    v = dict(defaults(), **values)
+    d = defaults()
+    out = []
+    src = v['initial_attitude_source']
+    if v['leveling_duration'] != d['leveling_duration'] and src != 'accelerometer':
+        out.append(f"leveling_duration {v['leveling_duration']:g} s has no effect: "
+                   f"initial_attitude_source is {src!r}, not 'accelerometer'")
+    if v['latitude_deg'] != d['latitude_deg'] and not v['earth_rate']:
+        out.append(f"latitude_deg {v['latitude_deg']:g} has no effect: earth_rate is false")
+    if v['dcm_orthonormalize_every'] != d['dcm_orthonormalize_every'] and v['integrator'] != 'dcm':
+        out.append(f"dcm_orthonormalize_every has no effect: integrator is {v['integrator']!r}, not 'dcm'")
+    if v['bias_estimation_duration'] == 0.0:
+        for k in ('stationarity_max_std', 'moving_start'):
+            if v[k] != d[k]:
+                out.append(f'{k} has no effect: bias_estimation_duration is 0 (no rest period)')
+    if v['constant_dt'] > 0.0 and v['max_dt'] != d['max_dt']:
+        out.append(f"max_dt has no effect: constant_dt {v['constant_dt']:g} s integrates every "
+                   'sample with that step, gaps included')
+    return out

@@ -21,6 +21,7 @@ IMU = 'sensor_msgs/msg/Imu'
 POSE = 'geometry_msgs/msg/PoseStamped'
 QSTAMPED = 'geometry_msgs/msg/QuaternionStamped'
 V3STAMPED = 'geometry_msgs/msg/Vector3Stamped'
+TWIST = 'geometry_msgs/msg/TwistStamped'
 
 
 class ImuArrays:

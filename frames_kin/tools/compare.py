@@ -31,6 +31,15 @@ def summary(t_s, err_deg, at_s=()):
     return out
 
 
+def broken_at_wraps(t, a_deg):
+    """(t, a) with a NaN between samples where an angle wraps by more than 180 deg, so a line
+    plot does not draw a vertical stroke across the panel at each +-180 deg wrap."""
+    t = np.asarray(t, dtype=float)
+    a = np.asarray(a_deg, dtype=float)
+    jumps = np.nonzero(np.abs(np.diff(a)) > 180.0)[0] + 1
+    return np.insert(t, jumps, np.nan), np.insert(a, jumps, np.nan)
+
+
 def plot(path, t_s, q_est, q_ref, err_deg, ref_label):
     """Euler 3-2-1 angles of estimate and reference, and the error, against time."""
     import matplotlib
@@ -40,8 +49,8 @@ def plot(path, t_s, q_est, q_ref, err_deg, ref_label):
     r = np.degrees(euler_from_quaternion(q_ref, 'XYZ', extrinsic=True))
     fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
     for i, name in enumerate(('roll', 'pitch', 'yaw')):
-        axes[i].plot(t_s, r[:, i], color='0.3', lw=2.2, label=ref_label)
-        axes[i].plot(t_s, e[:, i], color='tab:blue', lw=1.0, label='frames_kin')
+        axes[i].plot(*broken_at_wraps(t_s, r[:, i]), color='0.3', lw=2.2, label=ref_label)
+        axes[i].plot(*broken_at_wraps(t_s, e[:, i]), color='tab:blue', lw=1.0, label='frames_kin')
         axes[i].set_ylabel(f'{name} [deg]')
         axes[i].grid(alpha=0.3)
     axes[0].legend(loc='upper right')

@@ -17,12 +17,7 @@ from ..core.frames_config import load_frames
 from ..core.integrator import ACCEPTED_STATUSES
 from ..core.quaternion import _mul_np, rotate_vector
 from ..core.rosframes import q_flu_enu_from_q_frd_ned
-from ..ros.params import integrator_config, PARAMETERS
-
-
-def defaults():
-    """Every node parameter at its default."""
-    return {k: v[0] for k, v in PARAMETERS.items()}
+from ..ros.params import config_errors, defaults, integrator_config
 
 
 class Result:
@@ -43,9 +38,14 @@ def run(imu, params, frames_file, initial_q=None):
     if initial_q is not None:
         p['initial_attitude_source'] = 'quaternion'
         p['initial_quaternion'] = list(initial_q)
+        p['initial_euler_deg'] = [0.0, 0.0, 0.0]
     try:
         cfg = integrator_config(p)
+        config_errors(p)
         tree = load_frames(frames_file, history_s=p['history_s'])
+        for f in (p['world_frame'], p['body_frame']):
+            if not tree.has_frame(f):
+                raise ToolError(f'frame {f!r} (world_frame/body_frame) is not in {frames_file}')
     except FramesKinError as exc:
         raise ToolError(str(exc)) from None
     body, world = p['body_frame'], p['world_frame']
@@ -66,12 +66,17 @@ def run(imu, params, frames_file, initial_q=None):
         rates[sel] = rotate_vector(np.asarray(m.q), imu.rates[sel])
         accel[sel] = rotate_vector(np.asarray(m.q), np.nan_to_num(imu.accel[sel]))
     idx = np.nonzero(known)[0]
-    q, status = propagate(imu.stamps[idx], rates[idx], cfg, accel=accel[idx],
-                          rates_valid=imu.rates_valid[idx])
+    try:
+        q, status, w_body = propagate(imu.stamps[idx], rates[idx], cfg, accel=accel[idx],
+                                      rates_valid=imu.rates_valid[idx], with_rates=True)
+    except FramesKinError as exc:
+        raise ToolError(str(exc)) from None
     status = status.astype(str)
     pub = np.isin(status, ACCEPTED_STATUSES)
     out_idx = idx[pub]
     q = q[pub]
+    w_body = w_body[pub]
+    integrated = int(np.count_nonzero(np.isin(status, ('accepted', 'time_jump_reset', 'gap_restart'))))
     euler = euler_from_quaternion(q, 'XYZ', extrinsic=True) if len(q) else np.zeros((0, 3))
     try:
         q_world_ned = np.asarray(tree.lookup(p['imu_data_world_frame'], world).q)
@@ -86,6 +91,6 @@ def run(imu, params, frames_file, initial_q=None):
         q_imu[sel] = _mul_np(q_world_ned[None, :], q_imu_world[sel])
     counts = {str(s): int(c) for s, c in zip(*np.unique(status, return_counts=True))}
     counts['unknown_frame'] = int(n - len(idx))
-    return Result(index=out_idx, stamps=imu.stamps[out_idx], q=q, euler=euler, q_imu=q_imu, q_imu_world=q_imu_world,
-                  q_enu=q_flu_enu_from_q_frd_ned(q) if len(q) else q, frames=fr_out, params=p,
-                  counts=counts, tree=tree)
+    return Result(index=out_idx, stamps=imu.stamps[out_idx], q=q, w=w_body, euler=euler, q_imu=q_imu,
+                  q_imu_world=q_imu_world, q_enu=q_flu_enu_from_q_frd_ned(q) if len(q) else q,
+                  frames=fr_out, params=p, counts=counts, tree=tree, integrated=integrated)

@@ -26,9 +26,16 @@ def parser():
     ap.add_argument('--loop', action='store_true', help='start again at the end (until interrupted)')
     ap.add_argument('--topics', nargs='+', help='only these topics (default: all)')
     ap.add_argument('--no-clock', action='store_true', help='do not publish /clock')
-    ap.add_argument('--wait-subscribers', type=int, default=0, metavar='N',
-                    help='wait (up to --wait-timeout s) until every topic has N subscribers')
-    ap.add_argument('--wait-timeout', type=float, default=30.0)
+    ap.add_argument('--wait-subscribers', type=int, default=1, metavar='N',
+                    help='before playing, wait (up to --wait-timeout s) until a played topic (or each '
+                    '--wait-for topic) has N subscribers; 0 plays at once (default %(default)s)')
+    ap.add_argument('--wait-for', nargs='+', metavar='TOPIC', default=None,
+                    help='topics that must have the subscribers (default: any played topic)')
+    ap.add_argument('--wait-timeout', type=float, default=30.0,
+                    help='seconds to wait for subscribers, then play anyway with a warning (default %(default)s)')
+    ap.add_argument('--settle', type=float, default=1.0,
+                    help='seconds between the match and the first message, for the subscriber side of '
+                    'discovery to match too (default %(default)s)')
     ap.add_argument('--linger', type=float, default=0.5,
                     help='seconds to stay up after the last message, so it is delivered (default %(default)s)')
     ap.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
@@ -47,8 +54,13 @@ def ros_type(msgtype):
 def main(argv=None):
     """Entry point; returns the exit code."""
     a = parser().parse_args(argv)
-    if not a.rate > 0:
-        print('frames-kin-play: error: --rate must be > 0', file=sys.stderr)
+    import math
+    if not (a.rate > 0 and math.isfinite(a.rate)):
+        print('frames-kin-play: error: --rate must be finite and > 0', file=sys.stderr)
+        return 2
+    if a.wait_subscribers < 0 or not (a.wait_timeout >= 0 and a.settle >= 0 and a.linger >= 0):
+        print('frames-kin-play: error: --wait-subscribers, --wait-timeout, --settle and --linger '
+              'must be >= 0', file=sys.stderr)
         return 2
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     try:
@@ -57,6 +69,9 @@ def main(argv=None):
             if not cons:
                 raise ToolError('no topics to play; topics: '
                                 + ', '.join(c.topic for c in reader.connections))
+            missing = set(a.wait_for or ()) - {c.topic for c in cons}
+            if missing:
+                raise ToolError(f'--wait-for {", ".join(sorted(missing))}: not among the played topics')
             msgs = [(con.topic, ts, bytes(raw)) for con, ts, raw in bagio._iter(reader, cons, 'the bag')]
             types = {c.topic: c.msgtype for c in cons}
     except ToolError as exc:
@@ -75,12 +90,18 @@ def main(argv=None):
         clock = None if a.no_clock else node.create_publisher(Clock, '/clock', 10)
         if a.wait_subscribers:
             t_end = time.monotonic() + a.wait_timeout
+            watch = [pubs[t] for t in a.wait_for] if a.wait_for else list(pubs.values())
+            need = min if a.wait_for else max
 
             def matched():
-                return min(p.get_subscription_count() for p in pubs.values())
+                return need(p.get_subscription_count() for p in watch)
             while time.monotonic() < t_end and matched() < a.wait_subscribers:
                 rclpy.spin_once(node, timeout_sec=0.05)
-            time.sleep(1.0)            # let the other side match our endpoints too
+            if matched() < a.wait_subscribers:
+                print(f'frames-kin-play: warning: fewer than {a.wait_subscribers} subscribers after '
+                      f'{a.wait_timeout:g} s; playing anyway', file=sys.stderr)
+            else:
+                time.sleep(a.settle)   # discovery is per side: let the subscriber match us too
         n = 0
         while True:
             t0_bag, t0 = msgs[0][1], time.monotonic()

@@ -7,7 +7,11 @@ reference bag or a ground-truth topic. Exit codes: 0 done (within tolerance), 1 
 tolerance, 2 bad input or output (nothing half-written is left behind).
 """
 import argparse
+import math
+import os
+import pathlib
 import sys
+import tempfile
 
 import numpy as np
 
@@ -22,7 +26,35 @@ EPILOG = """examples:
   frames-kin-replay in_bag --compare ref_bag --tolerance-deg 1e-9
   frames-kin-replay in_bag --truth-topic /ground_truth/pose --init-from-truth \\
       --bias-from-rest 30 --tolerance-deg 5 --at 10,30,60 --plot err.png
+  frames-kin-replay in_bag --truth-topic /ground_truth/pose --estimate-time-offset
 """
+
+
+def _times(text):
+    try:
+        out = [float(a) for a in text.split(',') if a.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected comma-separated seconds, got {text!r}') from None
+    if not all(math.isfinite(a) and a >= 0.0 for a in out):
+        raise argparse.ArgumentTypeError(f'times must be finite and >= 0, got {text!r}')
+    return out
+
+
+def _nonneg(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
+    if not (math.isfinite(v) and v >= 0.0):
+        raise argparse.ArgumentTypeError(f'must be finite and >= 0, got {text!r}')
+    return v
+
+
+def _positive(text):
+    v = _nonneg(text)
+    if v <= 0.0:
+        raise argparse.ArgumentTypeError(f'must be > 0, got {text!r}')
+    return v
 
 
 def parser():
@@ -31,22 +63,28 @@ def parser():
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('in_bag', help='input bag folder or file (rosbag2 sqlite3/MCAP, or ROS 1 .bag)')
     ap.add_argument('--output', '-o', help='output rosbag2 bag to write (/attitude/pose, /attitude/euler, '
-                    '/imu/data, /attitude/pose_enu); omit for compare-only')
+                    '/attitude/twist, /imu/data, /attitude/pose_enu); omit for compare-only')
     ap.add_argument('--params', help='ROS parameter YAML of attitude_node (default: the installed '
                     'config/params.yaml)')
+    ap.add_argument('--node', metavar='FQN', help='node whose section of --params applies, e.g. '
+                    '/robot1/attitude_node (default: the one attitude_node the file names)')
     ap.add_argument('--frames', help='frames YAML (default: frames_file of the params, else the installed one)')
     ap.add_argument('--imu-topic', default='/imu/data_raw', help='sensor_msgs/Imu topic (default %(default)s)')
     ap.add_argument('--compare', metavar='REF_BAG', help='compare /attitude/pose with this reference bag')
     ap.add_argument('--truth-topic', help='compare the IMU frame orientation with this PoseStamped/'
-                    'QuaternionStamped topic of the input bag')
+                    'QuaternionStamped topic of the input bag (with --compare: only for '
+                    '--init-from-truth and --estimate-time-offset)')
     ap.add_argument('--init-from-truth', action='store_true',
                     help='start from the first truth orientation (with --truth-topic)')
-    ap.add_argument('--bias-from-rest', type=float, metavar='SECONDS',
-                    help='estimate the gyro bias over this initial rest period (sets bias_estimation_duration)')
-    ap.add_argument('--tolerance-deg', type=float, default=None,
-                    help='largest attitude error accepted (deg); exit 1 beyond it')
-    ap.add_argument('--at', default='', help='comma-separated times (s after the first compared sample) '
-                    'to report the error at')
+    ap.add_argument('--bias-from-rest', type=_positive, metavar='SECONDS',
+                    help='estimate the gyro bias over this rest period at the start of the bag '
+                    '(sets bias_estimation_duration)')
+    ap.add_argument('--estimate-time-offset', action='store_true',
+                    help='estimate gyro_time_offset against --truth-topic and print it')
+    ap.add_argument('--tolerance-deg', type=_nonneg, default=None,
+                    help='largest attitude error accepted (deg, with --compare or --truth-topic); exit 1 beyond it')
+    ap.add_argument('--at', type=_times, default=[], help='comma-separated times (s after the first '
+                    'compared sample) to report the error at')
     ap.add_argument('--plot', metavar='FILE.png', help='write Euler angles and error against time')
     ap.add_argument('--overwrite', action='store_true', help='replace an existing --output')
     ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap', help='output storage (%(default)s)')
@@ -74,13 +112,16 @@ class Progress:
             sys.stderr.flush()
 
 
-def load_params(path):
-    """Node parameters from a YAML (ToolError on problems)."""
+def load_params(path, node=None):
+    """Node parameters from a YAML (ToolError on problems); warnings go to stderr."""
     from ..ros.params import load_params_yaml
     try:
-        return load_params_yaml(path)
+        values, warnings = load_params_yaml(path, node)
     except FramesKinError as exc:
         raise ToolError(str(exc)) from None
+    for w in warnings:
+        print(f'frames-kin-replay: warning: {w}', file=sys.stderr)
+    return values
 
 
 def main(argv=None):
@@ -96,21 +137,37 @@ def main(argv=None):
         return 2
 
 
-def replay(args):
-    """Do the work of ``main``."""
-    from . import compare, pipeline
-    if not (args.output or args.compare or args.truth_topic):
+def check_args(args):
+    """Refuse option combinations that would do nothing or be ignored, before any work."""
+    comparing = bool(args.compare or args.truth_topic)
+    if not (args.output or comparing):
         raise ToolError('nothing to do: give --output, --compare or --truth-topic')
     if args.init_from_truth and not args.truth_topic:
         raise ToolError('--init-from-truth needs --truth-topic')
-    params = load_params(args.params or share_file('config', 'params.yaml'))
+    if args.estimate_time_offset and not args.truth_topic:
+        raise ToolError('--estimate-time-offset needs --truth-topic')
+    for opt, val in (('--plot', args.plot), ('--tolerance-deg', args.tolerance_deg),
+                     ('--at', args.at or None)):
+        if val is not None and not comparing:
+            raise ToolError(f'{opt} needs --compare or --truth-topic')
+    if args.plot:
+        parent = pathlib.Path(args.plot).resolve().parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK):
+            raise ToolError(f'--plot: folder {parent} does not exist or is not writable')
+
+
+def replay(args):
+    """Do the work of ``main``."""
+    from ..ros.params import config_warnings
+    from . import pipeline
+    check_args(args)
+    params = load_params(args.params or share_file('config', 'params.yaml'), args.node)
     if args.bias_from_rest is not None:
-        if not args.bias_from_rest > 0:
-            raise ToolError('--bias-from-rest must be > 0 s')
         params['bias_estimation_duration'] = args.bias_from_rest
         params['moving_start'] = 'raise'
+    for w in config_warnings(params):
+        print(f'frames-kin-replay: warning: {w}', file=sys.stderr)
     frames = args.frames or params.get('frames_file') or share_file('config', 'frames.yaml')
-    at = [float(a) for a in args.at.split(',') if a.strip()] if args.at else []
     writer = bagio.AtomicBag(args.output, args.overwrite, args.storage) if args.output else None
     with bagio.open_reader(args.in_bag) as reader:
         wanted = {args.imu_topic: (bagio.IMU,)}
@@ -123,49 +180,101 @@ def replay(args):
         imu = bagio.read_imu(reader, args.imu_topic, raws=raw[args.imu_topic][1])
         truth = (bagio.read_orientations(reader, args.truth_topic, *raw[args.truth_topic][::-1])
                  if args.truth_topic else None)
+    if args.estimate_time_offset:
+        print_time_offset(imu, truth, params)
     q0 = None
     if args.init_from_truth:
         q0, first = init_from_truth(imu, truth, params, frames)
-        imu = imu.tail(first)
-    try:
-        res = pipeline.run(imu, params, frames, initial_q=q0)
-    except FramesKinError as exc:
-        raise ToolError(str(exc)) from None
+        if args.bias_from_rest is None:
+            imu = imu.tail(first)      # with a rest period the bag's start is the rest
+    res = pipeline.run(imu, params, frames, initial_q=q0)
     print(f'frames-kin-replay: {len(imu.stamps)} IMU messages, {len(res.stamps)} attitudes '
-          f'({res.params["integrator"]}); counts: '
+          f'({res.params["integrator"]}, {res.params["rate_model"]} rates); counts: '
           + ', '.join(f'{k} {v}' for k, v in sorted(res.counts.items()) if v))
+    if args.bias_from_rest is not None and res.integrated == 0:
+        span = (imu.stamps[-1] - imu.stamps[0]) * 1e-9 if len(imu.stamps) else 0.0
+        raise ToolError(f'--bias-from-rest {args.bias_from_rest:g} s is not shorter than the IMU data '
+                        f'({span:.3f} s): nothing was integrated')
+    rc = 0
+    report = None
+    if args.compare or truth is not None:
+        report = compare_outputs(args, res, truth)
+        rc = report['rc']
     if writer is not None:
         write_outputs(writer, imu, res, args.quiet)
         print(f'frames-kin-replay: wrote {args.output}')
-    rc = 0
-    if args.compare or truth is not None:
-        if args.compare:
-            with bagio.open_reader(args.compare) as r:
-                ref_t, ref_q, _ = bagio.read_orientations(r, '/attitude/pose')
-            est_q, label = res.q, f'reference {args.compare}'
-        else:
-            ref_t, ref_q, _ = truth
-            est_q, label = res.q_imu_world, f'truth {args.truth_topic}'
-        ia, ib = compare.match(res.stamps, ref_t)
-        if len(ia) == 0:
-            raise ToolError('no stamps in common between the output and the reference')
-        err = compare.errors_deg(est_q[ia], ref_q[ib])
-        t_s = (res.stamps[ia] - res.stamps[ia][0]) * 1e-9
-        s = compare.summary(t_s, err, at)
-        print(f'compare: {s["samples"]} samples against {label}: max {s["max_deg"]:.6g} deg, '
-              f'RMS {s["rms_deg"]:.6g} deg')
-        for a, (tt, e) in s['at'].items():
-            print(f'compare: at {a:g} s (sample at {tt:.3f} s): {e:.6g} deg')
+    if report is not None:
+        for line in report['lines']:
+            print(line)
         if args.plot:
-            compare.plot(args.plot, t_s, est_q[ia], ref_q[ib], err, label)
+            write_plot(args.plot, report)
             print(f'compare: plot written to {args.plot}')
-        if args.tolerance_deg is not None:
-            ok = s['max_deg'] <= args.tolerance_deg
-            print(f'compare: {"within" if ok else "OUTSIDE"} tolerance {args.tolerance_deg:g} deg')
-            rc = 0 if ok else 1
-    elif args.plot:
-        raise ToolError('--plot needs --compare or --truth-topic')
     return rc
+
+
+def compare_outputs(args, res, truth):
+    """Errors against the reference or the truth; ToolError for a figure that cannot be had."""
+    from . import compare
+    if args.compare:
+        with bagio.open_reader(args.compare) as r:
+            ref_t, ref_q, _ = bagio.read_orientations(r, '/attitude/pose')
+        est_q, label = res.q, f'reference {args.compare}'
+    else:
+        ref_t, ref_q, _ = truth
+        est_q, label = res.q_imu_world, f'truth {args.truth_topic}'
+    ia, ib = compare.match(res.stamps, ref_t)
+    if len(ia) == 0:
+        raise ToolError('no stamps in common between the output and the reference')
+    err = compare.errors_deg(est_q[ia], ref_q[ib])
+    t_s = (res.stamps[ia] - res.stamps[ia][0]) * 1e-9
+    s = compare.summary(t_s, err, args.at)
+    missing = [a for a in args.at if a not in s['at']]
+    if missing:
+        raise ToolError(f'--at {", ".join(f"{a:g}" for a in missing)} s: past the compared data '
+                        f'(the last common sample is at {t_s[-1]:.3f} s)')
+    lines = [f'compare: {s["samples"]} samples against {label}: max {s["max_deg"]:.6g} deg, '
+             f'RMS {s["rms_deg"]:.6g} deg']
+    for a, (tt, e) in s['at'].items():
+        lines.append(f'compare: at {a:g} s (sample at {tt:.3f} s): {e:.6g} deg')
+    rc = 0
+    if args.tolerance_deg is not None:
+        ok = s['max_deg'] <= args.tolerance_deg
+        lines.append(f'compare: {"within" if ok else "OUTSIDE"} tolerance {args.tolerance_deg:g} deg')
+        rc = 0 if ok else 1
+    return {'rc': rc, 'lines': lines, 'summary': s, 't_s': t_s, 'est': est_q[ia], 'ref': ref_q[ib],
+            'err': err, 'label': label}
+
+
+def write_plot(path, report):
+    """The plot into a temporary file next to ``path``, renamed onto it when whole."""
+    from . import compare
+    target = pathlib.Path(path)
+    fd, tmp = tempfile.mkstemp(prefix='.' + target.name + '.', suffix='.png', dir=target.resolve().parent)
+    os.close(fd)
+    try:
+        compare.plot(tmp, report['t_s'], report['est'], report['ref'], report['err'], report['label'])
+        os.replace(tmp, target)
+    except OSError as exc:
+        raise ToolError(f'--plot {path}: {exc.strerror or exc}') from None
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def print_time_offset(imu, truth, params):
+    """Estimate gyro_time_offset against the truth and print the line for the params file."""
+    from ..core.timing import estimate_time_offset
+    t_t, q_t, _ = truth
+    model = params.get('rate_model', 'instantaneous')
+    try:
+        off, d = estimate_time_offset(imu.stamps, imu.rates, t_t, q_t, rate_model=model)
+    except FramesKinError as exc:
+        raise ToolError(f'--estimate-time-offset: {exc}') from None
+    edge = ' (at the edge of the searched range)' if d['at_search_edge'] else ''
+    print(f'time offset: the gyro lags the truth by {d["lag_samples"]:.3f} samples of '
+          f'{d["period_s"] * 1e3:.4g} ms{edge} ({d["intervals"]} moving truth intervals; RMS rate '
+          f'difference {d["rms_rad_s"]:.4g} rad/s, {d["rms_at_zero_rad_s"]:.4g} at zero lag)')
+    print(f'time offset: for rate_model {model}, put in the params file:  gyro_time_offset: {off:.6f}')
 
 
 def init_from_truth(imu, truth, params, frames):
@@ -174,7 +283,10 @@ def init_from_truth(imu, truth, params, frames):
     from ..core.frames_config import load_frames
     from ..core.quaternion import conjugate, multiply
     t_t, q_t, _ = truth
-    tree = load_frames(frames)
+    try:
+        tree = load_frames(frames)
+    except FramesKinError as exc:
+        raise ToolError(str(exc)) from None
     frame = params.get('imu_frame') or imu.frame_ids[0]
     try:
         q_imu_frd = tree.lookup(params.get('body_frame', 'frd'), frame).q
@@ -187,37 +299,43 @@ def init_from_truth(imu, truth, params, frames):
 
 
 def write_outputs(writer, imu, res, quiet=False):
-    """The node's output topics, same stamps as the inputs, into the atomic bag."""
+    """The node's output topics, same stamps as the inputs, into the atomic bag
+    (every ``output_decimation``-th accepted sample, as the node publishes)."""
     p = res.params
-    n = len(res.stamps)
-    ros_q = res.q[:, [1, 2, 3, 0]]
+    keep = np.arange(len(res.stamps))[p.get('output_decimation', 1) - 1::p.get('output_decimation', 1)]
+    n = len(keep)
+    stamps_a = res.stamps[keep]
+    q = res.q[keep]
     pose = np.zeros((n, 7))
-    pose[:, 3:] = ros_q
-    imu_d = imu.raw_doubles[res.index].copy()
-    imu_d[:, 0:4] = res.q_imu[:, [1, 2, 3, 0]]
+    pose[:, 3:] = q[:, [1, 2, 3, 0]]
+    twist = np.zeros((n, 6))
+    twist[:, 3:] = res.w[keep]
+    imu_d = imu.raw_doubles[res.index[keep]].copy()
+    imu_d[:, 0:4] = res.q_imu[keep][:, [1, 2, 3, 0]]
     var = p['orientation_stddev'] ** 2
     imu_d[:, 4:13] = [var, 0, 0, 0, var, 0, 0, 0, var]
     bar = Progress(n, 'writing', quiet)
     with writer as w:
         topics = [('/attitude/pose', bagio.POSE, p['world_frame'], pose),
-                  ('/attitude/euler', bagio.V3STAMPED, p['body_frame'], res.euler)]
+                  ('/attitude/euler', bagio.V3STAMPED, p['body_frame'], res.euler[keep]),
+                  ('/attitude/twist', bagio.TWIST, p['body_frame'], twist)]
         if p['publish_enu']:
             enu = np.zeros((n, 7))
-            enu[:, 3:] = np.asarray(res.q_enu)[:, [1, 2, 3, 0]]
+            enu[:, 3:] = np.asarray(res.q_enu)[keep][:, [1, 2, 3, 0]]
             topics.append(('/attitude/pose_enu', bagio.POSE, 'enu', enu))
         encoded = []
         for topic, typ, frame, dbl in topics:
             w.add(topic, typ)
-            encoded.append((topic, bagio.encode_stamped(res.stamps, frame, dbl)))
+            encoded.append((topic, bagio.encode_stamped(stamps_a, frame, dbl)))
         w.add('/imu/data', bagio.IMU)
-        frames = res.frames
+        frames = res.frames[keep]
         by_frame = {}
         for f in set(frames.tolist()):
             sel = np.nonzero(frames == f)[0]
-            for i, m in zip(sel, bagio.encode_stamped(res.stamps[sel], f, imu_d[sel])):
+            for i, m in zip(sel, bagio.encode_stamped(stamps_a[sel], f, imu_d[sel])):
                 by_frame[i] = m
         encoded.append(('/imu/data', [by_frame[i] for i in range(n)]))
-        stamps = res.stamps.tolist()
+        stamps = stamps_a.tolist()
         for k in range(n):
             for topic, msgs in encoded:
                 w.write(topic, stamps[k], msgs[k])

@@ -5,8 +5,12 @@
 Topics: ``/imu/data_raw`` (sensor_msgs/Imu: body rates with optional noise, bias and
 quantisation; specific force of gravity; covariances) and ``/ground_truth/pose``
 (geometry_msgs/PoseStamped: the exact orientation of the IMU frame in ``ned``).
+``--rate-model average`` writes the mean rate over the interval up to each stamp (the integral
+of the exact rate by 16-point Gauss-Legendre quadrature, divided by the interval), as
+delta-angle IMUs deliver it; the default writes the exact rate at the stamp.
 """
 import argparse
+import math
 import sys
 
 import numpy as np
@@ -33,6 +37,8 @@ def parser():
     ap.add_argument('--gyro-bias', default='0,0,0', help='constant bias x,y,z rad/s (added to the rates)')
     ap.add_argument('--quantization', type=float, default=0.0, help='rate LSB, rad/s (0 = none)')
     ap.add_argument('--rest', type=float, default=0.0, help='seconds at rest before the motion starts')
+    ap.add_argument('--rate-model', choices=('instantaneous', 'average'), default='instantaneous',
+                    help='rate at the stamp, or mean over the interval before it (default %(default)s)')
     ap.add_argument('--seed', type=int, default=0, help='noise seed (default %(default)s)')
     ap.add_argument('--frame-id', default='imu_frd', help='header.frame_id of the IMU (FRD axes; default %(default)s)')
     ap.add_argument('--overwrite', action='store_true', help='replace an existing output')
@@ -41,22 +47,45 @@ def parser():
     return ap
 
 
-def simulate(scenario, rate, duration, rest=0.0, spin_up=0.5):
-    """(t_s, q_frd_ned, w_frd) sampled at ``rate`` Hz.
+def motion(scenario, rest=0.0, spin_up=0.5):
+    """``f(t) -> (q_frd_ned, w_frd)`` of the scenario for times t (s, array).
 
     With ``rest`` > 0 the body is still for ``rest`` s, then the motion starts through a time
     warp tau(s) = s - T (1 - exp(-s/T)) (s = t - rest, T = ``spin_up``): the rate rises
     smoothly from zero (w = tau' w_motion(tau)) and the attitude stays exact.
     """
+    f = SCENARIOS[scenario]
+    if rest <= 0.0:
+        return f
+
+    def warped(t):
+        s = np.maximum(np.asarray(t, dtype=float) - rest, 0.0)
+        tau = s - spin_up * (1.0 - np.exp(-s / spin_up))
+        q, w = f(tau)
+        return q, w * (1.0 - np.exp(-s / spin_up))[:, None]
+    return warped
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+
+
+def interval_means(f, t, period):
+    """Mean of the rate of ``f`` over (t_k - period, t_k] for each stamp t_k (s)."""
+    t = np.asarray(t, dtype=float)
+    nodes = (t[:, None] - 0.5 * period) + (0.5 * period) * _GL_X[None, :]
+    _, w = f(nodes.ravel())
+    return np.einsum('j,kjc->kc', _GL_W, w.reshape(len(t), len(_GL_X), 3)) * 0.5
+
+
+def simulate(scenario, rate, duration, rest=0.0, spin_up=0.5, rate_model='instantaneous'):
+    """(t_s, q_frd_ned, w_frd) sampled at ``rate`` Hz: the exact attitude at each stamp, and
+    the exact rate there (``instantaneous``) or its mean over the interval before (``average``)."""
     n = int(round(duration * rate)) + 1
     t = np.arange(n) / rate
-    if rest <= 0.0:
-        q, w = SCENARIOS[scenario](t)
-        return t, q, w
-    s = np.maximum(t - rest, 0.0)
-    tau = s - spin_up * (1.0 - np.exp(-s / spin_up))
-    q, w = SCENARIOS[scenario](tau)
-    w = w * (1.0 - np.exp(-s / spin_up))[:, None]
+    f = motion(scenario, rest, spin_up)
+    q, w = f(t)
+    if rate_model == 'average':
+        w = interval_means(f, t, 1.0 / rate)
     return t, q, w
 
 
@@ -64,14 +93,19 @@ def main(argv=None):
     """Entry point; returns the exit code."""
     a = parser().parse_args(argv)
     try:
+        nums = (a.rate, a.duration, a.gyro_noise, a.quantization, a.rest, a.start)
+        if not all(math.isfinite(x) for x in nums):
+            raise ToolError('--rate, --duration, --start, --rest, --gyro-noise and --quantization must be finite')
         if not (a.rate > 0 and a.duration > 0 and a.gyro_noise >= 0 and a.quantization >= 0 and a.rest >= 0):
             raise ToolError('rate and duration must be > 0; noise, quantization and rest >= 0')
+        if (a.duration + a.rest) * a.rate > 5e7:
+            raise ToolError(f'{(a.duration + a.rest) * a.rate:.3g} samples asked for: at most 5e7')
         try:
             bias = np.array([float(x) for x in a.gyro_bias.split(',')])
             assert bias.shape == (3,)
         except (ValueError, AssertionError):
             raise ToolError(f'--gyro-bias must be three numbers x,y,z, got {a.gyro_bias!r}') from None
-        t, q, w = simulate(a.scenario, a.rate, a.duration + a.rest, a.rest)
+        t, q, w = simulate(a.scenario, a.rate, a.duration + a.rest, a.rest, rate_model=a.rate_model)
         rng = np.random.default_rng(a.seed)
         meas = w + bias + a.gyro_noise * rng.normal(size=w.shape)
         if a.quantization > 0:
@@ -98,7 +132,7 @@ def main(argv=None):
     except ToolError as exc:
         print(f'frames-kin-simulate: error: {exc}', file=sys.stderr)
         return 2
-    print(f'frames-kin-simulate: {a.scenario}, {n} samples at {a.rate:g} Hz -> {a.output}')
+    print(f'frames-kin-simulate: {a.scenario}, {n} samples at {a.rate:g} Hz ({a.rate_model} rates) -> {a.output}')
     return 0
 
 

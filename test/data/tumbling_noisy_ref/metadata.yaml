@@ -7,11 +7,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 4000000000
-    message_count: 1604
+    message_count: 2005
     path: bag.mcap
     starting_time:
       nanoseconds_since_epoch: 1700000000000000000
-  message_count: 1604
+  message_count: 2005
   relative_file_paths:
   - bag.mcap
   ros_distro: rosbags
@@ -35,6 +35,14 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/Vector3Stamped
       type_description_hash: 
         RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
+  - message_count: 401
+    topic_metadata:
+      name: /attitude/twist
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: geometry_msgs/msg/TwistStamped
+      type_description_hash: 
+        RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
   - message_count: 401
     topic_metadata:
       name: /attitude/pose_enu

@@ -1,0 +1,80 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The node's messages as CDR bytes, read and written without rclpy's message classes.
+
+The IMU path of attitude_node takes ``sensor_msgs/Imu`` serialized (``raw=True``) and
+publishes serialized outputs: a fixed-layout message is a header (stamp, frame id) and then
+only float64 fields, so ``struct`` reads and writes it in a microsecond where a message
+class costs tens. Layout (XCDR1 little endian, as rmw_fastrtps and rosbags write it): a
+4-byte encapsulation header ``00 01 00 00``; ``int32 sec, uint32 nanosec``; ``uint32 length``
+and the frame id with its NUL; padding to 8 bytes (counted from after the encapsulation
+header); then the doubles. Padding bytes are not read (Fast CDR leaves them uninitialised).
+"""
+import struct
+
+__all__ = ['IMU_DOUBLES', 'ImuView', 'StampedEncoder', 'decode_imu', 'imu_with_orientation']
+
+#: Doubles of sensor_msgs/Imu after the header: orientation (4, x y z w), its covariance (9),
+#: angular_velocity (3), its covariance (9), linear_acceleration (3), its covariance (9).
+IMU_DOUBLES = 37
+_HEAD = struct.Struct('<iII')        # sec, nanosec, frame id length (with its NUL)
+
+
+class ImuView:
+    """The fields of one serialized Imu the node needs (no copy of the doubles)."""
+
+    __slots__ = ('raw', 'stamp_ns', 'frame_id', 'offset')
+
+    def __init__(self, raw, stamp_ns, frame_id, offset):
+        """``offset``: byte offset of the first double in ``raw``."""
+        self.raw, self.stamp_ns, self.frame_id, self.offset = raw, stamp_ns, frame_id, offset
+
+    def doubles(self, first, count):
+        """``count`` doubles from double index ``first`` (0 = orientation.x)."""
+        return struct.unpack_from(f'<{count}d', self.raw, self.offset + 8 * first)
+
+
+_IMU_FIELDS = struct.Struct('<3d9d3d')   # angular_velocity, its covariance, linear_acceleration
+
+
+def decode_imu(raw):
+    """``(view, (wx, wy, wz), cov0, (ax, ay, az))`` of serialized Imu bytes, or None when the
+    bytes are not little-endian CDR of that type (the caller then uses rclpy's deserializer)."""
+    if len(raw) < 16 or raw[0] != 0 or raw[1] != 1:
+        return None
+    sec, nsec, n = _HEAD.unpack_from(raw, 4)
+    off = 4 + ((12 + n + 7) // 8) * 8
+    if n < 1 or off + 8 * IMU_DOUBLES != len(raw):
+        return None
+    frame = raw[16:16 + n - 1].decode('utf-8', 'replace')
+    f = _IMU_FIELDS.unpack_from(raw, off + 8 * 13)
+    view = ImuView(raw, sec * 1_000_000_000 + nsec, frame, off)
+    return view, (f[0], f[1], f[2]), f[3], (f[12], f[13], f[14])
+
+
+class StampedEncoder:
+    """Serializes ``header + k doubles`` messages (PoseStamped: 7, Vector3Stamped: 3, Imu: 37)
+    for one frame id; the header bytes after the stamp are built once."""
+
+    __slots__ = ('frame_id', '_tail', '_fmt')
+
+    def __init__(self, frame_id, n_doubles):
+        """``frame_id`` of every message; ``n_doubles`` after the header."""
+        b = frame_id.encode('utf-8') + b'\x00'
+        s = struct.pack('<I', len(b)) + b
+        pad = (-(8 + len(s))) % 8
+        self.frame_id = frame_id
+        self._tail = s + b'\x00' * pad
+        self._fmt = struct.Struct(f'<4siI{len(self._tail)}s{n_doubles}d')
+
+    def encode(self, stamp_ns, values):
+        """The message bytes for a stamp (int ns) and the doubles."""
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        return self._fmt.pack(b'\x00\x01\x00\x00', sec, nsec, self._tail, *values)
+
+
+def imu_with_orientation(view, q_xyzw, cov9):
+    """The input Imu's bytes with its orientation and orientation covariance replaced."""
+    out = bytearray(view.raw)
+    struct.pack_into('<13d', out, view.offset, *q_xyzw, *cov9)
+    return bytes(out)

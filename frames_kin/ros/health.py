@@ -1,0 +1,81 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""What attitude_node says about its input: the diagnostics level over a recent window, and
+one throttled warning per kind of rejected sample or event (as imu_tools and
+robot_localization log them). Bookkeeping only, no rclpy."""
+import time
+
+__all__ = ['EventLog', 'Window', 'judge']
+
+#: Why a sample was dropped or an integration restarted, in words for the log.
+REASON_TEXT = {
+    'no_rates': 'angular_velocity_covariance[0] is -1 (no rates in the message)',
+    'non_finite': 'NaN or infinite angular velocity',
+    'zero_stamp': 'header.stamp is zero',
+    'duplicate_stamp': 'same stamp as the previous sample',
+    'backwards_stamp': 'stamp older than the previous sample (less than time_jump_threshold back)',
+    'saturated': 'an axis beyond max_rate (gyro saturated)',
+    'unknown_frame': 'header.frame_id (or imu_frame) is not in the frame tree',
+    'malformed': 'the message could not be decoded',
+    'time_jump_reset': 'stamps jumped back beyond time_jump_threshold (driver restart or bag '
+                       'loop): attitude reset to the initial attitude',
+    'gap_restart': 'gap longer than max_dt: not integrated across, integration restarted',
+    'moving_start': 'not at rest during the bias rest period: the rest period starts again',
+}
+
+
+class EventLog:
+    """At most one message per reason every ``period`` s, with the count since the last one."""
+
+    def __init__(self, log, period=5.0, clock=time.monotonic):
+        """``log(text)`` writes one line (the node's WARN)."""
+        self._log, self._period, self._clock = log, period, clock
+        self._last = {}
+        self._pending = {}
+
+    def event(self, reason, detail=''):
+        """Count one occurrence; log it unless this reason was logged less than ``period`` ago."""
+        now = self._clock()
+        n = self._pending.get(reason, 0) + 1
+        last = self._last.get(reason)
+        if last is not None and now - last < self._period:
+            self._pending[reason] = n
+            return
+        self._pending[reason] = 0
+        self._last[reason] = now
+        more = f' ({n} since the last message)' if n > 1 else ''
+        self._log(f'IMU sample {reason}: {REASON_TEXT.get(reason, reason)}{more}'
+                  + (f'; {detail}' if detail else ''))
+
+
+class Window:
+    """Samples received and accepted since the last diagnostics message."""
+
+    __slots__ = ('received', 'accepted')
+
+    def __init__(self):
+        """Empty."""
+        self.received = 0
+        self.accepted = 0
+
+    def take(self):
+        """(received, accepted) since the last call; starts a new window."""
+        out = (self.received, self.accepted)
+        self.received = self.accepted = 0
+        return out
+
+
+def judge(received, accepted, since_last_s, no_data_timeout, initialized):
+    """(level, message) of the diagnostics status: 0 OK, 1 WARN, 2 ERROR (DiagnosticStatus).
+
+    Judged over the last window: ERROR when every sample of it was rejected; WARN when no
+    sample came for ``no_data_timeout`` s, or while the rest period (bias estimation,
+    levelling) holds the attitude.
+    """
+    if received and not accepted:
+        return 2, f'all {received} IMU samples of the last period rejected'
+    if since_last_s > no_data_timeout:
+        return 1, 'no IMU data'
+    if not initialized:
+        return 1, 'initializing: rest period for bias estimation / levelling, attitude held'
+    return 0, 'integrating'
