@@ -49,4 +49,4 @@ if [ "$(cat .stamps/colcon 2>/dev/null)" != "$src_hash" ] || [ ! -f install/setu
   fi
   echo "$src_hash" > .stamps/colcon
 fi
-echo "[setup] ready: . .venv/bin/activate && . install/setup.bash"
+echo "[setup] ready: . scripts/env.sh   (venv, install space, tools on PATH, DDS on loopback)"

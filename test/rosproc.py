@@ -3,8 +3,10 @@
 """Start attitude_node exactly as ``ros2 run frames_kin attitude_node`` does, in its own process."""
 import os
 import pathlib
+import re
 import signal
 import subprocess
+import threading
 import time
 
 
@@ -16,15 +18,55 @@ def node_executable():
 
 
 class NodeProcess:
-    """attitude_node with ``--ros-args`` args; stop() ends it by PID with a timeout."""
+    """attitude_node with ``--ros-args`` args; its output is read as it comes (``wait_for``);
+    stop() ends it by PID with a timeout."""
 
-    def __init__(self, *ros_args, env=None):
+    def __init__(self, *ros_args, env=None, args=()):
         e = dict(os.environ)
         e.update(env or {})
         e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         e.setdefault('PYTHONUNBUFFERED', '1')
-        self.proc = subprocess.Popen([node_executable(), '--ros-args', *ros_args], env=e,
+        self.proc = subprocess.Popen([node_executable(), *args, '--ros-args', *ros_args], env=e,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self._out, self._err = [], []
+        self._cv = threading.Condition()
+        self._readers = [threading.Thread(target=self._read, args=(f, buf), daemon=True)
+                         for f, buf in ((self.proc.stdout, self._out), (self.proc.stderr, self._err))]
+        for t in self._readers:
+            t.start()
+
+    def _read(self, f, buf):
+        for line in f:
+            with self._cv:
+                buf.append(line)
+                self._cv.notify_all()
+
+    @property
+    def err(self):
+        """stderr so far."""
+        with self._cv:
+            return ''.join(self._err)
+
+    def wait_for(self, pattern, timeout=30.0):
+        """Until a stderr line matches ``pattern`` (regex) or the process ends; the match or None."""
+        rx = re.compile(pattern)
+        t_end = time.monotonic() + timeout
+        seen = 0
+        with self._cv:
+            while True:
+                for line in self._err[seen:]:
+                    m = rx.search(line)
+                    if m:
+                        return m
+                seen = len(self._err)
+                left = t_end - time.monotonic()
+                if left <= 0 or (self.proc.poll() is not None and not any(t.is_alive() for t in self._readers)):
+                    return None
+                self._cv.wait(min(left, 0.1))
+
+    def wait_up(self, timeout=30.0):
+        """Until the node's start-up line (or its exit); True when it is up."""
+        return self.wait_for(r'attitude_node up', timeout) is not None
 
     def stop(self, sig=signal.SIGTERM, timeout=5.0):
         """Send ``sig``; return (seconds to exit, returncode, stdout, stderr)."""
@@ -32,8 +74,12 @@ class NodeProcess:
         if self.proc.poll() is None:
             self.proc.send_signal(sig)
         try:
-            out, err = self.proc.communicate(timeout=timeout)
+            self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            out, err = self.proc.communicate(timeout=5)
-        return time.monotonic() - t0, self.proc.returncode, out, err
+            self.proc.wait(timeout=5)
+        dt = time.monotonic() - t0
+        for t in self._readers:
+            t.join(timeout=5)
+        with self._cv:
+            return dt, self.proc.returncode, ''.join(self._out), ''.join(self._err)

@@ -78,6 +78,7 @@ class AttitudeNode(Node):
         self._window = Window()
         self._mount = {}                  # frame id -> (Motion of that frame in the body, imu/data rotation)
         self._imu_frame_warned = set()
+        self._moving_starts = 0
         self._n_in = 0
         self._n_out = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
@@ -110,6 +111,10 @@ class AttitudeNode(Node):
             JumpThreshold(min_forward=None, min_backward=Duration(seconds=-p['time_jump_threshold']),
                           on_clock_change=True),
             post_callback=self._on_clock_jump)
+
+    def log_up(self):
+        """The start-up line (tests and users wait on it): everything is serving from here."""
+        p = self._p
         self.get_logger().info(f"attitude_node up: integrator {p['integrator']} ({p['rate_model']} "
                                f"rates), frames {', '.join(self.tree.frames())}")
 
@@ -179,6 +184,7 @@ class AttitudeNode(Node):
             self._p = new
             self._mount.clear()
             self._imu_frame_warned.clear()
+            self._encoders()
         for w in config_warnings(new):
             self.get_logger().warn(w)
         return SetParametersResult(successful=True)
@@ -249,6 +255,9 @@ class AttitudeNode(Node):
             if status not in ACCEPTED_STATUSES:
                 self._events.event(status)
                 return
+            if status == 'initializing' and it.counts['moving_start'] != self._moving_starts:
+                self._moving_starts = it.counts['moving_start']
+                self._events.event('moving_start', it.last_message)
             if status != 'accepted' and status != 'initializing':
                 self._events.event(status, it.last_message)
                 if status == 'time_jump_reset':
@@ -434,7 +443,9 @@ class AttitudeNode(Node):
                 'window_accepted': str(accepted),
                 'bias_rad_s': ' '.join(f'{b:.6g}' for b in it.bias),
                 'initialized': str(it.initialized),
-                'time_since_last_sample_s': f'{since:.3f}' if since != math.inf else 'never'}
+                'time_since_last_sample_s': f'{since:.3f}' if since != math.inf else 'never',
+                'imu_publishers': str(self.pump.get_publisher_count()),
+                'pose_subscribers': str(self.pub_pose.get_subscription_count())}
         vals.update({f'count_{k}': str(v) for k, v in c.items()})
         st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
         arr = DiagnosticArray()
@@ -446,23 +457,20 @@ class AttitudeNode(Node):
 def main(args=None):
     """Entry point of ``ros2 run frames_kin attitude_node``."""
     rclpy.init(args=args)
-    node = None
+    node = executor = None
     try:
+        # Measured here: MultiThreadedExecutor(2) dropped ~90% of a 100 Hz IMU stream as soon
+        # as a service client was connected; the IMU has its own thread (Pump), the executor
+        # serves services, parameters and the timer.
+        executor = SingleThreadedExecutor()
         node = AttitudeNode()
+        executor.add_node(node)
+        node.pump.start()
+        node.log_up()
+        executor.spin()
     except FramesKinError as exc:
         print(f'attitude_node: configuration error: {exc}', file=sys.stderr)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
         return 2
-    # Measured here: MultiThreadedExecutor(2) dropped ~90% of a 100 Hz IMU stream as soon as a
-    # service client was connected; the IMU has its own thread now (Pump), the executor
-    # serves services, parameters and the timer.
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    node.pump.start()
-    try:
-        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
@@ -471,9 +479,12 @@ def main(args=None):
         if rclpy.ok():
             raise
     finally:
-        node.pump.stop()
-        executor.shutdown(timeout_sec=1.0)
-        node.destroy_node()
+        if node is not None:
+            node.pump.stop()
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

@@ -20,7 +20,15 @@ import re
 from ..core.errors import ConfigError
 from ..core.integrator import IntegratorConfig, METHODS
 
-_D = IntegratorConfig()
+
+class _Defaults:
+    """The declared defaults of IntegratorConfig (an instance resolves 'auto' in place)."""
+
+    def __getattr__(self, name):
+        return IntegratorConfig.__dataclass_fields__[name].default
+
+
+_D = _Defaults()
 NODE_NAME = 'attitude_node'
 
 # name: (default, description, read_only, (min, max) or None)

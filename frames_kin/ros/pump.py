@@ -69,7 +69,12 @@ class Pump:
         self._gc.destroy()
 
     def _run(self):
-        ws = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self._context.handle)
+        try:
+            ws = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self._context.handle)
+        except Exception as exc:          # shut down before the thread got going
+            if self._context.ok() and self._on_error is not None:
+                self._on_error(exc)
+            return
         sub, gc, take, typ, cb = self._sub, self._gc.handle, self._sub.take_message, self._type, self._callback
         while not self._stop:
             try:
