@@ -11,6 +11,11 @@ import time
 
 
 def node_executable():
+    """``ros2 run``'s choice: <prefix>/lib/frames_kin/attitude_node of the ament index, or the
+    executable in FRAMES_KIN_NODE_EXE (to run these tests against another build)."""
+    other = os.environ.get('FRAMES_KIN_NODE_EXE')
+    if other:
+        return other
     from ament_index_python.packages import get_package_prefix
     exe = pathlib.Path(get_package_prefix('frames_kin')) / 'lib' / 'frames_kin' / 'attitude_node'
     assert exe.is_file() and os.access(exe, os.X_OK), exe

@@ -88,6 +88,33 @@ def test_sqlite3_output_and_plot(tmp_path):
                    '--truth-topic', '/ground_truth/pose', '--plot', str(png)]) == 0
     assert any(p.suffix == '.db3' for p in out.iterdir())
     assert png.read_bytes()[:4] == b'\x89PNG' and png.stat().st_size > 20000
+    assert leftovers(tmp_path) == ['o', 'p.png']            # no temporary file left
+
+
+def test_plot_holds_the_plotted_data_and_breaks_at_wraps():
+    # the figure's lines hold the Euler angles of both attitudes; a roll that wraps through
+    # +-180 deg gets a gap, not a vertical stroke across the panel
+    from frames_kin.core.euler import quaternion_from_euler321
+    from frames_kin.tools import compare
+    t = np.linspace(0.0, 4.0, 401)
+    roll = np.radians(170.0 + 20.0 * t)                      # crosses 180 deg at t = 0.5 s
+    q_ref = np.array([quaternion_from_euler321(r, 0.1, -0.2) for r in roll])
+    q_est = np.array([quaternion_from_euler321(r + 0.01, 0.1, -0.2) for r in roll])
+    err = np.degrees(Q.angle_between(q_est, q_ref))
+    fig = compare.figure(t, q_est, q_ref, err, 'truth')
+    try:
+        ref_line, est_line = fig.axes[0].lines[:2]
+        y = ref_line.get_ydata()
+        finite = y[np.isfinite(y)]
+        assert np.isnan(y).sum() >= 1 and np.all(np.abs(np.diff(finite[:40])) < 5.0)
+        want = np.degrees(roll)
+        np.testing.assert_allclose((finite - want + 180.0) % 360.0 - 180.0, 0.0, atol=1e-9)
+        assert len(est_line.get_xdata()) == len(y)
+        np.testing.assert_allclose(fig.axes[3].lines[0].get_ydata(), err)
+        np.testing.assert_allclose(fig.axes[1].lines[0].get_ydata(), np.degrees(0.1), atol=1e-9)
+    finally:
+        import matplotlib.pyplot as plt
+        plt.close(fig)
 
 
 # --- faults: exit 2, clear message, nothing left behind --------------------------------------------
@@ -122,6 +149,40 @@ def test_existing_output_refused_unless_overwrite(tmp_path, capsys):
 def test_unwritable_output(tmp_path, capsys):
     assert replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'no' / 'such' / 'dir')]) == 2
     assert 'not writable' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('extra,pattern', [
+    (['--plot', 'P'], '--plot needs --compare or --truth-topic'),          # left its output bag behind
+    (['--tolerance-deg', '1'], '--tolerance-deg needs --compare'),          # was silently ignored
+    (['--at', '5'], '--at needs --compare'),
+    (['--truth-topic', '/ground_truth/pose', '--plot', 'no/such/dir/p.png'], '--plot: folder'),
+    (['--truth-topic', '/ground_truth/pose', '--at', '1,200'], '--at 200 s: past the compared data'),
+    (['--truth-topic', '/ground_truth/pose', '--bias-from-rest', '10'], 'is not shorter than the IMU data'),
+    (['--estimate-time-offset'], '--estimate-time-offset needs --truth-topic'),
+])
+def test_bad_options_exit_2_before_writing_anything(tmp_path, capsys, extra, pattern):
+    # found in use: each of these wrote an output, ignored the option or exited 0
+    extra = [str(tmp_path / 'p.png') if a == 'P' else (str(tmp_path / a) if a.startswith('no/') else a) for a in extra]
+    rc = replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'o'), '--quiet'] + extra)
+    err = capsys.readouterr().err
+    assert rc == 2 and pattern in err, err
+    assert leftovers(tmp_path) == []
+
+
+def test_unparsable_options_exit_2_with_a_message():
+    for args in (['--at', '5,abc'], ['--at', '-1'], ['--tolerance-deg', 'nan'], ['--bias-from-rest', '0']):
+        r = subprocess.run([sys.executable, '-m', 'frames_kin.tools.replay', str(DATA / 'coning_100hz'),
+                            '--truth-topic', '/ground_truth/pose'] + args, capture_output=True, text=True,
+                           timeout=60, cwd=REPO)
+        assert r.returncode == 2 and 'error:' in r.stderr and 'Traceback' not in r.stderr, (args, r.stderr)
+
+
+@pytest.mark.parametrize('args', [['--duration', 'inf'], ['--rate', 'nan'], ['--duration', '1e9', '--rate', '1000']])
+def test_simulate_refuses_impossible_sizes(tmp_path, args):
+    r = subprocess.run([sys.executable, '-m', 'frames_kin.tools.simulate', 'coning', '-o', str(tmp_path / 'b')] + args,
+                       capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert r.returncode == 2 and 'error:' in r.stderr and 'Traceback' not in r.stderr, r.stderr
+    assert leftovers(tmp_path) == []
 
 
 @pytest.mark.parametrize('damage', ['truncate', 'garbage', 'no_metadata'])

@@ -21,13 +21,18 @@ def errors_deg(q_est, q_ref):
 
 
 def summary(t_s, err_deg, at_s=()):
-    """max, RMS and the error at given times (s from the first compared sample, next sample)."""
+    """max, RMS and the error at given times: s from the first compared sample, taken at the
+    compared sample nearest to that time (none past the last one)."""
     out = {'samples': int(len(err_deg)), 'max_deg': float(np.max(err_deg)),
            'rms_deg': float(math.sqrt(np.mean(err_deg ** 2))), 'at': {}}
     for a in at_s:
-        k = int(np.searchsorted(t_s, t_s[0] + a))
-        if k < len(t_s):
-            out['at'][a] = (float(t_s[k] - t_s[0]), float(err_deg[k]))
+        target = t_s[0] + a
+        if target > t_s[-1]:
+            continue
+        k = int(np.searchsorted(t_s, target))
+        if k > 0 and (k == len(t_s) or target - t_s[k - 1] <= t_s[k] - target):
+            k -= 1
+        out['at'][a] = (float(t_s[k] - t_s[0]), float(err_deg[k]))
     return out
 
 
@@ -40,8 +45,9 @@ def broken_at_wraps(t, a_deg):
     return np.insert(t, jumps, np.nan), np.insert(a, jumps, np.nan)
 
 
-def plot(path, t_s, q_est, q_ref, err_deg, ref_label):
-    """Euler 3-2-1 angles of estimate and reference, and the error, against time."""
+def figure(t_s, q_est, q_ref, err_deg, ref_label):
+    """The matplotlib figure of ``plot``: Euler 3-2-1 angles of estimate and reference, and the
+    error, against time (the caller closes it)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -61,5 +67,14 @@ def plot(path, t_s, q_est, q_ref, err_deg, ref_label):
     axes[0].set_title(f'attitude against {ref_label}: max {err_deg.max():.3g} deg, '
                       f'RMS {math.sqrt(np.mean(err_deg ** 2)):.3g} deg')
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return fig
+
+
+def plot(path, t_s, q_est, q_ref, err_deg, ref_label):
+    """Write ``figure`` to ``path`` (PNG)."""
+    import matplotlib.pyplot as plt
+    fig = figure(t_s, q_est, q_ref, err_deg, ref_label)
+    try:
+        fig.savefig(path, dpi=100, format='png')
+    finally:
+        plt.close(fig)
