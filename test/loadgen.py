@@ -28,7 +28,7 @@ class Driver:
         self.sub = self.node.create_subscription(PoseStamped, 'attitude/pose', self._on_pose, 10000)
         from diagnostic_msgs.msg import DiagnosticArray
         self.diag = []
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, 10)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self._spin, daemon=True)
@@ -39,19 +39,37 @@ class Driver:
         while not self.stop_flag and self.rclpy.ok():
             self.executor.spin_once(timeout_sec=0.05)
 
+    def _on_diag(self, m):
+        with self.lock:
+            self.diag.append(m)
+
     def _on_pose(self, m):
         s = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
         with self.lock:
             self.recv[s] = time.monotonic()
 
-    def wait_matched(self, timeout=20.0):
-        """Until the node's subscription and publisher are matched both ways."""
+    def wait_matched(self, timeout=20.0, node_reports=True):
+        """Until the node's subscription and publisher are matched both ways: ours see the node's
+        endpoints, and (``node_reports``) the node's diagnostics report ours. A peer without
+        diagnostics (the echo node) gets a settle time instead."""
         t_end = time.monotonic() + timeout
         sub = self.sub
         while time.monotonic() < t_end:
             if self.pub.get_subscription_count() and sub.get_publisher_count():
-                time.sleep(1.5)
-                return True
+                break
+            time.sleep(0.05)
+        else:
+            return False
+        if not node_reports:
+            time.sleep(1.5)
+            return True
+        while time.monotonic() < t_end:
+            with self.lock:
+                st = [s for m in self.diag for s in m.status if s.name.endswith('attitude integrator')]
+            if st:
+                v = {kv.key: kv.value for kv in st[-1].values}
+                if int(v.get('imu_publishers', 0)) >= 1 and int(v.get('pose_subscribers', 0)) >= 1:
+                    return True
             time.sleep(0.05)
         return False
 

@@ -41,3 +41,22 @@ def test_copyright_headers():
     missing = [f for f in files if 'Copyright' not in ''.join((REPO / f).read_text().splitlines(True)[:3])
                or 'SPDX-License-Identifier: Apache-2.0' not in ''.join((REPO / f).read_text().splitlines(True)[:4])]
     assert not missing, missing
+
+
+def test_every_docs_path_named_exists():
+    # "See docs/node.md" named a page that did not exist: every docs/... path named in the
+    # code, the scripts, the README or the docs themselves must be a file of the repository
+    import re
+    import subprocess as sp
+    files = sp.run(['git', 'ls-files'], cwd=REPO, capture_output=True, text=True).stdout.split()
+    files += [str(p.relative_to(REPO)) for p in (REPO / 'docs').glob('*.md')]
+    named = {}
+    for f in set(files):
+        if not f.endswith(('.py', '.md', '.sh', '.yaml', '.c', '.txt', '.cfg', '.xml')) and '/run' not in f:
+            continue
+        text = (REPO / f).read_text(errors='replace')
+        for m in re.finditer(r'(?<![\w/.])docs/[A-Za-z0-9_./-]*[A-Za-z0-9_]', text):
+            named.setdefault(m.group(0), f)
+    assert named, 'no docs/ paths found at all'
+    missing = {p: f for p, f in named.items() if not (REPO / p).exists()}
+    assert not missing, missing

@@ -16,6 +16,10 @@ from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
 from rosproc import NodeProcess
 
 RATED_HZ = 400
+#: The default suite's no-loss check runs at half the rated rate: CI machines are shared (it
+#: must pass with another process keeping one core busy); the rated rate is in the soak test
+#: and the benchmark.
+SHARED_HZ = 200
 
 
 @pytest.fixture(scope='module')
@@ -27,19 +31,19 @@ def ros():
     rclpy.try_shutdown()
 
 
-def load_run(seconds):
+def load_run(seconds, rate_hz=RATED_HZ):
     from loadgen import Driver, rss_mb, ServiceHammer
     proc = NodeProcess('-p', 'diagnostics_period:=0.5')
     try:
         d = Driver(f'soak_driver_{int(seconds)}')
         assert d.wait_matched()
         t0 = 1_900_000_000_000_000_000
-        d.collect(d.stream(RATED_HZ, 0.5, t0))          # the attitude exists before the calls start
+        d.collect(d.stream(rate_hz, 0.5, t0))           # the attitude exists before the calls start
         ham = ServiceHammer(3)
         ham.start()
         time.sleep(1.0)
         m0 = rss_mb(proc.proc.pid)
-        sent = d.stream(RATED_HZ, seconds, t0 + 1_000_000_000)
+        sent = d.stream(rate_hz, seconds, t0 + 1_000_000_000)
         n, lat = d.collect(sent)
         received = int(d.node_counts().get('received', -1))
         m1 = rss_mb(proc.proc.pid)
@@ -50,7 +54,7 @@ def load_run(seconds):
         dt, rc, out, err = proc.stop()
     print(f'load {seconds:g} s: node received {received}/{len(sent)}, outputs {n}, '
           f'{ham.answers}/{ham.calls} calls, memory {m0:.1f} -> {m1:.1f} MB')
-    primed = int(0.5 * RATED_HZ)
+    primed = int(0.5 * rate_hz)
     assert alive and received == primed + len(sent) and n == len(sent), (received, n, len(sent))
     assert ham.calls > 100 and ham.answers == ham.calls and ham.failures == 0
     assert m1 - m0 < 10.0
@@ -58,7 +62,7 @@ def load_run(seconds):
 
 
 def test_load_short(ros):
-    load_run(10.0)
+    load_run(10.0, SHARED_HZ)
 
 
 @pytest.mark.soak

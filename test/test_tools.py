@@ -147,26 +147,32 @@ def test_existing_output_refused_unless_overwrite(tmp_path, capsys):
 
 
 def test_unwritable_output(tmp_path, capsys):
-    assert replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'no' / 'such' / 'dir')]) == 2
+    (tmp_path / 'a_file').write_text('in the way')
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'a_file' / 'out')]) == 2
     assert 'not writable' in capsys.readouterr().err
+    assert leftovers(tmp_path) == ['a_file']
+    # missing folders are made for a writable place
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'new' / 'dir' / 'out'), '--quiet']) == 0
+    assert (tmp_path / 'new' / 'dir' / 'out' / 'metadata.yaml').exists()
 
 
 @pytest.mark.parametrize('extra,pattern', [
     (['--plot', 'P'], '--plot needs --compare or --truth-topic'),          # left its output bag behind
     (['--tolerance-deg', '1'], '--tolerance-deg needs --compare'),          # was silently ignored
     (['--at', '5'], '--at needs --compare'),
-    (['--truth-topic', '/ground_truth/pose', '--plot', 'no/such/dir/p.png'], '--plot: folder'),
+    (['--truth-topic', '/ground_truth/pose', '--plot', 'F/p.png'], '--plot: folder'),
     (['--truth-topic', '/ground_truth/pose', '--at', '1,200'], '--at 200 s: past the compared data'),
     (['--truth-topic', '/ground_truth/pose', '--bias-from-rest', '10'], 'is not shorter than the IMU data'),
     (['--estimate-time-offset'], '--estimate-time-offset needs --truth-topic'),
 ])
 def test_bad_options_exit_2_before_writing_anything(tmp_path, capsys, extra, pattern):
     # found in use: each of these wrote an output, ignored the option or exited 0
-    extra = [str(tmp_path / 'p.png') if a == 'P' else (str(tmp_path / a) if a.startswith('no/') else a) for a in extra]
+    (tmp_path / 'F').write_text('a file where a folder should be')
+    extra = [str(tmp_path / 'p.png') if a == 'P' else (str(tmp_path / a) if a.startswith('F/') else a) for a in extra]
     rc = replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'o'), '--quiet'] + extra)
     err = capsys.readouterr().err
     assert rc == 2 and pattern in err, err
-    assert leftovers(tmp_path) == []
+    assert leftovers(tmp_path) == ['F']
 
 
 def test_unparsable_options_exit_2_with_a_message():

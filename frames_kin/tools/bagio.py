@@ -235,17 +235,27 @@ def encode_stamped(stamps, frame_id, doubles):
     return [raw[i * size:(i + 1) * size] for i in range(n)]
 
 
+def check_writable_folder(folder, what):
+    """ToolError unless ``folder`` exists and is writable, or can be made (its nearest existing
+    ancestor is a writable folder)."""
+    p = pathlib.Path(folder)
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    if not p.is_dir() or not os.access(p, os.W_OK):
+        raise ToolError(f'{what} {folder} does not exist or is not writable')
+
+
 class AtomicBag:
     """A rosbag2 writer into a temporary folder, renamed onto ``path`` only on success."""
 
     def __init__(self, path, overwrite=False, storage='mcap'):
-        """Refuses an existing ``path`` unless ``overwrite``; checks the parent is writable."""
+        """Refuses an existing ``path`` unless ``overwrite``; checks the parent is writable
+        (missing parent folders are made when the output is written)."""
         self.path = pathlib.Path(path)
         if self.path.exists() and not overwrite:
             raise ToolError(f'output {self.path} exists; pass --overwrite to replace it')
         parent = self.path.resolve().parent
-        if not parent.is_dir() or not os.access(parent, os.W_OK):
-            raise ToolError(f'output folder {parent} does not exist or is not writable')
+        check_writable_folder(parent, 'output folder')
         self.storage = storage
         self._parent = parent
         self.writer = None
@@ -254,6 +264,7 @@ class AtomicBag:
     def __enter__(self):
         """Create the temporary folder and open the writer."""
         from rosbags.rosbag2 import StoragePlugin, Writer
+        self._parent.mkdir(parents=True, exist_ok=True)
         self._tmp = pathlib.Path(tempfile.mkdtemp(prefix='.' + self.path.name + '.', dir=self._parent))
         self.bag_dir = self._tmp / 'bag'
         plugin = StoragePlugin.MCAP if self.storage == 'mcap' else StoragePlugin.SQLITE3

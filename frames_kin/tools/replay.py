@@ -80,7 +80,7 @@ def parser():
                     help='estimate the gyro bias over this rest period at the start of the bag '
                     '(sets bias_estimation_duration)')
     ap.add_argument('--estimate-time-offset', action='store_true',
-                    help='estimate gyro_time_offset against --truth-topic and print it')
+                    help='estimate gyro_time_offset against --truth-topic and print it (alone: only that)')
     ap.add_argument('--tolerance-deg', type=_nonneg, default=None,
                     help='largest attitude error accepted (deg, with --compare or --truth-topic); exit 1 beyond it')
     ap.add_argument('--at', type=_times, default=[], help='comma-separated times (s after the first '
@@ -151,9 +151,7 @@ def check_args(args):
         if val is not None and not comparing:
             raise ToolError(f'{opt} needs --compare or --truth-topic')
     if args.plot:
-        parent = pathlib.Path(args.plot).resolve().parent
-        if not parent.is_dir() or not os.access(parent, os.W_OK):
-            raise ToolError(f'--plot: folder {parent} does not exist or is not writable')
+        bagio.check_writable_folder(pathlib.Path(args.plot).resolve().parent, '--plot: folder')
 
 
 def replay(args):
@@ -182,6 +180,9 @@ def replay(args):
                  if args.truth_topic else None)
     if args.estimate_time_offset:
         print_time_offset(imu, truth, params)
+        if not (args.output or args.compare or args.init_from_truth or args.plot or args.at
+                or args.tolerance_deg is not None):
+            return 0                   # the estimate was all that was asked for
     q0 = None
     if args.init_from_truth:
         q0, first = init_from_truth(imu, truth, params, frames)
@@ -249,6 +250,7 @@ def write_plot(path, report):
     """The plot into a temporary file next to ``path``, renamed onto it when whole."""
     from . import compare
     target = pathlib.Path(path)
+    target.resolve().parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix='.' + target.name + '.', suffix='.png', dir=target.resolve().parent)
     os.close(fd)
     try:
