@@ -336,3 +336,31 @@ def test_namespaced_params_file_and_unknown_keys(ros, tmp_path):
         assert n.c.get_param('integrator') == 'magnus6'
     finally:
         n.close()
+
+
+def test_a_set_value_takes_effect_and_an_ineffective_one_is_named(ros, tmp_path):
+    # Found in use: a params file setting only initial_quaternion was ignored (the source stayed
+    # euler) and the node started 45 deg off, saying nothing.
+    q45 = quaternion_from_euler321(0.0, 0.0, math.radians(45))
+    p = tmp_path / 'params.yaml'
+    p.write_text('/**:\n  ros__parameters:\n    initial_quaternion: [%r, %r, %r, %r]\n    leveling_duration: 2.0\n'
+                 '    latitude_deg: 52.5\n' % q45)
+    n = Running(ros, '--params-file', str(p))
+    try:
+        assert n.c.send_stream([(T0, (0.0, 0.0, 0.0))])
+        assert Q.angle_between(quat(n.c.pose[-1].pose.orientation), q45) < 1e-12
+        assert n.proc.wait_for("leveling_duration 2 s has no effect: initial_attitude_source is 'quaternion'", 5)
+        assert n.proc.wait_for('latitude_deg 52.5 has no effect: earth_rate is false', 5)
+    finally:
+        n.close()
+    bag = REPO / 'test' / 'data' / 'coning_100hz'
+    r = subprocess.run(['python', '-m', 'frames_kin.tools.replay', str(bag), '--params', str(p), '--output',
+                        str(tmp_path / 'out')], capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "leveling_duration 2 s has no effect: initial_attitude_source is 'quaternion'" in r.stderr
+    from frames_kin.tools import bagio
+    with bagio.open_reader(tmp_path / 'out') as rd:
+        _, q, _ = bagio.read_orientations(rd, '/attitude/pose')
+    first = tuple(q[0])
+    # the bag's first sample is integrated from q45 only after its first step: the start holds it
+    assert Q.angle_between(first, q45) < 1e-12

@@ -215,7 +215,10 @@ def config_warnings(values):
     v = dict(defaults(), **values)
     d = defaults()
     out = []
-    src = v['initial_attitude_source']
+    try:
+        src = integrator_config(v).initial_attitude_source        # 'auto' resolved
+    except ConfigError:
+        src = v['initial_attitude_source']
     if v['leveling_duration'] != d['leveling_duration'] and src != 'accelerometer':
         out.append(f"leveling_duration {v['leveling_duration']:g} s has no effect: "
                    f"initial_attitude_source is {src!r}, not 'accelerometer'")
