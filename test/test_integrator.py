@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-from conftest import require_data
 from frames_kin.core import quaternion as Q
 from frames_kin.core.batch import propagate
 from frames_kin.core.errors import ConfigError, StationarityError
@@ -220,63 +219,3 @@ def test_batch_with_bad_samples_follows_the_rules():
     stamps = T0 + np.round(t * 1e9).astype(np.int64)
     q, status = propagate(stamps, w, IntegratorConfig())
     assert status[100] == 'non_finite' and np.all(q[100] == q[99])
-
-
-# --- real data -------------------------------------------------------------------------------------
-
-def read_bag(path):
-    from rosbags.highlevel import AnyReader
-    imu_t, imu_w, gt_t, gt_q = [], [], [], []
-    with AnyReader([path]) as r:
-        for con, ts, raw in r.messages(connections=[c for c in r.connections
-                                                    if c.topic in ('/imu/data_raw', '/ground_truth/pose')]):
-            m = r.deserialize(raw, con.msgtype)
-            st = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-            if con.topic == '/imu/data_raw':
-                imu_t.append(st)
-                imu_w.append((m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z))
-            else:
-                o = m.pose.orientation
-                gt_t.append(st)
-                gt_q.append((o.w, o.x, o.y, o.z))
-    return np.array(imu_t), np.array(imu_w), np.array(gt_t), np.array(gt_q)
-
-
-# Published figures (docs/accuracy.md): error against ground truth, degrees, magnus4.
-PUBLISHED = {
-    'broad_02_undisturbed_slow_rotation_B': {10: 1.3, 30: 1.5, 60: 4.0},
-    'broad_11_undisturbed_slow_translation_B': {10: 1.1, 30: 2.6, 60: 4.0},
-    'repoimu_tstick': {10: 1.3, 30: 1.3, 60: 1.1},
-}
-
-
-@pytest.mark.parametrize('name', sorted(PUBLISHED))
-def test_real_data_against_ground_truth(name):
-    import yaml
-    data = require_data()
-    meta = yaml.safe_load((data / name / 'truth_meta.yaml').read_text())
-    imu_t, imu_w, gt_t, gt_q = read_bag(data / name)
-    bias = tuple(meta['rest_period']['gyro_bias_rad_s'])
-    start = int(np.searchsorted(imu_t, gt_t[0]))
-    motion_t = imu_t[meta['motion_start']['index']]
-    gt_index = {int(s): k for k, s in enumerate(gt_t)}
-    errs = {}
-    _, ia, ib = np.intersect1d(imu_t[start:], gt_t, return_indices=True)
-    for method in ('exp', 'magnus4'):
-        cfg = IntegratorConfig(integrator=method, initial_attitude_source='quaternion',
-                               initial_quaternion=tuple(gt_q[0]), gyro_bias=bias)
-        q, status = propagate(imu_t[start:], imu_w[start:], cfg)
-        errs[method, 'rms'] = math.degrees(math.sqrt(np.mean(Q.angle_between(q[ia], gt_q[ib]) ** 2)))
-        for sec in (10, 30, 60):
-            k = int(np.searchsorted(imu_t, motion_t + sec * 1_000_000_000))
-            while int(imu_t[k]) not in gt_index:          # next sample with ground truth
-                k += 1
-            errs[method, sec] = math.degrees(Q.angle_between(tuple(q[k - start]), tuple(gt_q[gt_index[int(imu_t[k])]])))
-    print(name, {k: round(v, 4) for k, v in errs.items()})
-    # over every ground-truth sample magnus4 is no worse than exp (RMS; equal to 1e-3 deg on broad_11)
-    assert errs['magnus4', 'rms'] <= errs['exp', 'rms'] + 1e-3, errs
-    for sec in (10, 30, 60):
-        # Both are bias/noise limited here; they differ by the half-sample timing of the
-        # zero-order hold (up to ~0.02 deg at a given instant, either sign): see docs/accuracy.md.
-        assert errs['magnus4', sec] <= errs['exp', sec] + 0.03, errs
-        assert errs['magnus4', sec] <= PUBLISHED[name][sec], errs

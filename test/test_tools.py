@@ -256,30 +256,59 @@ def test_simulator_noise_bias_quantisation(tmp_path):
 
 # --- real data ---------------------------------------------------------------------------------------
 
-# Published in docs/accuracy.md: replay with --init-from-truth and the rest-period bias, error (deg)
-# at 10/30/60 s after motion start must stay within these.
-REAL = {'broad_02_undisturbed_slow_rotation_B': (35.0, {10: 1.4, 30: 1.6, 60: 4.1}),
-        'broad_11_undisturbed_slow_translation_B': (28.0, {10: 1.1, 30: 2.6, 60: 4.1}),
-        'repoimu_tstick': (3.0, {10: 1.4, 30: 1.4, 60: 1.2})}
+def real_at(meta, secs):
+    """--at times (s after the first compared sample) of motion start + secs."""
+    t_motion = meta['motion_start']['time_s']
+    gt_first = meta['topics']['/ground_truth/pose']['first_stamp_ns'] - meta['timing']['start_epoch_s'] * 10 ** 9
+    return [t_motion - gt_first * 1e-9 + s for s in secs]
+
+
+def replay_errors(capsys, args):
+    rc = replay(args + ['--quiet'])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    return [float(line.rsplit(':', 1)[1].split()[0]) for line in out.splitlines() if line.startswith('compare: at')]
+
+
+@pytest.mark.parametrize('name', ['broad_02_undisturbed_slow_rotation_B', 'broad_11_undisturbed_slow_translation_B',
+                                  'repoimu_tstick'])
+def test_replay_reproduces_the_data_readme_figures(name, capsys, tmp_path):
+    # the tool, not only the harness: exp with the rest-period bias from the first truth sample
+    import yaml
+    from realdata import README_FIGURES
+    data = require_data()
+    meta = yaml.safe_load((data / name / 'truth_meta.yaml').read_text())
+    params = tmp_path / 'p.yaml'
+    bx, by, bz = meta['rest_period']['gyro_bias_rad_s']          # imu_link (FLU) axes -> frd
+    params.write_text('/**:\n  ros__parameters:\n    integrator: exp\n    gyro_bias: %r\n' % [bx, -by, -bz])
+    want = README_FIGURES[name]
+    at = real_at(meta, (10, 30, 60, 120)[:len(want)])
+    errs = replay_errors(capsys, [str(data / name), '--params', str(params), '--truth-topic', '/ground_truth/pose',
+                                  '--init-from-truth', '--at', ','.join(f'{a:.4f}' for a in at)])
+    assert len(errs) == len(want)
+    for e, w in zip(errs, want):
+        assert abs(e - w) <= 0.01, (errs, want)
+
+
+# Change detection, not accuracy: the default replay with the node's own rest-period rule
+# (--bias-from-rest S from the start of the bag), figures of docs/accuracy.md at 10/30/60 s.
+REAL = {'broad_02_undisturbed_slow_rotation_B': (40.0, (1.23, 1.43, 3.82)),
+        'broad_11_undisturbed_slow_translation_B': (32.0, (1.07, 2.47, 3.90)),
+        'repoimu_tstick': (3.0, (1.31, 1.31, 1.19))}
 
 
 @pytest.mark.parametrize('name', sorted(REAL))
-def test_real_bags_against_ground_truth(name, capsys):
+def test_change_detection_replay_with_bias_from_rest(name, capsys):
     import yaml
     data = require_data()
     meta = yaml.safe_load((data / name / 'truth_meta.yaml').read_text())
-    rest, limits = REAL[name]
-    t_motion = meta['motion_start']['time_s']
-    gt_first = meta['topics']['/ground_truth/pose']['first_stamp_ns'] - meta['timing']['start_epoch_s'] * 10 ** 9
-    at = [t_motion - gt_first * 1e-9 + s for s in limits]
-    rc = replay([str(data / name), '--truth-topic', '/ground_truth/pose', '--init-from-truth',
-                 '--bias-from-rest', str(rest), '--at', ','.join(f'{a:.4f}' for a in at), '--quiet'])
-    out = capsys.readouterr().out
-    assert rc == 0, out
-    errs = [float(line.rsplit(':', 1)[1].split()[0]) for line in out.splitlines() if line.startswith('compare: at')]
-    assert len(errs) == 3, out
-    for e, lim in zip(errs, limits.values()):
-        assert e <= lim, out
+    rest, published = REAL[name]
+    errs = replay_errors(capsys, [str(data / name), '--truth-topic', '/ground_truth/pose', '--init-from-truth',
+                                  '--bias-from-rest', str(rest),
+                                  '--at', ','.join(f'{a:.4f}' for a in real_at(meta, (10, 30, 60)))])
+    assert len(errs) == 3
+    for e, p in zip(errs, published):
+        assert abs(e - p) <= 0.02, (errs, published)
 
 
 # --- replay vs node ------------------------------------------------------------------------------------
