@@ -198,6 +198,16 @@ class ServiceHammer:
         for t, _ in self.threads:
             t.start()
 
+    def wait_answers(self, n, timeout=30.0):
+        """Until ``n`` calls have been answered (True), or the timeout."""
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            with self.lock:
+                if self.answers >= n:
+                    return True
+            time.sleep(0.01)
+        return False
+
     def stop(self):
         """Stop and destroy."""
         self.stop_flag = True

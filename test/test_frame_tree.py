@@ -309,29 +309,41 @@ def test_euler_rotation_in_config():
 
 
 def test_consistent_snapshots_under_concurrent_writes():
-    tree = FrameTree(history_s=1000.0)
+    # history of 2000 ns with a sample every ns: the writer trims all the time while the reader
+    # looks up; every lookup that succeeds must see one whole sample (pose and stamp agree)
+    tree = FrameTree(history_s=2e-6)
     tree.add_frame('b', 'a', dynamic=True)
     tree.add_frame('c', 'b', p=(1.0, 0.0, 0.0))
     stop = threading.Event()
+    written = [0]
 
     def writer():
         k = 1
         while not stop.is_set():
             ang = 0.001 * k
             tree.set_dynamic('b', k, (math.cos(ang / 2), 0.0, 0.0, math.sin(ang / 2)), p=(float(k), 0.0, 0.0))
+            written[0] = k
             k += 1
     th = threading.Thread(target=writer)
     th.start()
+    checked = stamped = refused = 0
     try:
-        for _ in range(2000):
+        while checked < 2000 or stamped < 200:
             try:
                 m = tree.lookup('a', 'c')
+                checked += 1
+                k = m.stamp_ns
+                ang = 0.001 * k
+                np.testing.assert_allclose(m.p, (k + math.cos(ang), math.sin(ang), 0.0), atol=1e-9)
+                t = max(1, written[0] - 500)        # a stamp inside the kept history, or trimmed by now
+                m = tree.lookup('a', 'c', t)
+                stamped += 1
+                np.testing.assert_allclose(m.p, (t + math.cos(0.001 * t), math.sin(0.001 * t), 0.0), atol=1e-6)
             except ExtrapolationError:
-                continue
-            # pose and stamp of one sample: p_x of b equals its stamp, and the rotation its angle
-            k = m.stamp_ns
-            ang = 0.001 * k
-            np.testing.assert_allclose(m.p, (k + math.cos(ang), math.sin(ang), 0.0), atol=1e-9)
+                refused += 1
     finally:
         stop.set()
         th.join(timeout=5)
+    # trimming happened (the history never grew past its window) and many lookups were checked
+    assert written[0] > 20000 and len(tree._edges['b'].hist) <= 2100 + 32, (written[0], len(tree._edges['b'].hist))
+    assert checked >= 2000 and stamped >= 200, (checked, stamped, refused)

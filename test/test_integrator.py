@@ -61,18 +61,28 @@ def test_magnus_accuracy_on_coning_figures():
     assert e < 1e-5 and e * 100 < run('exp', 'coning', 100)
 
 
-def test_causal_output_uses_no_future_sample():
-    t = np.arange(50) / 100
+@pytest.mark.parametrize('method', METHODS)
+def test_causal_output_uses_no_future_sample(method):
+    # two streams that share 30 samples and then differ: the outputs up to sample 30 must be
+    # equal, sample by sample and through the batch path (which sees the whole array at once)
+    t = np.arange(60) / 100
     q, w = coning(t)
-    a = AttitudeIntegrator(IntegratorConfig(initial_attitude_source='quaternion', initial_quaternion=tuple(q[0])))
-    b = AttitudeIntegrator(IntegratorConfig(initial_attitude_source='quaternion', initial_quaternion=tuple(q[0])))
-    for k in range(30):
-        a.update(T0 + k * 10_000_000, tuple(w[k]))
-    for k in range(30):
-        b.update(T0 + k * 10_000_000, tuple(w[k]))
-    snapshot = b.q
-    b.update(T0 + 30 * 10_000_000, tuple(w[30]))
-    assert snapshot == a.q
+    w2 = w.copy()
+    w2[30:] = -3.0 * w[30:] + 0.5
+    stamps = T0 + np.round(t * 1e9).astype(np.int64)
+    cfg = IntegratorConfig(integrator=method, initial_quaternion=tuple(q[0]))
+    outs = []
+    for rates in (w, w2):
+        it = AttitudeIntegrator(cfg)
+        seq = []
+        for k in range(60):
+            it.update(int(stamps[k]), tuple(rates[k]))
+            seq.append(it.q_at_stamp)
+        batch, _ = propagate(stamps, rates, cfg)
+        outs.append((np.array(seq), batch))
+    (s1, b1), (s2, b2) = outs
+    assert np.array_equal(s1[:30], s2[:30]) and np.array_equal(b1[:30], b2[:30])
+    assert not np.allclose(s1[31:], s2[31:])              # the futures did differ
 
 
 # --- bad streams --------------------------------------------------------------------------------

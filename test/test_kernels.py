@@ -26,7 +26,7 @@ from frames_kin.core.motions import coning
 T0 = 1_700_000_000_000_000_000
 
 
-@pytest.fixture(autouse=True)
+@pytest.fixture
 def need_kernels():
     if kernels is None:
         msg = ('frames_kin.core._kernels is not built (no C compiler at build time, or '
@@ -92,7 +92,7 @@ def run(cls, config, stream, positional_valid=False):
 
 @pytest.mark.parametrize('method', METHODS)
 @pytest.mark.parametrize('seed', [1, 2, 3])
-def test_hot_path_is_bit_identical_to_python(method, seed):
+def test_hot_path_is_bit_identical_to_python(need_kernels, method, seed):
     cfg = IntegratorConfig(integrator=method, gyro_bias=(0.001, -0.002, 0.0005))
     stream = messy_stream(seed)
     c_out, c_counts, _ = run(AttitudeIntegrator, cfg, stream, positional_valid=seed == 2)
@@ -105,7 +105,7 @@ def test_hot_path_is_bit_identical_to_python(method, seed):
         assert a == b, f'sample {k}: compiled {a} != python {b}'
 
 
-def test_bias_estimation_start_is_identical():
+def test_bias_estimation_start_is_identical(need_kernels):
     t = np.arange(1200) / 100.0
     _, w = coning(t)
     w[:300] = 0.01 * np.array([1.0, -2.0, 0.5])      # rest period with a bias
@@ -117,12 +117,12 @@ def test_bias_estimation_start_is_identical():
     assert c_bias == pytest.approx((0.01, -0.02, 0.005), abs=1e-15)
 
 
-def test_hot_path_is_the_compiled_one():
+def test_hot_path_is_the_compiled_one(need_kernels):
     assert issubclass(AttitudeIntegrator, kernels.IntegratorBase)
     assert not issubclass(PurePythonIntegrator, kernels.IntegratorBase)
 
 
-def test_state_attributes_round_trip_and_refuse_bad_values():
+def test_state_attributes_round_trip_and_refuse_bad_values(need_kernels):
     it = AttitudeIntegrator(IntegratorConfig(integrator='exp'))
     it.q = [0.5, 0.5, 0.5, 0.5]
     assert it.q == (0.5, 0.5, 0.5, 0.5) and type(it.q) is tuple
@@ -141,7 +141,7 @@ def test_state_attributes_round_trip_and_refuse_bad_values():
         it.update(T0, (0.0, 0.0, 0.0), bogus=1)
 
 
-def test_no_reference_leak_on_the_hot_path():
+def test_no_reference_leak_on_the_hot_path(need_kernels):
     cfg = IntegratorConfig(integrator='magnus4')
     stamps, rates, extra = messy_stream(5, n=4000)
     it = AttitudeIntegrator(cfg)
@@ -170,7 +170,7 @@ def numpy_path(monkeypatch, fn, *args):
 
 
 @pytest.mark.parametrize('n', [0, 1, 2, 3, 7, 40000, 100001])
-def test_batch_matrix_equals_numpy_path_and_scipy(monkeypatch, n):
+def test_batch_matrix_equals_numpy_path_and_scipy(need_kernels, monkeypatch, n):
     rots = Rotation.random(n, random_state=n) if n else None
     q = np.roll(rots.as_quat(), 1, axis=1) * 1.0004 if n else np.empty((0, 4))
     got = Q.matrix_from_quaternion(q)
@@ -182,7 +182,7 @@ def test_batch_matrix_equals_numpy_path_and_scipy(monkeypatch, n):
 
 
 @pytest.mark.parametrize('nq, nv', [(1, 5), (5, 1), (6, 6), (70000, 70000), (1, 70000), (70000, 1)])
-def test_batch_rotate_equals_numpy_path_and_scipy(monkeypatch, nq, nv):
+def test_batch_rotate_equals_numpy_path_and_scipy(need_kernels, monkeypatch, nq, nv):
     rots = Rotation.random(nq, random_state=nq + nv)
     q = np.roll(rots.as_quat(), 1, axis=1)
     v = np.random.default_rng(nv).normal(size=(nv, 3)) * 10.0
@@ -197,7 +197,7 @@ def test_batch_rotate_equals_numpy_path_and_scipy(monkeypatch, nq, nv):
         np.testing.assert_array_equal(one, got)
 
 
-def test_threads_do_not_change_the_numbers():
+def test_threads_do_not_change_the_numbers(need_kernels):
     q = np.roll(Rotation.random(200000, random_state=4).as_quat(), 1, axis=1)
     v = np.random.default_rng(4).normal(size=(200000, 3))
     try:
@@ -215,7 +215,7 @@ def test_threads_do_not_change_the_numbers():
 
 @pytest.mark.parametrize('row', [0, 5, 39999, 99999])
 @pytest.mark.parametrize('bad', ['nan', 'inf', 'norm'])
-def test_batch_bad_rows_raise_like_the_numpy_path(monkeypatch, row, bad):
+def test_batch_bad_rows_raise_like_the_numpy_path(need_kernels, monkeypatch, row, bad):
     q = np.roll(Rotation.random(100000, random_state=7).as_quat(), 1, axis=1)
     v = np.ones((100000, 3))
     if bad == 'nan':
@@ -237,7 +237,7 @@ def test_batch_bad_rows_raise_like_the_numpy_path(monkeypatch, row, bad):
         Q.rotate_vector(q, v)
 
 
-def test_other_layouts_take_the_numpy_path(monkeypatch):
+def test_other_layouts_take_the_numpy_path(need_kernels, monkeypatch):
     q = np.roll(Rotation.random(50, random_state=9).as_quat(), 1, axis=1)
     want = numpy_path(monkeypatch, Q.matrix_from_quaternion, q)
     for arr, rows in ((q.astype(np.float32), slice(None)), (np.asfortranarray(q), slice(None)),
@@ -258,7 +258,11 @@ def test_pure_python_switch():
     env['FRAMES_KIN_THREADS'] = 'two'
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode != 0 and 'FRAMES_KIN_THREADS must be a whole number' in out.stderr
-    env['FRAMES_KIN_THREADS'] = '3'
+
+
+def test_threads_variable_is_honoured(need_kernels):
+    env = dict(os.environ, FRAMES_KIN_PURE_PYTHON='0', FRAMES_KIN_THREADS='3',
+               PYTHONPATH=f'{REPO}:{os.environ.get("PYTHONPATH", "")}')
     out = subprocess.run([sys.executable, '-c', 'from frames_kin.core import _native; print(_native.threads)'],
                          env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and out.stdout.split() == ['3'], out.stderr

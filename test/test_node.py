@@ -292,3 +292,38 @@ def test_use_sim_time_and_clock_jump_back(ros):
     finally:
         ros.destroy_publisher(clock)
         n.close()
+
+
+def test_every_diagnostics_value(ros):
+    # each key of the status against what this test sent
+    n = Running(ros, '-p', 'integrator:=exp', '-p', 'gyro_bias:=[0.001, -0.002, 0.003]', '-p', 'no_data_timeout:=5.0',
+                diag=0.25)
+    try:
+        c = n.c
+        samples = stream(100)
+        for k, (s, w) in enumerate(samples):
+            c.send(s, w)
+            if k % 20 == 3:
+                c.send(s + 1, (math.nan, 0.0, 0.0))
+            if k % 33 == 5:
+                c.send(s + 2, w, frame='nowhere')
+            c.spin(0.004)
+        assert c.spin(5.0, lambda: c.values().get('count_accepted') == '100'), c.values()
+        busy = c.values()
+        k0 = len(c.diag)
+        assert c.spin(3.0, lambda: len(c.diag) > k0 + 2)         # idle periods after the stream
+        v = c.values()
+        from frames_kin.core.integrator import EVENTS, REJECT_REASONS
+        want = {'integrator': 'exp', 'rate_model': 'instantaneous', 'last_dt_s': '0.005000000',
+                'received': '108', 'rejected': '8', 'window_received': '0', 'window_accepted': '0',
+                'bias_rad_s': '0.001 -0.002 0.003', 'initialized': 'True', 'imu_publishers': '1',
+                'pose_subscribers': '1', 'count_accepted': '100', 'count_non_finite': '5',
+                'count_unknown_frame': '3', 'count_malformed': '0', 'input_rate_hz': '0.00'}
+        want.update({f'count_{r}': '0' for r in REJECT_REASONS + EVENTS if f'count_{r}' not in want})
+        assert {k: v.get(k) for k in want} == want
+        assert set(v) == set(want) | {'time_since_last_sample_s'}, set(v) ^ (set(want) | {'time_since_last_sample_s'})
+        assert float(v['time_since_last_sample_s']) > float(busy['time_since_last_sample_s']) >= 0.0
+        assert float(busy['input_rate_hz']) > 0.0 or int(busy['window_received']) == 0
+        assert c.diag[-1].level == b'\x00' and c.diag[-1].hardware_id == 'frames_kin'
+    finally:
+        n.close()

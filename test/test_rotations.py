@@ -62,10 +62,6 @@ def _seed001_eps2R(e1, e2, e3, e4):
                      [2 * (e1 * e3 - e2 * e4), 2 * (e2 * e3 + e1 * e4), 1 - 2 * e1 ** 2 - 2 * e2 ** 2]])
 
 
-def _deck_m2e(r):
-    return (math.atan2(r[1, 2], r[2, 2]), -math.asin(r[0, 2]), math.atan2(r[0, 1], r[0, 0]))
-
-
 _Q = Q.normalize((0.9, 0.1, -0.3, 0.2))
 DECK = [
     # (slide, what, computed by frames_kin, the deck's value, tolerance)
@@ -84,11 +80,12 @@ DECK = [
      lambda: dcm.rz(D(30)) @ dcm.rx(D(30)), [[0.87, -0.43, 0.25], [0.50, 0.75, -0.43], [0.00, 0.50, 0.87]], 6e-3),
     ('001 Representacoes de Orientacao', 'R_x(30) R_z(30)',
      lambda: dcm.rx(D(30)) @ dcm.rz(D(30)), [[0.87, -0.50, 0.00], [0.43, 0.75, -0.50], [0.25, 0.43, 0.87]], 6e-3),
-    ('001 Angulos Fixos X-Y-Z', 'Atan2(-2, -2) = -135 deg, Atan2(2, 2) = 45 deg',
-     lambda: [math.degrees(math.atan2(-2.0, -2.0)), math.degrees(math.atan2(2.0, 2.0))], [-135.0, 45.0], 1e-12),
-    ('001 Angulos de Euler Z-Y-X', 'Z-Y-X Euler = X-Y-Z fixed, angles reversed',
+    ('001 Angulos Fixos X-Y-Z', 'Atan2 keeps the quadrant: angles of -135 and 45 deg come back as such',
+     lambda: [math.degrees(a) for a in E.euler_from_matrix(dcm.rz(D(-135)) @ dcm.rx(D(45)), 'XYZ', extrinsic=True)],
+     [45.0, 0.0, -135.0], 1e-12),
+    ('001 Angulos de Euler Z-Y-X', 'Z-Y-X Euler = X-Y-Z fixed, angles reversed (scipy: extrinsic xyz)',
      lambda: E.matrix_from_euler([0.3, -0.4, 1.2], 'ZYX'),
-     E.matrix_from_euler([1.2, -0.4, 0.3], 'XYZ', extrinsic=True), 1e-15),
+     Rotation.from_euler('xyz', [1.2, -0.4, 0.3]).as_matrix(), 1e-15),
     ('001 Angulo-eixo Equivalentes', 'K = (0.707, 0.707, 0), theta = 30 deg (the matrix labelled R_Z is R_K)',
      lambda: AA.matrix_from_axis_angle(_K, D(30)),
      [[0.933, 0.067, 0.354], [0.067, 0.933, -0.354], [-0.354, 0.354, 0.866]], 1e-3),
@@ -103,9 +100,9 @@ DECK = [
      [[0, 0, -1], [-math.sin(0.8), math.cos(0.8), 0], [math.cos(0.8), math.sin(0.8), 0]], 1e-15),
     ('000 Quaternion -> Matriz de rotacao', 'the printed DCM is R_frd_ned, the transpose of ours',
      lambda: np.array(Q.matrix_from_quaternion(_Q)).T, _seed000_q2dcm(_Q), 1e-15),
-    ('000 Matriz de rotacao -> Angulos de Euler', 'phi = atan2(r23, r33), theta = -asin(r13), psi = atan2(r12, r11)',
+    ('000 Matriz de rotacao -> Angulos de Euler', 'the angles that built R_frd_ned = K_phi K_theta K_psi come back',
      lambda: E.euler321_from_matrix(tuple(map(tuple, (_K_phi(_PHI) @ _K_theta(_TH) @ _K_psi(_PSI)).T))),
-     _deck_m2e(_K_phi(_PHI) @ _K_theta(_TH) @ _K_psi(_PSI)), 1e-14),
+     [_PHI, _TH, _PSI], 1e-14),
     ('000 Angulos de Euler -> Quaternion', 'the closed form, as a rotation',
      lambda: np.array(Q.matrix_from_quaternion(E.quaternion_from_euler321(_PHI, _TH, _PSI))).T,
      _K_phi(_PHI) @ _K_theta(_TH) @ _K_psi(_PSI), 1e-15),
@@ -157,7 +154,7 @@ def test_seed001_compose_24_and_chain():
 @pytest.mark.parametrize('seq', E.SEQUENCES)
 @pytest.mark.parametrize('extrinsic', [False, True])
 def test_euler_against_scipy(seq, extrinsic):
-    rots = Rotation.random(300, random_state=hash(seq) % 1000 + extrinsic)
+    rots = Rotation.random(300, random_state=2 * E.SEQUENCES.index(seq) + extrinsic)     # fixed seeds
     name = seq.lower() if extrinsic else seq
     ref = rots.as_euler(name)
     got = E.euler_from_matrix(rots.as_matrix(), seq, extrinsic=extrinsic)

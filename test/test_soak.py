@@ -41,7 +41,7 @@ def load_run(seconds, rate_hz=RATED_HZ):
         d.collect(d.stream(rate_hz, 0.5, t0))           # the attitude exists before the calls start
         ham = ServiceHammer(3)
         ham.start()
-        time.sleep(1.0)
+        assert ham.wait_answers(3, timeout=30.0), 'the service clients got no answers'
         m0 = rss_mb(proc.proc.pid)
         sent = d.stream(rate_hz, seconds, t0 + 1_000_000_000)
         n, lat = d.collect(sent)
@@ -145,35 +145,67 @@ def test_bad_input_at_volume_equals_clean_run(ros):
 
 
 def test_service_fuzz(ros):
+    from scipy.spatial.transform import Rotation
+
     from frames_kin_interfaces.srv import TransformVector
     proc = NodeProcess()
     rng = random.Random(11)
-    names = ['ned', 'frd', 'enu', 'flu', 'imu_link', '', 'x' * 5000, 'nö_ünïcode_帧', '/ned', 'ned ', '\t']
-    vals = [0.0, 1.0, -1e308, 1e308, math.nan, math.inf, -math.inf, 1e-320]
+    # No IMU sample is sent: paths through the dynamic frd edge have no data; paths inside the
+    # world group or inside the body group are static and must be answered right.
+    world = {'ned': Rotation.identity(), 'enu': Rotation.from_rotvec(math.pi * np.array([1, 1, 0]) / math.sqrt(2))}
+    body = {'frd': Rotation.identity(), 'flu': Rotation.from_rotvec([math.pi, 0, 0]),
+            'imu_link': Rotation.from_rotvec([math.pi, 0, 0]), 'base_link': Rotation.from_rotvec([math.pi, 0, 0]),
+            'imu_frd': Rotation.identity()}
+    known = {**world, **body}
+    names = list(known) + ['', 'x' * 5000, 'nö_ünïcode_帧', '/ned', 'ned ', '\t']
+    vals = [0.0, 1.0, -2.5, 1e3, -1e308, 1e308, math.nan, math.inf, -math.inf, 1e-320]
     node = ros.create_node('fuzzer')
+    checked = 0
     try:
         cli = node.create_client(TransformVector, 'transform_vector')
         assert cli.wait_for_service(timeout_sec=20)
         answered = 0
         for k in range(1500):
-            r = TransformVector.Request(source_frame=rng.choice(names), target_frame=rng.choice(names),
-                                        kind=rng.choice([0, 1, 2, 3, 255]))
-            r.vector.x, r.vector.y, r.vector.z = (rng.choice(vals) for _ in range(3))
-            r.point.x, r.point.y, r.point.z = (rng.choice(vals) for _ in range(3))
-            r.stamp.sec, r.stamp.nanosec = rng.choice([0, 1, 2 ** 31 - 1]), rng.choice([0, 999_999_999])
+            if k % 2:                   # every other request well-formed, the rest anything
+                r = TransformVector.Request(source_frame=rng.choice(list(known)), target_frame=rng.choice(list(known)),
+                                            kind=rng.choice([0, 1, 2]))
+                r.vector.x, r.vector.y, r.vector.z = (rng.uniform(-1e3, 1e3) for _ in range(3))
+                r.point.x, r.point.y, r.point.z = (rng.uniform(-1e3, 1e3) for _ in range(3))
+            else:
+                r = TransformVector.Request(source_frame=rng.choice(names), target_frame=rng.choice(names),
+                                            kind=rng.choice([0, 1, 2, 3, 255]))
+                r.vector.x, r.vector.y, r.vector.z = (rng.choice(vals) for _ in range(3))
+                r.point.x, r.point.y, r.point.z = (rng.choice(vals) for _ in range(3))
+            r.stamp.sec, r.stamp.nanosec = rng.choice([0, 0, 0, 1, 2 ** 31 - 1]), rng.choice([0, 999_999_999])
             fut = cli.call_async(r)
             ros.spin_until_future_complete(node, fut, timeout_sec=5)
             res = fut.result()
             assert res is not None, f'request {k} unanswered'
             answered += 1
-            bad = (r.kind > 2 or r.source_frame not in names[:5] or r.target_frame not in names[:5]
-                   or not all(math.isfinite(x) for x in (r.vector.x, r.vector.y, r.vector.z,
-                                                         r.point.x, r.point.y, r.point.z)))
-            if bad:
+            src, tgt = r.source_frame, r.target_frame
+            v = np.array((r.vector.x, r.vector.y, r.vector.z))
+            pt = np.array((r.point.x, r.point.y, r.point.z))
+            finite = np.all(np.isfinite(v)) and np.all(np.isfinite(pt))
+            if r.kind > 2 or src not in known or tgt not in known or not finite:
                 assert not res.success and res.message, (k, r, res)
-            if res.success:
-                assert all(math.isfinite(x) for x in (res.vector.x, res.vector.y, res.vector.z))
+                continue
+            same_group = ({src, tgt} <= set(world)) or ({src, tgt} <= set(body))
+            if not same_group:
+                assert not res.success and 'no data yet' in res.message, (k, res.message)
+                continue
+            with np.errstate(over='ignore', invalid='ignore'):
+                want = (known[tgt].inv() * known[src]).apply(v)      # static: R v, no translation, w = 0
+            if max(np.max(np.abs(v)), np.max(np.abs(pt))) > 1e300:
+                # near the float limit the rotation's intermediate terms may overflow: then it is
+                # refused with the reason, else answered finite
+                assert res.success or 'overflowed' in res.message, (k, res.message)
+                continue
+            assert res.success, (k, src, tgt, res.message)
+            np.testing.assert_allclose((res.vector.x, res.vector.y, res.vector.z), want,
+                                       rtol=1e-12, atol=1e-12 * max(1.0, np.max(np.abs(v))))
+            checked += 1
         assert answered == 1500 and proc.proc.poll() is None
+        assert checked > 300, checked                             # valid requests were in the mix
     finally:
         node.destroy_node()
         _, rc, out, err = proc.stop()
@@ -218,7 +250,10 @@ def test_publisher_restart_burst_and_sigterm_under_load(ros, tmp_path):
         import threading
         th = threading.Thread(target=d.stream, args=(RATED_HZ, 3.0, t0 + 30_000_000_000), daemon=True)
         th.start()
-        time.sleep(1.0)
+        t_end = time.monotonic() + 20       # under load: the new stream's outputs and the calls' answers flow
+        while time.monotonic() < t_end and not (ham.answers >= 2 and
+                                                 sum(1 for s in list(d.recv) if s >= t0 + 30_000_000_000) >= 50):
+            time.sleep(0.02)
         dt, rc, out, err = proc.stop(signal.SIGTERM)               # SIGTERM under load
         th.join(timeout=10)
         ham.stop()

@@ -76,6 +76,21 @@ def test_tolerance_exit_codes():
     assert replay(args + ['--init-from-truth', '--tolerance-deg', '0.5']) == 0
 
 
+def test_compare_exits_1_on_a_real_difference(tmp_path, capsys):
+    # a reference made with another integrator differs by about 1e-3 deg: outside 1e-9
+    p = tmp_path / 'p.yaml'
+    p.write_text('/**:\n  ros__parameters:\n    integrator: exp\n')
+    ref = tmp_path / 'ref_exp'
+    assert replay([str(DATA / 'coning_100hz'), '--params', str(p), '-o', str(ref), '--quiet']) == 0
+    capsys.readouterr()
+    assert replay([str(DATA / 'coning_100hz'), '--compare', str(ref), '--tolerance-deg', '1e-9']) == 1
+    out = capsys.readouterr().out
+    assert 'OUTSIDE tolerance 1e-09 deg' in out
+    got = float(out.split('max ')[1].split(' deg')[0])
+    assert 1e-4 < got < 1.0, out
+    assert replay([str(DATA / 'coning_100hz'), '--compare', str(ref), '--tolerance-deg', str(2 * got)]) == 0
+
+
 def test_deterministic(tmp_path):
     for k in (1, 2):
         assert replay([str(DATA / 'tumbling_noisy'), '-o', str(tmp_path / f'o{k}'), '--quiet']) == 0
@@ -254,6 +269,25 @@ def test_simulator_noise_bias_quantisation(tmp_path):
     assert simulate(['coning', '-o', str(bag)]) == 2                      # exists
 
 
+def test_simulator_seed_and_noise_statistics(tmp_path):
+    # no quantisation here, so the noise is seen as it is drawn: std and mean per axis, whiteness,
+    # the same samples for the same seed and other ones for another seed
+    def rates(name, seed):
+        b = tmp_path / name
+        assert simulate(['constant_rate', '-o', str(b), '--duration', '100', '--rate', '100', '--gyro-noise', '0.02',
+                         '--seed', str(seed)]) == 0
+        with bagio.open_reader(b) as r:
+            return bagio.read_imu(r, '/imu/data_raw').rates - np.array([0.3, -0.2, 0.5])
+    a, a2, b = rates('a', 5), rates('a2', 5), rates('b', 6)
+    assert np.array_equal(a, a2) and not np.allclose(a, b)
+    n = len(a)
+    assert n == 10001
+    np.testing.assert_allclose(a.std(axis=0), 0.02, rtol=4 * 0.02 / np.sqrt(2 * n) / 0.02)   # 4 sigma of the std
+    np.testing.assert_allclose(a.mean(axis=0), 0.0, atol=4 * 0.02 / np.sqrt(n))
+    lag1 = [np.corrcoef(a[:-1, i], a[1:, i])[0, 1] for i in range(3)]
+    assert max(abs(x) for x in lag1) < 4 / np.sqrt(n)                    # white
+
+
 # --- real data ---------------------------------------------------------------------------------------
 
 def real_at(meta, secs):
@@ -280,7 +314,7 @@ def test_replay_reproduces_the_data_readme_figures(name, capsys, tmp_path):
     meta = yaml.safe_load((data / name / 'truth_meta.yaml').read_text())
     params = tmp_path / 'p.yaml'
     bx, by, bz = meta['rest_period']['gyro_bias_rad_s']          # imu_link (FLU) axes -> frd
-    params.write_text('/**:\n  ros__parameters:\n    integrator: exp\n    gyro_bias: %r\n' % [bx, -by, -bz])
+    params.write_text('/**:\n  ros__parameters:\n    integrator: exp\n    gyro_bias: %r\n' % ([bx, -by, -bz],))
     want = README_FIGURES[name]
     at = real_at(meta, (10, 30, 60, 120)[:len(want)])
     errs = replay_errors(capsys, [str(data / name), '--params', str(params), '--truth-topic', '/ground_truth/pose',
