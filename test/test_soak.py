@@ -251,8 +251,10 @@ def test_publisher_restart_burst_and_sigterm_under_load(ros, tmp_path):
         th = threading.Thread(target=d.stream, args=(RATED_HZ, 3.0, t0 + 30_000_000_000), daemon=True)
         th.start()
         t_end = time.monotonic() + 20       # under load: the new stream's outputs and the calls' answers flow
-        while time.monotonic() < t_end and not (ham.answers >= 2 and
-                                                 sum(1 for s in list(d.recv) if s >= t0 + 30_000_000_000) >= 50):
+
+        def loaded():
+            return ham.answers >= 2 and sum(1 for s in list(d.recv) if s >= t0 + 30_000_000_000) >= 50
+        while time.monotonic() < t_end and not loaded():
             time.sleep(0.02)
         dt, rc, out, err = proc.stop(signal.SIGTERM)               # SIGTERM under load
         th.join(timeout=10)

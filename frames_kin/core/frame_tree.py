@@ -91,15 +91,21 @@ class _Edge:
 
     def motion_at(self, t, child):
         """Motion of the child in the parent at stamp t (ns)."""
+        t, q, p, w, v = self.sample_at(t, child)
+        return Motion(q, p, _rot(q, w), v, t)
+
+    def sample_at(self, t, child):
+        """``(stamp, q, p, w, v)`` of the edge at stamp t (ns; 0 = the latest), ``w`` in the
+        child's axes as stored; ExtrapolationError outside the history."""
         if self.kind == 'static':
-            return Motion(self.q, self.p, _rot(self.q, self.w), self.v, 0)
+            return (0, self.q, self.p, self.w, self.v)
         if self.kind == 'rate':
             dt = (t - self.t_ref) * 1e-9
             from .quaternion import quaternion_from_rotation_vector
             q = _qmul(self.q, quaternion_from_rotation_vector(
                 (self.w[0] * dt, self.w[1] * dt, self.w[2] * dt)))
             p = tuple(a + b * dt for a, b in zip(self.p, self.v))
-            return Motion(q, p, _rot(q, self.w), self.v, t)
+            return (t, q, p, self.w, self.v)
         # The writer appends without the lock (indices below n stay valid) and trims under
         # it, so read a fixed prefix of n samples; samples older than keep_ns do not count.
         h = self.hist
@@ -110,7 +116,7 @@ class _Edge:
         s = h[n - 1]
         t_new = s[0]
         if t == t_new or t == 0:
-            return Motion(s[1], s[2], _rot(s[1], s[3]), s[4], s[0])
+            return s
         lo = _first_within(h, n, t_new - self.keep_ns)
         t_old = h[lo][0]
         if t > t_new or t < t_old:
@@ -127,11 +133,56 @@ class _Edge:
                 hi = mid
         a, b = h[lo], h[hi]
         if t == a[0]:
-            return Motion(a[1], a[2], _rot(a[1], a[3]), a[4], t)
+            return (t, a[1], a[2], a[3], a[4])
         f = (t - a[0]) / (b[0] - a[0])
-        q = slerp(a[1], b[1], f)
         lin = [tuple(x + f * (y - x) for x, y in zip(a[i], b[i])) for i in (2, 3, 4)]
-        return Motion(q, lin[0], _rot(q, lin[1]), lin[2], t)
+        return (t, slerp(a[1], b[1], f), lin[0], lin[1], lin[2])
+
+
+def _frame_apply(c, s, inv, kind, vec, pt):
+    """``L o D o R`` applied, the fast path of a lookup through one moving edge: ``c`` = L.q, L.p,
+    the rows of L's matrix, R.q, R.p (23 floats; L and R static); ``s`` = (stamp, q, p, w in
+    the child's axes, v) of the moving edge D, inverted first when ``inv``. kind 0: the vector
+    ``vec`` rotated; 1: the point ``vec``; 2: the velocity of ``vec`` at ``pt``; 3: (q, p, w, v)."""
+    _, dq, dp, dwc, dv = s
+    dw = _rot(dq, dwc)
+    if inv:
+        qc = (dq[0], -dq[1], -dq[2], -dq[3])
+        a = _rot(qc, dp)
+        x = _cross(dw, dp)
+        b = _rot(qc, (dv[0] - x[0], dv[1] - x[1], dv[2] - x[2]))
+        dq, dp, dw, dv = qc, (-a[0], -a[1], -a[2]), (-dwc[0], -dwc[1], -dwc[2]), (-b[0], -b[1], -b[2])
+    q = _qmul(_qmul(c[0:4], dq), c[16:20])
+    if kind == 0:
+        return _rot(q, vec)
+    rp = _rot(dq, c[20:23])
+    x0, x1, x2 = dp[0] + rp[0], dp[1] + rp[1], dp[2] + rp[2]
+    p = (c[4] + c[7] * x0 + c[8] * x1 + c[9] * x2, c[5] + c[10] * x0 + c[11] * x1 + c[12] * x2,
+         c[6] + c[13] * x0 + c[14] * x1 + c[15] * x2)
+    if kind == 1:
+        r = _rot(q, vec)
+        return (r[0] + p[0], r[1] + p[1], r[2] + p[2])
+    x0, x1, x2 = dw
+    w = (c[7] * x0 + c[8] * x1 + c[9] * x2, c[10] * x0 + c[11] * x1 + c[12] * x2,
+         c[13] * x0 + c[14] * x1 + c[15] * x2)
+    cr = _cross(dw, rp)
+    x0, x1, x2 = dv[0] + cr[0], dv[1] + cr[1], dv[2] + cr[2]
+    v = (c[7] * x0 + c[8] * x1 + c[9] * x2, c[10] * x0 + c[11] * x1 + c[12] * x2,
+         c[13] * x0 + c[14] * x1 + c[15] * x2)
+    if kind == 3:
+        return (q, p, w, v)
+    rpt = _rot(q, pt)
+    rv = _rot(q, vec)
+    cr = _cross(w, rpt)
+    return (v[0] + cr[0] + rv[0], v[1] + cr[1] + rv[1], v[2] + cr[2] + rv[2])
+
+
+def _matrix(q):
+    """The rotation matrix rows of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = q
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
 
 
 def _first_within(h, n, t_min):
@@ -161,6 +212,8 @@ class FrameTree:
         self._lock = threading.Lock()
         self._paths = {}            # (target, source) -> (up_target, up_source)
         self._static_cache = {}     # (target, source) -> Motion for all-static paths
+        self._plans = {}            # (target, source) -> fast plan for one moving edge, or None
+        self.version = 0            # bumped by every change of the tree's structure
 
     # -- building ------------------------------------------------------------------------
 
@@ -225,8 +278,14 @@ class FrameTree:
             self._roots.discard(child)
             if parent not in self._edges:
                 self._roots.add(parent)
-            self._paths.clear()
-            self._static_cache.clear()
+            self._structure_changed()
+
+    def _structure_changed(self):
+        # every cache that depends on the edges (call with the lock held)
+        self._paths.clear()
+        self._static_cache.clear()
+        self._plans.clear()
+        self.version += 1
 
     def set_dynamic(self, child, stamp_ns, q, p=_ZERO, w=_ZERO, v=_ZERO):
         """Append a stamped sample to a dynamic edge (kept ``history_s``; out-of-order refused).
@@ -354,43 +413,97 @@ class FrameTree:
 
         Raises FrameLookupError, ConnectivityError or ExtrapolationError.
         """
-        with self._lock:
-            cached = self._static_cache.get((target, source))
-            if cached is not None:
-                return cached
-            up_t, up_s, _, seg_t, seg_s = self._path(target, source)
-            edges = self._edges
-            dyn = [edges[f] for f in up_t + up_s if edges[f].kind == 'dynamic']
-            if stamp_ns == 0 and dyn:
-                for e in dyn:
-                    if not e.hist:
-                        break
-                else:
-                    stamp_ns = min(e.hist[-1][0] for e in dyn)
-            t = stamp_ns
-            m_s = Motion()
-            for s in seg_s:                         # source up to the common ancestor
-                m_s = (edges[s].motion_at(t, s) if type(s) is str else s).then(m_s)
-            m_t = Motion()
-            for s in seg_t:
-                m_t = (edges[s].motion_at(t, s) if type(s) is str else s).then(m_t)
-            out = m_t.inverse().then(m_s)
-            out.stamp_ns = t
-            if not dyn and all(edges[f].kind == 'static' for f in up_t + up_s):
-                self._static_cache[(target, source)] = out
-            return out
+        r = self._query(target, source, stamp_ns, 3, _ZERO, _ZERO)
+        return r if type(r) is Motion else Motion(*r)
 
     def transform_point(self, target, source, p_source, stamp_ns=0):
         """A position in source -> target coordinates (rotation and translation)."""
-        return self.lookup(target, source, stamp_ns).point(p_source)
+        return self._query(target, source, stamp_ns, 1, p_source, _ZERO)
 
     def transform_vector(self, target, source, v_source, stamp_ns=0):
         """A free vector in source -> target coordinates (rotation only)."""
-        return self.lookup(target, source, stamp_ns).vector(v_source)
+        return self._query(target, source, stamp_ns, 0, v_source, _ZERO)
 
     def transform_velocity(self, target, source, v_source, p_source, stamp_ns=0):
         """Velocity of a point (seen from source, in source) -> seen from target, in target."""
-        return self.lookup(target, source, stamp_ns).velocity(v_source, p_source)
+        return self._query(target, source, stamp_ns, 2, v_source, p_source)
+
+    def _query(self, target, source, stamp_ns, kind, vec, pt):
+        # kind 0 vector, 1 point, 2 velocity (of vec at pt), 3 the Motion itself
+        with self._lock:
+            key = (target, source)
+            m = self._static_cache.get(key)
+            if m is None:
+                plan = self._plans.get(key, False)
+                if plan is False:
+                    plan = self._plans[key] = self._make_plan(target, source)
+                if plan is not None:
+                    name, inv, consts = plan
+                    e = self._edges[name]
+                    s = e.sample_at(stamp_ns, name)
+                    r = _frame_apply(consts, s, inv, kind, tuple(vec), tuple(pt))
+                    return (*r, s[0]) if kind == 3 else r
+                m = self._general(target, source, stamp_ns)
+        if kind == 0:
+            return m.vector(vec)
+        if kind == 1:
+            return m.point(vec)
+        if kind == 2:
+            return m.velocity(vec, pt)
+        return m
+
+    def _general(self, target, source, stamp_ns):
+        up_t, up_s, _, seg_t, seg_s = self._path(target, source)
+        edges = self._edges
+        dyn = [edges[f] for f in up_t + up_s if edges[f].kind == 'dynamic']
+        if stamp_ns == 0 and dyn:
+            for e in dyn:
+                if not e.hist:
+                    break
+            else:
+                stamp_ns = min(e.hist[-1][0] for e in dyn)
+        t = stamp_ns
+        m_s = Motion()
+        for s in seg_s:                         # source up to the common ancestor
+            m_s = (edges[s].motion_at(t, s) if type(s) is str else s).then(m_s)
+        m_t = Motion()
+        for s in seg_t:
+            m_t = (edges[s].motion_at(t, s) if type(s) is str else s).then(m_t)
+        out = m_t.inverse().then(m_s)
+        out.stamp_ns = t
+        if not dyn and all(edges[f].kind == 'static' for f in up_t + up_s):
+            self._static_cache[(target, source)] = out
+        return out
+
+    def _make_plan(self, target, source):
+        """For a path with exactly one non-static edge: (name, invert, consts) with
+        M_target_source = L o D o R (D the edge's motion, inverted when it is on the target
+        side; L and R static, flattened into ``consts`` for ``_frame_apply``), else None."""
+        up_t, up_s, _, _, _ = self._path(target, source)
+        edges = self._edges
+        moving = [f for f in up_t + up_s if edges[f].kind != 'static']
+        if len(moving) != 1:
+            return None
+        name = moving[0]
+
+        def chain(names):                       # M of the top of the run in its bottom, static
+            m = Motion()
+            for f in reversed(names):
+                m = m.then(edges[f].motion_at(0, f))
+            return m
+        if name in up_s:
+            i = up_s.index(name)
+            L = chain(up_t).inverse().then(chain(up_s[i + 1:]))
+            R = chain(up_s[:i])
+            invert = False
+        else:
+            i = up_t.index(name)
+            L = chain(up_t[:i]).inverse()
+            R = chain(up_t[i + 1:]).inverse().then(chain(up_s))
+            invert = True
+        M = _matrix(L.q)
+        consts = L.q + L.p + M[0] + M[1] + M[2] + R.q + R.p
+        return (name, invert, tuple(float(x) for x in consts))
 
     # -- introspection --------------------------------------------------------------------
 

@@ -12,7 +12,7 @@ header); then the doubles. Padding bytes are not read (Fast CDR leaves them unin
 """
 import struct
 
-__all__ = ['IMU_DOUBLES', 'ImuView', 'StampedEncoder', 'decode_imu', 'imu_with_orientation']
+__all__ = ['IMU_DOUBLES', 'ImuView', 'StampedEncoder', 'decode_imu', 'decode_stamped', 'imu_with_orientation']
 
 #: Doubles of sensor_msgs/Imu after the header: orientation (4, x y z w), its covariance (9),
 #: angular_velocity (3), its covariance (9), linear_acceleration (3), its covariance (9).
@@ -78,3 +78,16 @@ def imu_with_orientation(view, q_xyzw, cov9):
     out = bytearray(view.raw)
     struct.pack_into('<13d', out, view.offset, *q_xyzw, *cov9)
     return bytes(out)
+
+
+def decode_stamped(raw, n_doubles):
+    """``(stamp_ns, frame_id, doubles)`` of a ``header + n doubles`` message (PoseStamped 7,
+    TwistStamped 6, Vector3Stamped 3), or None when the bytes are not that layout."""
+    if len(raw) < 16 or raw[0] != 0 or raw[1] != 1:
+        return None
+    sec, nsec, n = _HEAD.unpack_from(raw, 4)
+    off = 4 + ((12 + n + 7) // 8) * 8
+    if n < 1 or off + 8 * n_doubles != len(raw):
+        return None
+    return (sec * 1_000_000_000 + nsec, raw[16:16 + n - 1].decode('utf-8', 'replace'),
+            struct.unpack_from(f'<{n_doubles}d', raw, off))

@@ -7,8 +7,8 @@ Subscribes ``imu/data_raw``; publishes ``attitude/pose``, ``attitude/euler``,
 serves ``transform_vector``, ``set_attitude``, ``reset_attitude`` and ``list_frames``.
 Topics, parameters, QoS and the stream rules: docs/node.md.
 
-Threads: the IMU samples go through a ``Pump`` (its own thread and wait set, serialized
-messages in and out); the executor serves the services, parameters and the diagnostics
+Threads: the IMU samples and the four services go through a ``Pump`` (its own thread and wait
+set, serialized messages in and out); the executor serves the parameters and the diagnostics
 timer. The integrator is guarded by ``_lock``; the frame tree has its own lock.
 """
 import math
@@ -21,7 +21,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -53,7 +52,7 @@ READ_ONLY = tuple(n for n, v in PARAMETERS.items() if v[2])
 
 
 class AttitudeNode(Node):
-    """One integrator, one frame tree; IMU on a pump thread, services on the executor."""
+    """One integrator, one frame tree; IMU and services on a pump thread, parameters on the executor."""
 
     def __init__(self, **kwargs):
         """Declare parameters, load the frames file, create the interfaces (raises FramesKinError)."""
@@ -97,14 +96,16 @@ class AttitudeNode(Node):
         # burst never pushes samples out; the pump drains every ready sample per wake-up
         imu_qos = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
                              history=HistoryPolicy.KEEP_LAST, depth=200)
-        self.pump = Pump(self, Imu, 'imu/data_raw', imu_qos, self._on_raw, on_error=self._on_pump_error)
-        svc = MutuallyExclusiveCallbackGroup()
-        self.create_service(TransformVector, 'transform_vector', self._srv_transform, callback_group=svc)
-        self.create_service(SetAttitude, 'set_attitude', self._srv_set, callback_group=svc)
-        self.create_service(Trigger, 'reset_attitude', self._srv_reset, callback_group=svc)
-        self.create_service(ListFrames, 'list_frames', self._srv_list, callback_group=svc)
+        # the IMU samples and the frame services share one lean thread (see pump.py): requests
+        # are answered between samples, without the executor's per-wake-up Python work
+        self.pump = Pump(self, on_error=self._on_pump_error)
+        self.pump.add_subscription(Imu, 'imu/data_raw', imu_qos, self._on_raw)
+        self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform)
+        self.pump.add_service(SetAttitude, 'set_attitude', self._srv_set)
+        self.pump.add_service(Trigger, 'reset_attitude', self._srv_reset)
+        self.pump.add_service(ListFrames, 'list_frames', self._srv_list)
         # wall time: with use_sim_time the status must go on when /clock stops
-        self.create_timer(p['diagnostics_period'], self._diagnostics, callback_group=svc,
+        self.create_timer(p['diagnostics_period'], self._diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         # keep the handle: rcl calls back into it, and a collected handle crashes the node
         self._jump_handle = self.get_clock().create_jump_callback(
@@ -321,7 +322,7 @@ class AttitudeNode(Node):
                 pass
 
     def _on_pump_error(self, exc):
-        self.get_logger().error(f'IMU sample dropped by an internal error: {type(exc).__name__}: {exc}',
+        self.get_logger().error(f'internal error (a sample or request dropped): {type(exc).__name__}: {exc}',
                                 throttle_duration_sec=5.0)
 
     def _on_clock_jump(self, jump):
@@ -444,7 +445,7 @@ class AttitudeNode(Node):
                 'bias_rad_s': ' '.join(f'{b:.6g}' for b in it.bias),
                 'initialized': str(it.initialized),
                 'time_since_last_sample_s': f'{since:.3f}' if since != math.inf else 'never',
-                'imu_publishers': str(self.pump.get_publisher_count()),
+                'imu_publishers': str(self.pump.publisher_count()),
                 'pose_subscribers': str(self.pub_pose.get_subscription_count())}
         vals.update({f'count_{k}': str(v) for k, v in c.items()})
         st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]

@@ -1,19 +1,22 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""A lean subscription: serialized messages taken in a thread of their own, all that are ready
-at each wake-up, without the executor.
+"""A lean loop for the node's hot entities: serialized messages and service requests taken in a
+thread of their own, all that are ready at each wake-up, without the executor.
 
 rclpy's executors rebuild a wait set in Python at every wake-up and run each callback as a
-task: at 400 Hz that costs more CPU than everything attitude_node does with a sample. The
-pump keeps one wait set (this subscription and a guard condition to stop it), takes every
-ready message as bytes and hands it to ``callback(raw)``. The subscription belongs to the
-node (it shows in the graph under the node's name) but is not in ``node.subscriptions``, so
-the executor, which serves the services, never sees it.
+task: at 400 Hz that costs more CPU than everything attitude_node does with a sample, and a
+service answered through them waits behind that work. The pump keeps one wait set (its
+subscriptions, its services and a guard condition to stop it), takes every ready message as
+bytes into ``callback(raw)`` and answers every ready request with ``callback(request,
+response)``. The entities belong to the node (they show in the graph under its name) but are
+not in ``node.subscriptions`` or ``node.services``, so the executor, which serves the
+parameters and the timer, never sees them.
 """
 import threading
 
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.qos import qos_profile_services_default
 from rclpy.type_support import check_for_type_support
 
 __all__ = ['Pump']
@@ -21,43 +24,66 @@ __all__ = ['Pump']
 _WAKE_NS = 200_000_000          # also wake every 0.2 s to notice a shut-down context
 
 
+class _Sub:
+    __slots__ = ('handle', 'type', 'callback', 'taken')
+
+    def __init__(self, handle, msg_type, callback):
+        self.handle, self.type, self.callback, self.taken = handle, msg_type, callback, 0
+
+
+class _Srv:
+    __slots__ = ('handle', 'type', 'callback', 'served')
+
+    def __init__(self, handle, srv_type, callback):
+        self.handle, self.type, self.callback, self.served = handle, srv_type, callback, 0
+
+
 class Pump:
-    """Thread taking ``msg_type`` messages of ``topic`` as bytes into ``callback``."""
+    """One thread serving subscriptions (serialized messages) and services of ``node``."""
 
-    def __init__(self, node, msg_type, topic, qos, callback, on_error=None):
-        """Create the subscription on ``node`` (not started: call ``start``).
-
-        ``on_error(exc)`` is called for an exception raised by ``callback``; the pump goes on.
-        """
-        check_for_type_support(msg_type)
+    def __init__(self, node, on_error=None):
+        """Entities are added before ``start``; ``on_error(exc)`` is told of a callback's
+        exception (the pump goes on)."""
         self._node = node
-        self._type = msg_type
-        self._callback = callback
-        self._on_error = on_error
         self._context = node.context
-        with node.handle:
-            # rcl expands the name (namespace, remaps) as for any subscription of the node
-            self._sub = _rclpy.Subscription(node.handle, msg_type, topic, qos.get_c_qos_profile())
+        self._on_error = on_error
+        self._subs = []
+        self._srvs = []
         self._gc = GuardCondition(None, None, context=self._context)
         self._stop = False
-        self._thread = threading.Thread(target=self._run, name=f'pump {topic}', daemon=True)
-        self.taken = 0
+        self._thread = threading.Thread(target=self._run, name='frames_kin pump', daemon=True)
+
+    def add_subscription(self, msg_type, topic, qos, callback):
+        """Take ``msg_type`` messages of ``topic`` (expanded and remapped by rcl as usual) as bytes."""
+        check_for_type_support(msg_type)
+        with self._node.handle:
+            h = _rclpy.Subscription(self._node.handle, msg_type, topic, qos.get_c_qos_profile())
+        self._subs.append(_Sub(h, msg_type, callback))
+        return h
+
+    def add_service(self, srv_type, name, callback, qos=qos_profile_services_default):
+        """Serve ``srv_type`` under ``name``: ``callback(request, response)`` returns the response."""
+        check_for_type_support(srv_type)
+        with self._node.handle:
+            h = _rclpy.Service(self._node.handle, srv_type, name, qos.get_c_qos_profile())
+        self._srvs.append(_Srv(h, srv_type, callback))
+        return h
 
     @property
-    def topic_name(self):
-        """The resolved topic name."""
-        return self._sub.get_topic_name()
+    def taken(self):
+        """Messages taken so far, over every subscription."""
+        return sum(s.taken for s in self._subs)
 
-    def get_publisher_count(self):
-        """Publishers matched with the subscription."""
-        return self._sub.get_publisher_count()
+    def publisher_count(self, index=0):
+        """Publishers matched with subscription ``index``."""
+        return self._subs[index].handle.get_publisher_count()
 
     def start(self):
-        """Start taking messages."""
+        """Start serving."""
         self._thread.start()
 
     def stop(self, timeout=2.0):
-        """Stop the thread (waits up to ``timeout`` s) and destroy the subscription."""
+        """Stop the thread (waits up to ``timeout`` s) and destroy the entities."""
         self._stop = True
         try:
             self._gc.trigger()
@@ -65,37 +91,88 @@ class Pump:
             pass
         if self._thread.is_alive():
             self._thread.join(timeout)
-        self._sub.destroy_when_not_in_use()
+        for e in self._subs + self._srvs:
+            e.handle.destroy_when_not_in_use()
         self._gc.destroy()
 
+    def _error(self, exc):
+        if self._context.ok() and self._on_error is not None:
+            self._on_error(exc)
+
     def _run(self):
+        subs, srvs = self._subs, self._srvs
         try:
-            ws = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self._context.handle)
+            ws = _rclpy.WaitSet(len(subs), 1, 0, 0, len(srvs), 0, self._context.handle)
         except Exception as exc:          # shut down before the thread got going
-            if self._context.ok() and self._on_error is not None:
-                self._on_error(exc)
+            self._error(exc)
             return
-        sub, gc, take, typ, cb = self._sub, self._gc.handle, self._sub.take_message, self._type, self._callback
+        gc = self._gc.handle
         while not self._stop:
             try:
                 ws.clear_entities()
-                ws.add_subscription(sub)
+                for s in subs:
+                    ws.add_subscription(s.handle)
+                for s in srvs:
+                    ws.add_service(s.handle)
                 ws.add_guard_condition(gc)
                 ws.wait(_WAKE_NS)
-            except Exception:        # the context was shut down under us
+            except Exception:             # the context was shut down under us
                 return
-            while not self._stop:
-                try:
-                    got = take(typ, True)
-                except Exception:
+            for i, s in enumerate(srvs):      # requests first: a caller is waiting
+                if ws.is_ready('service', i) and not self._serve(s):
                     return
-                if got is None:
-                    break
-                self.taken += 1
-                try:
-                    cb(got[0])
-                except Exception as exc:
-                    if not self._context.ok():
-                        return
-                    if self._on_error is not None:
-                        self._on_error(exc)
+            for i, s in enumerate(subs):
+                if ws.is_ready('subscription', i) and not self._drain(s):
+                    return
+
+    def _drain(self, s):
+        take, typ, cb = s.handle.take_message, s.type, s.callback
+        while not self._stop:
+            try:
+                got = take(typ, True)
+            except Exception:
+                return False
+            if got is None:
+                return True
+            s.taken += 1
+            try:
+                cb(got[0])
+            except Exception as exc:
+                if not self._context.ok():
+                    return False
+                self._error(exc)
+        return False
+
+    def _serve(self, s):
+        while not self._stop:
+            try:
+                got = s.handle.service_take_request(s.type.Request)
+            except Exception:
+                return False
+            if got is None or got[0] is None or got[1] is None:     # nothing (left) to take
+                return True
+            req, header = got
+            try:
+                res = s.callback(req, s.type.Response())
+            except Exception as exc:
+                if not self._context.ok():
+                    return False
+                self._error(exc)
+                res = _failed(s.type.Response(), exc)      # a caller never waits for nothing
+            try:
+                s.handle.service_send_response(res, header.request_id)
+                s.served += 1
+            except Exception as exc:
+                if not self._context.ok():
+                    return False
+                self._error(exc)
+        return False
+
+
+def _failed(res, exc):
+    """A response saying what went wrong, where the type has success/message fields."""
+    if hasattr(res, 'success'):
+        res.success = False
+    if hasattr(res, 'message'):
+        res.message = f'internal error: {type(exc).__name__}: {exc}'
+    return res

@@ -1,0 +1,164 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""Service round trips of attitude_node against a bare rclpy Trigger server in its own process,
+for the three client patterns Python nodes use, idle and under the rated IMU load (issue 13)."""
+import math
+import os
+import pathlib
+import random
+import subprocess
+import sys
+import threading
+import time
+
+from common import Table
+
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / 'test'))
+
+PATTERNS = {
+    'usual': 'call_async + rclpy.spin_until_future_complete',
+    'busy': 'call_async + spin_once(timeout 0) until done',
+    'sync': 'client.call() while an executor spins in a thread',
+}
+
+
+def percentile(v, p):
+    v = sorted(v)
+    return v[min(len(v) - 1, max(0, int(math.ceil(p / 100.0 * len(v))) - 1))]
+
+
+class Caller:
+    """One client node per (server, pattern); ``block(n)`` returns n round trips in ms."""
+
+    def __init__(self, srv_type, name, make, pattern):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy, self.make, self.pattern = rclpy, make, pattern
+        self.node = rclpy.create_node(f'caller_{pattern}_{random.randint(0, 10 ** 9)}')
+        self.cli = self.node.create_client(srv_type, name)
+        assert self.cli.wait_for_service(timeout_sec=30), name
+        self.ex = self.th = None
+        self.stop = False
+        if pattern == 'sync':
+            self.ex = SingleThreadedExecutor()
+            self.ex.add_node(self.node)
+            self.th = threading.Thread(target=self._spin, daemon=True)
+            self.th.start()
+        self.block(10)                                    # warm up
+
+    def _spin(self):
+        while not self.stop:
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def block(self, n):
+        out = []
+        for _ in range(n):
+            req = self.make()
+            t = time.perf_counter()
+            if self.pattern == 'usual':
+                fut = self.cli.call_async(req)
+                self.rclpy.spin_until_future_complete(self.node, fut, timeout_sec=5)
+                ok = fut.done()
+            elif self.pattern == 'busy':
+                fut = self.cli.call_async(req)
+                t_end = time.monotonic() + 5
+                while not fut.done() and time.monotonic() < t_end:
+                    self.rclpy.spin_once(self.node, timeout_sec=0)
+                ok = fut.done()
+            else:
+                ok = self.cli.call(req, timeout_sec=5) is not None
+            assert ok, 'a call timed out'
+            out.append((time.perf_counter() - t) * 1e3)
+        return out
+
+    def close(self):
+        self.stop = True
+        if self.th:
+            self.th.join(timeout=2)
+            self.ex.shutdown()
+        self.node.destroy_node()
+
+
+def round_trips(pairs, blocks=6, per_block=50):
+    """{label: [ms]}, the callers measured in turn, block by block (so drift hits them alike)."""
+    out = {label: [] for label, _ in pairs}
+    for _ in range(blocks):
+        for label, c in pairs:
+            out[label] += c.block(per_block)
+    return out
+
+
+def measure(load_hz=0, blocks=6):
+    """{pattern: (node p50, p99, bare p50, p99)}."""
+    from std_srvs.srv import Trigger
+
+    from frames_kin_interfaces.srv import TransformVector
+    from rosproc import NodeProcess
+    bare = subprocess.Popen([sys.executable, str(HERE.parent / 'test' / 'trigger_server.py')],
+                            stdout=subprocess.PIPE, text=True)
+    node = NodeProcess()
+    load = None
+    try:
+        assert bare.stdout.readline().startswith('trigger_server up')
+        assert node.wait_up()
+        # the node needs an attitude: a short stream first (or the load itself)
+        load = subprocess.Popen([sys.executable, str(HERE.parent / 'test' / 'imu_publisher.py'),
+                                 str(load_hz or 200), str(3600 if load_hz else 0.5)],
+                                stdout=subprocess.PIPE, text=True)
+        assert load.stdout.readline().startswith('imu_publisher matched')
+        time.sleep(1.0)
+
+        def tv():
+            return TransformVector.Request(source_frame='imu_link', target_frame='enu', kind=1)
+        res = {}
+        for pat in PATTERNS:
+            callers = [('node', Caller(TransformVector, 'transform_vector', tv, pat)),
+                       ('bare', Caller(Trigger, 'bare_trigger', Trigger.Request, pat))]
+            try:
+                got = round_trips(callers, blocks)
+            finally:
+                for _, c in callers:
+                    c.close()
+            res[pat] = tuple(percentile(got[s], p) for s in ('node', 'bare') for p in (50, 99))
+        return res
+    finally:
+        if load is not None:
+            load.terminate()
+            load.wait(timeout=10)
+        node.stop()
+        bare.terminate()
+        bare.wait(timeout=10)
+
+
+def table():
+    """The service section."""
+    t = Table('Service round trips against a bare server (issue 13)',
+              'transform_vector (imu_link -> enu, VECTOR) on attitude_node against std_srvs/Trigger on a bare rclpy '
+              'server alone in its own process; both measured in turn, 6 blocks of 50 calls each per client '
+              'pattern, with the IMU idle and with a 400 Hz IMU driver process streaming into the node. Target: '
+              '<= 1.2x the bare server at p50 and p99 for every pattern.')
+    for load in (0, 400):
+        res = measure(load)
+        for pat, (n50, n99, b50, b99) in res.items():
+            for p, n, b in (('p50', n50, b50), ('p99', n99, b99)):
+                t.add(f'{PATTERNS[pat]}, {"idle" if not load else f"IMU {load} Hz"}, {p}', f'{n:.3f} ms',
+                      f'bare Trigger {b:.3f} ms', f'{n / b:.2f}x', '<= 1.2x', n / b <= 1.2)
+    return t
+
+
+def run():
+    """Return the tables."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(10, 99)))
+    import rclpy
+    rclpy.init()
+    try:
+        return [table()]
+    finally:
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    for tb in run():
+        print(tb.markdown())

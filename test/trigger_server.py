@@ -1,0 +1,36 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The bare peer of attitude_node's services for benchmarks: a std_srvs/Trigger server alone in
+its own process, on rclpy's SingleThreadedExecutor."""
+import os
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from std_srvs.srv import Trigger
+
+
+def main():
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    rclpy.init()
+    node = rclpy.create_node('trigger_server')
+
+    def cb(req, res):
+        res.success, res.message = True, 'ok'
+        return res
+    node.create_service(Trigger, 'bare_trigger', cb)
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    print('trigger_server up', flush=True)
+    try:
+        ex.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
