@@ -1,8 +1,9 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""Issue 6 and 8: attitude_node against a bare rclpy echo node (separate processes, same
-executor type), service round trips, and a load run (IMU at the rated rate plus service
-clients) with memory growth."""
+"""attitude_node on a shared robot computer (issue 13) and under load (issue 8): CPU per IMU
+sample against bare rclpy echo nodes, the highest lossless rate with service clients while
+another process keeps one core busy, FrameListener lookups, a 60 s load run and faults.
+Every process is separate, DDS on loopback."""
 import os
 import pathlib
 import random
@@ -13,93 +14,245 @@ import time
 from common import Table
 
 HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / 'test'))
+TEST = HERE.parent / 'test'
+sys.path.insert(0, str(TEST))
 
-RATES = (500, 750, 1000, 1250, 1500, 1750, 2000)
 RATED_HZ = 400
+STEPS = (100, 200, 300, 400, 600, 800, 1000, 1250, 1500, 2000, 2500, 3000)
 
 
-def highest_lossless(d, seconds=2.0):
-    from loadgen import percentile
-    best, t0, lat_at = 0, 1_800_000_000_000_000_000, {}
-    for rate in RATES:
-        sent = d.stream(rate, seconds, t0)
-        t0 += int((seconds + 1) * 1e9)
-        n, lat = d.collect(sent, timeout=3)
-        lat_at[rate] = (percentile(lat, 50), percentile(lat, 99), n, len(sent))
-        if n == len(sent):
-            best = rate
-        else:
-            break
-    return best, lat_at
+def cpu_s(pid):
+    """User + system CPU seconds of a process so far."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def service_p50(node, srv_type, name, make, n=300):
-    import rclpy
-    cli = node.create_client(srv_type, name)
-    assert cli.wait_for_service(timeout_sec=20)
-    lat = []
-    for k in range(n):
-        t = time.monotonic()
-        fut = cli.call_async(make())
-        rclpy.spin_until_future_complete(node, fut, timeout_sec=5)
-        lat.append((time.monotonic() - t) * 1e3)
-    node.destroy_client(cli)
-    lat.sort()
-    return lat[len(lat) // 2]
+class Proc:
+    """A node process started from a command; ``wait_line(text)`` waits on its output."""
+
+    def __init__(self, cmd, env=None):
+        self.p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                  env=dict(os.environ, **(env or {})))
+
+    def wait_line(self, text, timeout=60.0):
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            line = self.p.stdout.readline()
+            if not line:
+                return False
+            if text in line:
+                return True
+        return False
+
+    def stop(self):
+        if self.p.poll() is None:
+            self.p.terminate()
+            try:
+                self.p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait(timeout=5)
 
 
-def faults(table):
-    """Service fuzz and SIGTERM under load, as figures (test_soak.py asserts the same)."""
-    import math
-    import signal
-    import threading
+def node_cmd(*ros_args):
+    from rosproc import node_executable
+    return [node_executable(), '--ros-args', *ros_args]
 
-    import rclpy
 
-    from frames_kin_interfaces.srv import TransformVector
-    from loadgen import Driver, ServiceHammer
-    from rosproc import NodeProcess
-    rng = random.Random(11)
-    names = ['ned', 'frd', 'enu', 'imu_link', '', 'x' * 5000, 'nö_ünïcode_帧', '/ned']
-    vals = [0.0, 1.0, 1e308, math.nan, math.inf]
-    proc = NodeProcess()
-    node = rclpy.create_node('bench_fuzz')
-    answered = refused = 0
+def echo_cmd(raw=False):
+    return [sys.executable, str(TEST / 'echo_node.py')] + (['--raw'] if raw else [])
+
+
+def cpu_per_sample(cmd, up, rate=RATED_HZ, seconds=10.0):
+    """CPU seconds of the node's process per IMU sample over a paced stream (us)."""
+    node = Proc(cmd)
     try:
-        cli = node.create_client(TransformVector, 'transform_vector')
-        assert cli.wait_for_service(timeout_sec=20)
-        n = 2000
-        for _ in range(n):
-            r = TransformVector.Request(source_frame=rng.choice(names), target_frame=rng.choice(names),
-                                        kind=rng.choice([0, 1, 2, 7]))
-            r.vector.x, r.point.y = rng.choice(vals), rng.choice(vals)
-            fut = cli.call_async(r)
-            rclpy.spin_until_future_complete(node, fut, timeout_sec=5)
-            if fut.result() is not None:
-                answered += 1
-                refused += not fut.result().success
-        alive = proc.proc.poll() is None
+        assert node.wait_line(up), f'{cmd} did not come up'
+        pub = subprocess.Popen([sys.executable, str(TEST / 'imu_publisher.py'), str(rate), str(seconds)],
+                               stdout=subprocess.PIPE, text=True)
+        assert pub.stdout.readline().startswith('imu_publisher matched')
+        c0 = cpu_s(node.p.pid)
+        pub.wait(timeout=seconds + 60)
+        time.sleep(0.2)                                  # the last samples are handled
+        c1 = cpu_s(node.p.pid)
+        return (c1 - c0) / (rate * seconds) * 1e6
     finally:
-        node.destroy_node()
-        proc.stop()
-    table.add('service fuzz: random frames (empty, 5000 chars, unicode), kinds, NaN/inf/huge values',
-              f'{answered} / {n} answered, {refused} refused with a message', '-', '-', 'no crash, all answered',
-              alive and answered == n)
-    proc = NodeProcess()
-    d = Driver('bench_sigterm')
-    assert d.wait_matched()
-    ham = ServiceHammer(2)
-    ham.start()
-    th = threading.Thread(target=d.stream, args=(RATED_HZ, 3.0, 1_970_000_000_000_000_000), daemon=True)
-    th.start()
-    time.sleep(1.5)
-    dt, rc, out, err = proc.stop(signal.SIGTERM)
-    th.join(timeout=10)
-    ham.stop()
-    d.close()
-    table.add('SIGTERM under load (IMU + service clients): exit time', f'{dt:.3f} s, exit code {rc}', '-', '-',
-              '< 2 s, clean', dt < 2.0 and rc == 0 and 'Traceback' not in err)
+        node.stop()
+
+
+def cpu_table():
+    t = Table('attitude_node CPU per IMU sample (issue 13)',
+              f'{RATED_HZ} Hz for 10 s from an IMU driver process; the figure is the node process\'s user + system '
+              'CPU per sample (best of 2 runs), the peers are bare rclpy echo nodes (Imu in, PoseStamped out, no maths): '
+              'the plain one (message classes, executor callback) and one with raw=True and a pre-serialized output. '
+              'Target: <= 1.0x the plain echo node.')
+    runs = {}
+    cases = [('echo', echo_cmd(), 'echo_node up'), ('echo_raw', echo_cmd(True), 'echo_node up'),
+             ('node', node_cmd(), 'attitude_node up'),
+             ('node_dec10', node_cmd('-p', 'output_decimation:=10'), 'attitude_node up')]
+    for _ in range(2):
+        for name, cmd, up in cases:
+            runs.setdefault(name, []).append(cpu_per_sample(cmd, up))
+    best = {k: min(v) for k, v in runs.items()}
+    e, er = best['echo'], best['echo_raw']
+    t.add('attitude_node, every output', f'{best["node"]:.0f} us', f'echo {e:.0f} us', f'{best["node"] / e:.2f}x',
+          '<= 1.0x', best['node'] <= e)
+    t.add('attitude_node vs the raw echo node', f'{best["node"]:.0f} us', f'echo raw {er:.0f} us',
+          f'{best["node"] / er:.2f}x', '-', None)
+    t.add('attitude_node, output_decimation 10', f'{best["node_dec10"]:.0f} us', f'echo {e:.0f} us',
+          f'{best["node_dec10"] / e:.2f}x', '-', None)
+    return t
+
+
+def lossless(kind, rates=STEPS, seconds=2.0):
+    """(highest lossless rate, {rate: (received, sent)}) with 3 service clients calling, while
+    a busy-loop process keeps one core busy."""
+    import rclpy  # noqa: F401
+    from std_srvs.srv import Trigger
+
+    from loadgen import Driver, ServiceHammer
+    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+    bare = node = None
+    try:
+        if kind == 'echo':
+            node = Proc(echo_cmd())
+            assert node.wait_line('echo_node up')
+            bare = Proc([sys.executable, str(TEST / 'trigger_server.py')])
+            assert bare.wait_line('trigger_server up')
+            ham = ServiceHammer(3, srv_type=Trigger, name='bare_trigger')
+        else:
+            node = Proc(node_cmd('-p', 'diagnostics_period:=0.5'))
+            assert node.wait_line('attitude_node up')
+            ham = None
+        d = Driver(f'bench_lossless_{kind}')
+        assert d.wait_matched(node_reports=kind != 'echo'), f'{kind} did not come up'
+        t0 = 1_800_000_000_000_000_000
+        d.collect(d.stream(200, 0.5, t0))
+        if ham is None:
+            ham = ServiceHammer(3)
+        ham.start()
+        assert ham.wait_answers(3)
+        best, seen = 0, {}
+        for k, r in enumerate(rates):
+            sent = d.stream(r, seconds, t0 + (k + 1) * 10_000_000_000)
+            n, _ = d.collect(sent, timeout=5)
+            seen[r] = (n, len(sent))
+            if n != len(sent):
+                break
+            best = r
+        ham.stop()
+        d.close()
+        return best, seen
+    finally:
+        busy.terminate()
+        busy.wait(timeout=5)
+        for p in (node, bare):
+            if p is not None:
+                p.stop()
+
+
+def lossless_table():
+    t = Table('Highest lossless IMU rate on a shared computer (issue 13)',
+              'Steps of ' + ', '.join(map(str, STEPS)) + ' Hz, 2 s each, with 3 service clients calling in a loop '
+              '(transform_vector on attitude_node; a bare std_srvs/Trigger server beside the echo node) while a '
+              'busy-loop process keeps one of the 2 cores busy. Targets: >= 400 Hz and >= 0.9x the echo node under '
+              'the same conditions.')
+    eb, es = lossless('echo')
+    nb, ns = lossless('node')
+    t.add('highest lossless rate, one core busy, 3 service clients', f'{nb} Hz', f'echo {eb} Hz',
+          f'{nb / eb:.2f}x' if eb else '-', '>= 400 Hz and >= 0.9x', nb >= 400 and (not eb or nb / eb >= 0.9))
+    for kind, seen in (('attitude_node', ns), ('echo node', es)):
+        first = [r for r in seen if seen[r][0] != seen[r][1]]
+        if first:
+            r = first[0]
+            t.add(f'{kind} at {r} Hz (the first step with loss): delivered', f'{seen[r][0]} / {seen[r][1]}', '-', '-',
+                  '-', None)
+    return t
+
+
+def listener_table():
+    """FrameListener lookup cost against the service and its agreement with it."""
+    import timeit
+
+    from frames_kin.ros.client import FrameClient, FrameListener
+    from loadgen import Driver
+    t = Table('FrameListener: local lookups (issue 13)',
+              'A FrameListener in a client process follows attitude_node (200 Hz IMU from a driver in the same '
+              'process); lookups imu_link -> enu at the latest sample. The peer is one FrameClient call of the '
+              'service for the same query. Target: a lookup <= 5 us; answers equal to the service to 1e-12.')
+    import rclpy
+    node_p = Proc(node_cmd())
+    try:
+        assert node_p.wait_line('attitude_node up')
+        n = rclpy.create_node('bench_listener')
+        d = Driver('bench_listener_driver')
+        assert d.wait_matched()
+        fl = FrameListener(n)
+        fc = FrameClient(n)
+        assert fc.wait_for_service(10)
+        d.collect(d.stream(200, 1.0, 1_850_000_000_000_000_000))
+        assert fl.wait(10)
+        v, p = (0.3, -1.2, 2.0), (1.0, 0.5, -0.25)
+        worst = 0.0
+        for _ in range(200):
+            for kind, a, b in ((0, fl.transform_point, fc.transform_point), (1, fl.transform_vector, fc.transform_vector)):
+                got, want = a('imu_link', 'enu', v), b('imu_link', 'enu', v)
+                worst = max(worst, max(abs(x - y) for x, y in zip(got, want)))
+            got = fl.transform_velocity('imu_link', 'enu', v, p)
+            want = fc.transform_velocity('imu_link', 'enu', v, p)
+            worst = max(worst, max(abs(x - y) for x, y in zip(got, want)))
+        per = {}
+        nn = 20000
+        per['vector'] = timeit.timeit(lambda: fl.transform_vector('imu_link', 'enu', v), number=nn) / nn
+        per['point'] = timeit.timeit(lambda: fl.transform_point('imu_link', 'enu', v), number=nn) / nn
+        per['velocity'] = timeit.timeit(lambda: fl.transform_velocity('imu_link', 'enu', v, p), number=nn) / nn
+        per['lookup'] = timeit.timeit(lambda: fl.lookup('enu', 'imu_link'), number=nn) / nn
+        svc = timeit.timeit(lambda: fc.transform_vector('imu_link', 'enu', v), number=300) / 300
+        for k, s in per.items():
+            query = k != 'lookup'           # the point, vector and velocity queries; lookup() is extra
+            t.add(f'FrameListener {k} (latest)' if query else 'FrameListener.lookup() (the whole Motion, latest)',
+                  f'{s * 1e6:.2f} us', f'FrameClient call {svc * 1e3:.3f} ms', f'{svc / s:.0f}x faster',
+                  '<= 5 us' if query else '-', s <= 5e-6 if query else None)
+        t.add('largest difference FrameListener - service (600 queries)', f'{worst:.2e}', '-', '-', '<= 1e-12',
+              worst <= 1e-12)
+        fl.destroy()
+        fc.destroy()
+        d.close()
+        n.destroy_node()
+    finally:
+        node_p.stop()
+    return t
+
+
+def soak_table():
+    from loadgen import Driver, rss_mb, ServiceHammer
+    from rosproc import NodeProcess
+    soak = Table('Load run (issue 8)', f'IMU at the rated {RATED_HZ} Hz plus 3 transform_vector client '
+                 "threads for 60 s; memory is the node's resident set.")
+    proc = NodeProcess('-p', 'diagnostics_period:=0.5')
+    try:
+        d = Driver('bench_soak')
+        assert d.wait_matched()
+        t0 = 1_900_000_000_000_000_000
+        d.collect(d.stream(RATED_HZ, 0.5, t0))
+        ham = ServiceHammer(3)
+        ham.start()
+        assert ham.wait_answers(3)
+        m0 = rss_mb(proc.proc.pid)
+        sent = d.stream(RATED_HZ, 60.0, t0 + 1_000_000_000)
+        n, _ = d.collect(sent)
+        m1 = rss_mb(proc.proc.pid)
+        p50 = ham.stop()
+        d.close()
+    finally:
+        _, rc, out, err = proc.stop()
+    soak.add('IMU samples delivered', f'{n} / {len(sent)}', '-', '-', 'no loss', n == len(sent))
+    soak.add('service calls answered', f'{ham.answers} / {ham.calls}', '-', f'p50 {p50:.2f} ms', 'all',
+             ham.answers == ham.calls)
+    soak.add('memory growth over 60 s', f'{m1 - m0:.2f} MB', '-', '-', '< 10 MB', m1 - m0 < 10)
+    soak.add('error lines in the node log', str(err.count('[ERROR]')), '-', '-', '0', err.count('[ERROR]') == 0)
+    return soak
 
 
 def run():
@@ -107,77 +260,17 @@ def run():
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(10, 99)))
     import rclpy
-    from std_srvs.srv import Trigger
-
-    from frames_kin_interfaces.srv import TransformVector
-    from loadgen import Driver, rss_mb, ServiceHammer
-    from rosproc import NodeProcess
     rclpy.init()
-    t = Table('attitude_node throughput and latency (issue 6)',
-              "Separate processes on this 2-core machine, both nodes on SingleThreadedExecutor (rclpy's "
-              'MultiThreadedExecutor dropped samples once a service client connected; EventsExecutor did not '
-              'deliver cross-process here). Highest lossless rate from the steps ' + ', '.join(map(str, RATES))
-              + ' Hz, 2 s each. Target: >= 0.9x the echo node.')
-    results = {}
     try:
-        for kind in ('echo', 'node'):
-            proc = NodeProcess() if kind == 'node' else None
-            echo = (None if kind == 'node' else
-                    subprocess.Popen([sys.executable, str(HERE.parent / 'test' / 'echo_node.py')]))
-            try:
-                d = Driver(f'bench_{kind}')
-                assert d.wait_matched(), f'{kind} did not come up'
-                results[kind] = highest_lossless(d)
-                d.close()
-            finally:
-                if proc:
-                    proc.stop()
-                if echo:
-                    echo.terminate()
-                    echo.wait(timeout=5)
-        (eb, el), (nb, nl) = results['echo'], results['node']
-        t.add('highest lossless IMU rate', f'{nb} Hz', f'echo {eb} Hz', f'{nb / eb:.2f}x' if eb else '-', '>= 0.9x',
-              bool(eb) and nb / eb >= 0.9)
-        for rate in (500, 1000):
-            if rate in nl and rate in el:
-                t.add(f'added latency at {rate} Hz, p50 / p99', f'{nl[rate][0]:.2f} / {nl[rate][1]:.2f} ms',
-                      f'echo {el[rate][0]:.2f} / {el[rate][1]:.2f} ms', '-', '-', None)
-        proc = NodeProcess()
-        try:
-            node = rclpy.create_node('bench_services')
-            tv = service_p50(node, TransformVector, 'transform_vector',
-                             lambda: TransformVector.Request(source_frame='imu_link', target_frame='enu', kind=1))
-            tr = service_p50(node, Trigger, 'reset_attitude', Trigger.Request)
-            t.add('transform_vector round trip p50 vs std_srvs/Trigger on the same node', f'{tv:.2f} ms',
-                  f'Trigger {tr:.2f} ms', f'{tv / tr:.2f}x', '<= 1.2x', tv / tr <= 1.2)
-            node.destroy_node()
-        finally:
-            proc.stop()
-        soak = Table('Load run (issue 8)', f'IMU at the rated {RATED_HZ} Hz plus 3 transform_vector client '
-                     "threads for 60 s; memory is the node's resident set.")
-        proc = NodeProcess()
-        try:
-            d = Driver('bench_soak')
-            assert d.wait_matched()
-            t0 = 1_900_000_000_000_000_000
-            d.collect(d.stream(RATED_HZ, 0.5, t0))
-            ham = ServiceHammer(3)
-            ham.start()
-            time.sleep(2.0)
-            m0 = rss_mb(proc.proc.pid)
-            sent = d.stream(RATED_HZ, 60.0, t0 + 1_000_000_000)
-            n, _ = d.collect(sent)
-            m1 = rss_mb(proc.proc.pid)
-            p50 = ham.stop()
-            d.close()
-        finally:
-            _, rc, out, err = proc.stop()
-        soak.add('IMU samples delivered', f'{n} / {len(sent)}', '-', '-', 'no loss', n == len(sent))
-        soak.add('service calls answered', f'{ham.answers} / {ham.calls}', '-', f'p50 {p50:.2f} ms', 'all',
-                 ham.answers == ham.calls)
-        soak.add('memory growth over 60 s', f'{m1 - m0:.2f} MB', '-', '-', '< 10 MB', m1 - m0 < 10)
-        soak.add('error lines in the node log', str(err.count('[ERROR]')), '-', '-', '0', err.count('[ERROR]') == 0)
-        faults(soak)
-        return [t, soak]
+        tables = [cpu_table(), lossless_table(), listener_table()]
+        import bench_services
+        tables.append(bench_services.table())
+        tables.append(soak_table())
+        return tables
     finally:
         rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    for tb in run():
+        print(tb.markdown())

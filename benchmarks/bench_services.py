@@ -20,6 +20,7 @@ PATTERNS = {
     'usual': 'call_async + rclpy.spin_until_future_complete',
     'busy': 'call_async + spin_once(timeout 0) until done',
     'sync': 'client.call() while an executor spins in a thread',
+    'frameclient': 'frames_kin FrameClient',
 }
 
 
@@ -36,8 +37,13 @@ class Caller:
         from rclpy.executors import SingleThreadedExecutor
         self.rclpy, self.make, self.pattern = rclpy, make, pattern
         self.node = rclpy.create_node(f'caller_{pattern}_{random.randint(0, 10 ** 9)}')
-        self.cli = self.node.create_client(srv_type, name)
-        assert self.cli.wait_for_service(timeout_sec=30), name
+        if pattern == 'frameclient':
+            from frames_kin.ros.client import _RawClient
+            self.cli = _RawClient(self.node, srv_type, name)
+            assert self.cli.wait_for_service(30), name
+        else:
+            self.cli = self.node.create_client(srv_type, name)
+            assert self.cli.wait_for_service(timeout_sec=30), name
         self.ex = self.th = None
         self.stop = False
         if pattern == 'sync':
@@ -60,6 +66,8 @@ class Caller:
                 fut = self.cli.call_async(req)
                 self.rclpy.spin_until_future_complete(self.node, fut, timeout_sec=5)
                 ok = fut.done()
+            elif self.pattern == 'frameclient':
+                ok = self.cli.call(req, 5.0) is not None
             elif self.pattern == 'busy':
                 fut = self.cli.call_async(req)
                 t_end = time.monotonic() + 5
@@ -77,10 +85,12 @@ class Caller:
         if self.th:
             self.th.join(timeout=2)
             self.ex.shutdown()
+        if self.pattern == 'frameclient':
+            self.cli.destroy()
         self.node.destroy_node()
 
 
-def round_trips(pairs, blocks=6, per_block=50):
+def round_trips(pairs, blocks=10, per_block=40):
     """{label: [ms]}, the callers measured in turn, block by block (so drift hits them alike)."""
     out = {label: [] for label, _ in pairs}
     for _ in range(blocks):
@@ -89,8 +99,9 @@ def round_trips(pairs, blocks=6, per_block=50):
     return out
 
 
-def measure(load_hz=0, blocks=6):
-    """{pattern: (node p50, p99, bare p50, p99)}."""
+def measure(load_hz=0, blocks=10):
+    """{pattern: {server: (p50, p99)}} for node (transform_vector), tv (a bare TransformVector
+    server) and bare (a bare Trigger server)."""
     from std_srvs.srv import Trigger
 
     from frames_kin_interfaces.srv import TransformVector
@@ -114,13 +125,14 @@ def measure(load_hz=0, blocks=6):
         res = {}
         for pat in PATTERNS:
             callers = [('node', Caller(TransformVector, 'transform_vector', tv, pat)),
+                       ('tv', Caller(TransformVector, 'bare_transform_vector', tv, pat)),
                        ('bare', Caller(Trigger, 'bare_trigger', Trigger.Request, pat))]
             try:
                 got = round_trips(callers, blocks)
             finally:
                 for _, c in callers:
                     c.close()
-            res[pat] = tuple(percentile(got[s], p) for s in ('node', 'bare') for p in (50, 99))
+            res[pat] = {k: (percentile(v, 50), percentile(v, 99)) for k, v in got.items()}
         return res
     finally:
         if load is not None:
@@ -135,15 +147,19 @@ def table():
     """The service section."""
     t = Table('Service round trips against a bare server (issue 13)',
               'transform_vector (imu_link -> enu, VECTOR) on attitude_node against std_srvs/Trigger on a bare rclpy '
-              'server alone in its own process; both measured in turn, 6 blocks of 50 calls each per client '
-              'pattern, with the IMU idle and with a 400 Hz IMU driver process streaming into the node. Target: '
-              '<= 1.2x the bare server at p50 and p99 for every pattern.')
+              'server alone in its own process, measured in turn (10 blocks of 40 calls per client), with the IMU '
+              'idle and with a 400 Hz IMU driver process streaming into the node. In brackets: a bare server of the '
+              'TransformVector type itself (constant answer), which shows what the message type costs the client '
+              'pattern. Target: <= 1.2x the bare Trigger server at p50 and p99 for the three rclpy patterns.')
     for load in (0, 400):
         res = measure(load)
-        for pat, (n50, n99, b50, b99) in res.items():
-            for p, n, b in (('p50', n50, b50), ('p99', n99, b99)):
+        for pat, r in res.items():
+            for i, p in enumerate(('p50', 'p99')):
+                n, tvb, b = r['node'][i], r['tv'][i], r['bare'][i]
+                target = pat != 'frameclient'
                 t.add(f'{PATTERNS[pat]}, {"idle" if not load else f"IMU {load} Hz"}, {p}', f'{n:.3f} ms',
-                      f'bare Trigger {b:.3f} ms', f'{n / b:.2f}x', '<= 1.2x', n / b <= 1.2)
+                      f'bare Trigger {b:.3f} ms (bare TransformVector {tvb:.3f} ms)', f'{n / b:.2f}x',
+                      '<= 1.2x' if target else '-', n / b <= 1.2 if target else None)
     return t
 
 

@@ -33,7 +33,7 @@ if [ "$(cat .stamps/requirements 2>/dev/null)" != "$req_hash" ]; then
 fi
 
 # Rebuild only when what colcon installs has changed (Python sources are symlinked).
-src_hash=$( { cat requirements.txt package.xml setup.py setup.cfg frames_kin/core/_kernels.c; ls config launch frames_kin frames_kin/*/ 2>/dev/null | grep -v '[.]so$';
+src_hash=$( { cat scripts/setup.sh requirements.txt package.xml setup.py setup.cfg frames_kin/core/_kernels.c; ls config launch frames_kin frames_kin/*/ 2>/dev/null | grep -v '[.]so$';
               cat frames_kin_interfaces/CMakeLists.txt frames_kin_interfaces/package.xml frames_kin_interfaces/srv/*; } \
             | sha256sum | cut -d' ' -f1)
 if [ "$(cat .stamps/colcon 2>/dev/null)" != "$src_hash" ] || [ ! -f install/setup.bash ]; then
@@ -41,7 +41,7 @@ if [ "$(cat .stamps/colcon 2>/dev/null)" != "$src_hash" ] || [ ! -f install/setu
   export AMENT_PREFIX_PATH="$VIRTUAL_ENV"
   export CMAKE_PREFIX_PATH="$VIRTUAL_ENV"
   if ! colcon build --symlink-install --base-paths . frames_kin_interfaces \
-        --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VIRTUAL_ENV/bin/python" \
+        --cmake-args -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE="$VIRTUAL_ENV/bin/python" \
         > log/colcon-build.txt 2>&1 < /dev/null; then
     cat log/colcon-build.txt >&2
     echo "[setup] colcon build failed (log above)" >&2

@@ -147,14 +147,17 @@ def rss_mb(pid):
 class ServiceHammer:
     """Threads calling transform_vector in a loop; counts calls and answers."""
 
-    def __init__(self, n_threads=3, make_request=None):
-        """Each thread has its own node and client."""
+    def __init__(self, n_threads=3, make_request=None, srv_type=None, name='transform_vector'):
+        """Each thread has its own node and client (``srv_type`` on ``name``; by default
+        transform_vector)."""
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
         from frames_kin_interfaces.srv import TransformVector
         self.TV = TransformVector
-        self.make_request = make_request or self.default_request
+        srv_type = srv_type or TransformVector
+        self.make_request = make_request or (self.default_request if srv_type is TransformVector
+                                             else (lambda k: srv_type.Request()))
         self.calls = self.answers = self.failures = 0
         self.latencies = []
         self.lock = threading.Lock()
@@ -162,7 +165,7 @@ class ServiceHammer:
         self.threads = []
         for i in range(n_threads):
             node = rclpy.create_node(f'frames_kin_hammer_{i}')
-            cli = node.create_client(TransformVector, 'transform_vector')
+            cli = node.create_client(srv_type, name)
             ex = SingleThreadedExecutor()
             ex.add_node(node)
             self.threads.append((threading.Thread(target=self._run, args=(node, cli, ex), daemon=True), node))
@@ -189,7 +192,7 @@ class ServiceHammer:
                 with self.lock:
                     self.answers += 1
                     self.latencies.append((time.monotonic() - t0) * 1e3)
-                    if not fut.result().success:
+                    if not getattr(fut.result(), 'success', True):
                         self.failures += 1
             time.sleep(0.002)
 

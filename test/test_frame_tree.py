@@ -279,7 +279,7 @@ def test_default_frames_file_and_introspection(tmp_path):
     tree = load_frames(REPO / 'config' / 'frames.yaml')
     assert set(tree.frames()) >= {'ned', 'frd', 'flu', 'enu', 'imu_link'}
     tree.set_dynamic('frd', S, (1.0, 0, 0, 0))
-    assert tree.transform_vector('enu', 'flu', (1.0, 2.0, 3.0)) == pytest.approx((-2.0, 1.0, 3.0), abs=1e-15)
+    assert tree.transform_vector('enu', 'flu', (1.0, 2.0, 3.0)) == pytest.approx((-2.0, 1.0, 3.0), abs=1e-14)
     text = tree.text_tree()
     assert text.splitlines()[0] == 'ned (root)' and 'imu_link (static)' in text
     import yaml

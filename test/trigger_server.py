@@ -1,7 +1,9 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""The bare peer of attitude_node's services for benchmarks: a std_srvs/Trigger server alone in
-its own process, on rclpy's SingleThreadedExecutor."""
+"""The bare peers of attitude_node's services for benchmarks, alone in their own process on
+rclpy's SingleThreadedExecutor: a std_srvs/Trigger server (``bare_trigger``) and a
+TransformVector server with a constant answer (``bare_transform_vector``), which shows what the
+message type itself costs a client."""
 import os
 import sys
 
@@ -19,6 +21,13 @@ def main():
         res.success, res.message = True, 'ok'
         return res
     node.create_service(Trigger, 'bare_trigger', cb)
+    from frames_kin_interfaces.srv import TransformVector
+
+    def tv(req, res):
+        res.success = True
+        res.vector.x, res.vector.y, res.vector.z = req.vector.x, req.vector.y, req.vector.z
+        return res
+    node.create_service(TransformVector, 'bare_transform_vector', tv)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     print('trigger_server up', flush=True)

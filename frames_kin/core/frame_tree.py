@@ -140,41 +140,94 @@ class _Edge:
 
 
 def _frame_apply(c, s, inv, kind, vec, pt):
-    """``L o D o R`` applied, the fast path of a lookup through one moving edge: ``c`` = L.q, L.p,
-    the rows of L's matrix, R.q, R.p (23 floats; L and R static); ``s`` = (stamp, q, p, w in
-    the child's axes, v) of the moving edge D, inverted first when ``inv``. kind 0: the vector
-    ``vec`` rotated; 1: the point ``vec``; 2: the velocity of ``vec`` at ``pt``; 3: (q, p, w, v)."""
+    """``L o D o R`` applied, the fast path of a lookup through one moving edge D (L and R
+    static). ``c``: L.q, R.q, L.p, R.p, the rows of L's and of R's matrix (32 floats);
+    ``s`` = (stamp, q, p, w in the child's axes, v) of D, inverted first when ``inv``.
+    kind 0: ``vec`` as a free vector; 1: ``vec`` as a point; 2: the velocity ``vec`` of a
+    point at ``pt``; 3: the motion (q, p, w, v). Written out in full: this is every lookup of
+    a node's or a FrameListener's query through the attitude."""
     _, dq, dp, dwc, dv = s
-    dw = _rot(dq, dwc)
+    w0, x0, y0, z0 = dq
     if inv:
-        qc = (dq[0], -dq[1], -dq[2], -dq[3])
-        a = _rot(qc, dp)
-        x = _cross(dw, dp)
-        b = _rot(qc, (dv[0] - x[0], dv[1] - x[1], dv[2] - x[2]))
-        dq, dp, dw, dv = qc, (-a[0], -a[1], -a[2]), (-dwc[0], -dwc[1], -dwc[2]), (-b[0], -b[1], -b[2])
-    q = _qmul(_qmul(c[0:4], dq), c[16:20])
-    if kind == 0:
-        return _rot(q, vec)
-    rp = _rot(dq, c[20:23])
-    x0, x1, x2 = dp[0] + rp[0], dp[1] + rp[1], dp[2] + rp[2]
-    p = (c[4] + c[7] * x0 + c[8] * x1 + c[9] * x2, c[5] + c[10] * x0 + c[11] * x1 + c[12] * x2,
-         c[6] + c[13] * x0 + c[14] * x1 + c[15] * x2)
-    if kind == 1:
-        r = _rot(q, vec)
-        return (r[0] + p[0], r[1] + p[1], r[2] + p[2])
-    x0, x1, x2 = dw
-    w = (c[7] * x0 + c[8] * x1 + c[9] * x2, c[10] * x0 + c[11] * x1 + c[12] * x2,
-         c[13] * x0 + c[14] * x1 + c[15] * x2)
-    cr = _cross(dw, rp)
-    x0, x1, x2 = dv[0] + cr[0], dv[1] + cr[1], dv[2] + cr[2]
-    v = (c[7] * x0 + c[8] * x1 + c[9] * x2, c[10] * x0 + c[11] * x1 + c[12] * x2,
-         c[13] * x0 + c[14] * x1 + c[15] * x2)
+        # D^-1: conj(q), -R^T p, -w (the child's axes become the parent's), -R^T (v - w x p)
+        wx, wy, wz = dwc                                   # w of D in its parent's axes:
+        tx = 2.0 * (y0 * wz - z0 * wy)
+        ty = 2.0 * (z0 * wx - x0 * wz)
+        tz = 2.0 * (x0 * wy - y0 * wx)
+        wpx, wpy, wpz = wx + w0 * tx + y0 * tz - z0 * ty, wy + w0 * ty + z0 * tx - x0 * tz, wz + w0 * tz + x0 * ty - y0 * tx
+        px, py, pz = dp
+        ux, uy, uz = dv[0] - (wpy * pz - wpz * py), dv[1] - (wpz * px - wpx * pz), dv[2] - (wpx * py - wpy * px)
+        x0, y0, z0 = -x0, -y0, -z0
+        tx = 2.0 * (y0 * pz - z0 * py)
+        ty = 2.0 * (z0 * px - x0 * pz)
+        tz = 2.0 * (x0 * py - y0 * px)
+        dp = (-(px + w0 * tx + y0 * tz - z0 * ty), -(py + w0 * ty + z0 * tx - x0 * tz), -(pz + w0 * tz + x0 * ty - y0 * tx))
+        tx = 2.0 * (y0 * uz - z0 * uy)
+        ty = 2.0 * (z0 * ux - x0 * uz)
+        tz = 2.0 * (x0 * uy - y0 * ux)
+        dv = (-(ux + w0 * tx + y0 * tz - z0 * ty), -(uy + w0 * ty + z0 * tx - x0 * tz), -(uz + w0 * tz + x0 * ty - y0 * tx))
+        dwc = (-wpx, -wpy, -wpz)           # in the inverse's child axes (D's parent) = -w_parent
+        dq = (w0, x0, y0, z0)
+    (l0, l1, l2, l3, r0, r1, r2, r3, lpx, lpy, lpz, rpx, rpy, rpz,
+     a, b, c_, d, e, f, g, h, k, ra, rb, rc, rd, re, rf, rg, rh, rk) = c
     if kind == 3:
+        # q = L.q (x) D.q (x) R.q, written out
+        m0 = l0 * w0 - l1 * x0 - l2 * y0 - l3 * z0
+        m1 = l0 * x0 + l1 * w0 + l2 * z0 - l3 * y0
+        m2 = l0 * y0 - l1 * z0 + l2 * w0 + l3 * x0
+        m3 = l0 * z0 + l1 * y0 - l2 * x0 + l3 * w0
+        q = (m0 * r0 - m1 * r1 - m2 * r2 - m3 * r3, m0 * r1 + m1 * r0 + m2 * r3 - m3 * r2,
+             m0 * r2 - m1 * r3 + m2 * r0 + m3 * r1, m0 * r3 + m1 * r2 - m2 * r1 + m3 * r0)
+        yx, yy, yz = rpx, rpy, rpz          # R's origin in D's child
+    else:
+        vx, vy, vz = vec
+        if kind == 1:                       # R(point) = MR point + R.p
+            yx = ra * vx + rb * vy + rc * vz + rpx
+            yy = rd * vx + re * vy + rf * vz + rpy
+            yz = rg * vx + rh * vy + rk * vz + rpz
+        else:                               # a free vector (or the velocity itself): MR vec
+            yx = ra * vx + rb * vy + rc * vz
+            yy = rd * vx + re * vy + rf * vz
+            yz = rg * vx + rh * vy + rk * vz
+    # rotate y by D
+    tx = 2.0 * (y0 * yz - z0 * yy)
+    ty = 2.0 * (z0 * yx - x0 * yz)
+    tz = 2.0 * (x0 * yy - y0 * yx)
+    zx, zy, zz = yx + w0 * tx + y0 * tz - z0 * ty, yy + w0 * ty + z0 * tx - x0 * tz, yz + w0 * tz + x0 * ty - y0 * tx
+    if kind == 0:
+        return (a * zx + b * zy + c_ * zz, d * zx + e * zy + f * zz, g * zx + h * zy + k * zz)
+    if kind == 1:
+        zx, zy, zz = zx + dp[0], zy + dp[1], zz + dp[2]
+        return (a * zx + b * zy + c_ * zz + lpx, d * zx + e * zy + f * zz + lpy, g * zx + h * zy + k * zz + lpz)
+    # w of D in its parent's axes
+    wx, wy, wz = dwc
+    tx = 2.0 * (y0 * wz - z0 * wy)
+    ty = 2.0 * (z0 * wx - x0 * wz)
+    tz = 2.0 * (x0 * wy - y0 * wx)
+    wpx, wpy, wpz = wx + w0 * tx + y0 * tz - z0 * ty, wy + w0 * ty + z0 * tx - x0 * tz, wz + w0 * tz + x0 * ty - y0 * tx
+    if kind == 3:
+        # p = L(D(R.p)); w = ML w_D; v = ML (v_D + w_D x R_D R.p)
+        px, py, pz = zx + dp[0], zy + dp[1], zz + dp[2]
+        p = (a * px + b * py + c_ * pz + lpx, d * px + e * py + f * pz + lpy, g * px + h * py + k * pz + lpz)
+        w = (a * wpx + b * wpy + c_ * wpz, d * wpx + e * wpy + f * wpz, g * wpx + h * wpy + k * wpz)
+        ux = dv[0] + wpy * zz - wpz * zy
+        uy = dv[1] + wpz * zx - wpx * zz
+        uz = dv[2] + wpx * zy - wpy * zx
+        v = (a * ux + b * uy + c_ * uz, d * ux + e * uy + f * uz, g * ux + h * uy + k * uz)
         return (q, p, w, v)
-    rpt = _rot(q, pt)
-    rv = _rot(q, vec)
-    cr = _cross(w, rpt)
-    return (v[0] + cr[0] + rv[0], v[1] + cr[1] + rv[1], v[2] + cr[2] + rv[2])
+    # kind 2: v_target = ML (v_D + w_D x (R_D (MR pt + R.p)) + R_D MR vec); z holds R_D MR vec
+    ptx, pty, ptz = pt
+    yx = ra * ptx + rb * pty + rc * ptz + rpx
+    yy = rd * ptx + re * pty + rf * ptz + rpy
+    yz = rg * ptx + rh * pty + rk * ptz + rpz
+    tx = 2.0 * (y0 * yz - z0 * yy)
+    ty = 2.0 * (z0 * yx - x0 * yz)
+    tz = 2.0 * (x0 * yy - y0 * yx)
+    sx, sy, sz = yx + w0 * tx + y0 * tz - z0 * ty, yy + w0 * ty + z0 * tx - x0 * tz, yz + w0 * tz + x0 * ty - y0 * tx
+    ux = dv[0] + wpy * sz - wpz * sy + zx
+    uy = dv[1] + wpz * sx - wpx * sz + zy
+    uz = dv[2] + wpx * sy - wpy * sx + zz
+    return (a * ux + b * uy + c_ * uz, d * ux + e * uy + f * uz, g * ux + h * uy + k * uz)
 
 
 def _matrix(q):
@@ -413,8 +466,15 @@ class FrameTree:
 
         Raises FrameLookupError, ConnectivityError or ExtrapolationError.
         """
-        r = self._query(target, source, stamp_ns, 3, _ZERO, _ZERO)
-        return r if type(r) is Motion else Motion(*r)
+        return self._query(target, source, stamp_ns, 3, _ZERO, _ZERO)
+
+    def latest_stamp(self, target, source):
+        """The stamp a lookup at 0 (the latest) uses for this pair: the newest sample of its
+        moving edge (the oldest of the newest ones with several), 0 for a static path."""
+        with self._lock:
+            up_t, up_s, _, _, _ = self._path(target, source)
+            dyn = [self._edges[f] for f in up_t + up_s if self._edges[f].kind == 'dynamic']
+            return min((e.hist[-1][0] for e in dyn if e.hist), default=0)
 
     def transform_point(self, target, source, p_source, stamp_ns=0):
         """A position in source -> target coordinates (rotation and translation)."""
@@ -441,8 +501,8 @@ class FrameTree:
                     name, inv, consts = plan
                     e = self._edges[name]
                     s = e.sample_at(stamp_ns, name)
-                    r = _frame_apply(consts, s, inv, kind, tuple(vec), tuple(pt))
-                    return (*r, s[0]) if kind == 3 else r
+                    r = _frame_apply(consts, s, inv, kind, vec, pt)
+                    return Motion(r[0], r[1], r[2], r[3], s[0]) if kind == 3 else r
                 m = self._general(target, source, stamp_ns)
         if kind == 0:
             return m.vector(vec)
@@ -501,8 +561,8 @@ class FrameTree:
             L = chain(up_t[:i]).inverse()
             R = chain(up_t[i + 1:]).inverse().then(chain(up_s))
             invert = True
-        M = _matrix(L.q)
-        consts = L.q + L.p + M[0] + M[1] + M[2] + R.q + R.p
+        ML, MR = _matrix(L.q), _matrix(R.q)
+        consts = L.q + R.q + L.p + R.p + ML[0] + ML[1] + ML[2] + MR[0] + MR[1] + MR[2]
         return (name, invert, tuple(float(x) for x in consts))
 
     # -- introspection --------------------------------------------------------------------

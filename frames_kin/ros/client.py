@@ -287,19 +287,19 @@ class FrameListener:
 
     def transform_point(self, source, target, xyz, stamp=None):
         """A position, source -> target (the core's ``FrameTree.transform_point``)."""
-        return self.tree.transform_point(target, source, tuple(xyz), _stamp_ns(stamp))
+        return self.tree.transform_point(target, source, xyz, 0 if stamp is None else _stamp_ns(stamp))
 
     def transform_vector(self, source, target, xyz, stamp=None):
         """A free vector, source -> target (rotation only)."""
-        return self.tree.transform_vector(target, source, tuple(xyz), _stamp_ns(stamp))
+        return self.tree.transform_vector(target, source, xyz, 0 if stamp is None else _stamp_ns(stamp))
 
     def transform_velocity(self, source, target, xyz, point=(0.0, 0.0, 0.0), stamp=None):
         """A velocity at ``point``, source -> target (transport theorem)."""
-        return self.tree.transform_velocity(target, source, tuple(xyz), tuple(point), _stamp_ns(stamp))
+        return self.tree.transform_velocity(target, source, xyz, point, 0 if stamp is None else _stamp_ns(stamp))
 
     def lookup(self, target, source, stamp=None):
         """The core ``Motion`` of ``source`` in ``target`` (tf2's order: target first)."""
-        return self.tree.lookup(target, source, _stamp_ns(stamp))
+        return self.tree.lookup(target, source, 0 if stamp is None else _stamp_ns(stamp))
 
     def destroy(self):
         """Stop following and release the endpoints."""

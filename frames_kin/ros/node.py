@@ -341,24 +341,34 @@ class AttitudeNode(Node):
     # -- services -------------------------------------------------------------------------
 
     def _srv_transform(self, req, res):
+        # the per-request path: each field read once, the core's kind-specific query
+        kind = req.kind
+        v, pt = req.vector, req.point
+        vec = (v.x, v.y, v.z)
         try:
-            if req.kind not in (req.POINT, req.VECTOR, req.VELOCITY):
-                raise ValueError(f'kind {req.kind} is not POINT (0), VECTOR (1) or VELOCITY (2)')
-            v = vec_from_msg(req.vector)
-            pt = vec_from_msg(req.point)
-            if not all(math.isfinite(x) for x in v + pt):
+            if kind > 2:
+                raise ValueError(f'kind {kind} is not POINT (0), VECTOR (1) or VELOCITY (2)')
+            if kind == 2:
+                pt = (pt.x, pt.y, pt.z)
+                if not (abs(vec[0]) + abs(vec[1]) + abs(vec[2]) + abs(pt[0]) + abs(pt[1]) + abs(pt[2]) < math.inf):
+                    raise ValueError('vector or point holds a non-finite value')
+            elif not abs(vec[0]) + abs(vec[1]) + abs(vec[2]) < math.inf:
                 raise ValueError('vector or point holds a non-finite value')
-            m = self.tree.lookup(req.target_frame, req.source_frame, stamp_to_ns(req.stamp))
-            if req.kind == req.POINT:
-                out = m.point(v)
-            elif req.kind == req.VECTOR:
-                out = m.vector(v)
+            st = req.stamp
+            stamp = st.sec * 1_000_000_000 + st.nanosec
+            tree = self.tree
+            if kind == 0:
+                out = tree.transform_point(req.target_frame, req.source_frame, vec, stamp)
+            elif kind == 1:
+                out = tree.transform_vector(req.target_frame, req.source_frame, vec, stamp)
             else:
-                out = m.velocity(v, pt)
-            if not all(math.isfinite(x) for x in out):
+                out = tree.transform_velocity(req.target_frame, req.source_frame, vec, pt, stamp)
+            if not abs(out[0]) + abs(out[1]) + abs(out[2]) < math.inf:
                 raise ValueError('the result overflowed (values too large)')
-            vec_to_msg(out, res.vector)
-            res.stamp = ns_to_stamp(m.stamp_ns, TimeMsg)
+            r = res.vector
+            r.x, r.y, r.z = out
+            used = stamp or tree.latest_stamp(req.target_frame, req.source_frame)
+            res.stamp.sec, res.stamp.nanosec = divmod(used, 1_000_000_000)
             res.success = True
         except (FramesKinError, ValueError, OverflowError) as exc:
             res.success = False
