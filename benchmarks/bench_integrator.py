@@ -1,8 +1,11 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""Issue 4: accuracy of every method and of ahrs' AngularRate on the analytic motions, the
-per-sample cost against a bare inline loop and ahrs, and the batch path's throughput."""
+"""The integrator: accuracy of every method on analytic motions for both sample models (with
+ahrs' AngularRate and the classical coning algorithms as peers), fast coning, stamp patterns
+that drivers produce, the real recordings, and the per-sample cost (issues 4, 14, 19)."""
 import math
+import pathlib
+import sys
 
 import numpy as np
 
@@ -11,32 +14,170 @@ from frames_kin.core import quaternion as Q
 from frames_kin.core._native import kernels
 from frames_kin.core.batch import propagate
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS, PurePythonIntegrator
-from frames_kin.core.motions import coning, constant_rate, fixed_axis
+from frames_kin.core.motions import coning, constant_rate, fixed_axis, tumbling
+from frames_kin.tools.simulate import interval_means
 
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / 'test'))
 T0 = 1_000_000_000_000
-MOTIONS = {'constant rate': constant_rate, 'fixed axis': fixed_axis, 'coning': coning}
+MOTIONS = {'constant rate': constant_rate, 'fixed axis': fixed_axis, 'coning': coning, 'tumbling': tumbling}
+DEFAULT = IntegratorConfig().integrator
 
 
-def ours_error(method, motion, hz, seconds=60.0):
-    n = int(seconds * hz)
-    t = np.arange(n + 1) / hz
-    q, w = MOTIONS[motion](t)
-    it = AttitudeIntegrator(IntegratorConfig(integrator=method, initial_attitude_source='quaternion',
-                                             initial_quaternion=tuple(q[0])))
-    wl = w.tolist()
-    for k in range(n + 1):
-        it.update(T0 + round(t[k] * 1e9), wl[k])
-    return math.degrees(Q.angle_between(it.q, tuple(q[-1])))
+def samples(f, hz, seconds, model):
+    t = np.arange(int(round(seconds * hz)) + 1) / hz
+    q, w = f(t)
+    if model == 'average':
+        w = interval_means(f, t, 1.0 / hz)
+    return t, q, w
 
 
-def ahrs_error(motion, hz, seconds=60.0):
+def ours_error(method, f, hz, seconds=60.0, model='instantaneous'):
+    """deg after ``seconds``, started from the exact attitude."""
+    t, q, w = samples(f, hz, seconds, model)
+    cfg = IntegratorConfig(integrator=method, rate_model=model, initial_quaternion=tuple(q[0]))
+    out, _ = propagate(T0 + np.round(t * 1e9).astype(np.int64), w, cfg)
+    return math.degrees(Q.angle_between(tuple(out[-1]), tuple(q[-1])))
+
+
+def ahrs_error(f, hz, seconds=60.0):
     from ahrs.filters import AngularRate
-    n = int(seconds * hz)
-    t = np.arange(n + 1) / hz
-    q, w = MOTIONS[motion](t)
-    # ahrs steps Q[t-1] -> Q[t] with gyr[t] (the rate at the end of the interval)
-    est = AngularRate(gyr=w, q0=q[0], frequency=hz)
+    t, q, w = samples(f, hz, seconds, 'instantaneous')
+    est = AngularRate(gyr=w, q0=q[0], frequency=hz)     # steps Q[t-1] -> Q[t] with gyr[t]
     return math.degrees(Q.angle_between(tuple(est.Q[-1]), tuple(q[-1])))
+
+
+def classic_error(n, f, hz, seconds=60.0):
+    """The n-sample coning algorithm (Ignagni; n = 2, 3) on increments, one attitude update per
+    n samples (deg). Two: phi = a1 + a2 + 2/3 a1 x a2; three: sum + 33/80 a1 x a3 + 57/80 a2 x (a3 - a1)."""
+    t, q, w = samples(f, hz, seconds, 'average')
+    d = w / hz
+    qq = tuple(q[0])
+    k = 1
+    while k + n - 1 < len(t):
+        a = d[k:k + n]
+        if n == 2:
+            phi = a[0] + a[1] + (2.0 / 3.0) * np.cross(a[0], a[1])
+        else:
+            phi = a.sum(0) + 33.0 / 80.0 * np.cross(a[0], a[2]) + 57.0 / 80.0 * np.cross(a[1], a[2] - a[0])
+        qq = Q.multiply(qq, Q.quaternion_from_rotation_vector(tuple(phi)))
+        k += n
+    return math.degrees(Q.angle_between(qq, tuple(q[k - 1])))
+
+
+def accuracy_tables():
+    acc = Table('Integrator accuracy after 60 s, degrees (issues 4 and 14)',
+                'Exact attitude of each motion (frames_kin.core.motions); every method fed the same samples: the '
+                'exact rate at each stamp (instantaneous) or its exact mean over the interval before it (average, '
+                '16-point Gauss-Legendre of the exact rate). Peers: ahrs.filters.AngularRate (instantaneous; it steps '
+                'with the rate at the end of each interval) and, under average, the classical two- and three-sample '
+                'coning algorithms (one update per 2 or 3 increments). Targets: the default >= 50x ahrs on coning at '
+                '100 Hz; exp and the Magnus methods <= 1e-9 deg on a constant rate.')
+    for motion, f in MOTIONS.items():
+        for hz in (100, 400):
+            a = ahrs_error(f, hz)
+            c2, c3 = classic_error(2, f, hz), classic_error(3, f, hz)
+            for model in ('instantaneous', 'average'):
+                for m in METHODS:
+                    e = ours_error(m, f, hz, model=model)
+                    target, met = '-', None
+                    if m == DEFAULT and motion == 'coning' and hz == 100 and model == 'instantaneous':
+                        target, met = '>= 50x better than ahrs', a / max(e, 1e-300) >= 50
+                    if m in ('magnus6', 'magnus4', 'exp') and motion == 'constant rate':
+                        target, met = '<= 1e-9 deg', e <= 1e-9
+                    peer = f'ahrs {a:.3g}' if model == 'instantaneous' else f'two-sample {c2:.3g}, three-sample {c3:.3g}'
+                    ref = a if model == 'instantaneous' else min(c2, c3)
+                    acc.add(f'{motion}, {hz} Hz, {model}, {m}', f'{e:.3g}', peer, f'{ref / max(e, 1e-300):.3g}x',
+                            target, met)
+    fast = Table('Fast coning: the default against exp (issue 14)',
+                 '100 Hz, 7 deg half-angle, 60 s, the cone frequency set by the samples per cycle; both sample models. '
+                 'Targets for the default method: >= 100x exp at 33 samples per cycle and >= 50x at 20.')
+    for spc in (100, 50, 33, 20, 10):
+        f = (lambda t, spc=spc: coning(t, om=2 * math.pi * 100 / spc, beta=math.radians(7)))
+        for model in ('instantaneous', 'average'):
+            ex = ours_error('exp', f, 100, model=model)
+            row = {m: ours_error(m, f, 100, model=model) for m in ('magnus4', 'magnus6')}
+            for m, e in row.items():
+                target, met = '-', None
+                if m == DEFAULT and spc in (33, 20):
+                    need = 100 if spc == 33 else 50
+                    target, met = f'>= {need}x exp', ex / e >= need
+                extra = ''
+                if model == 'average':
+                    extra = f', two-sample {classic_error(2, f, 100):.3g}, three-sample {classic_error(3, f, 100):.3g}'
+                fast.add(f'{spc} samples per cycle, {model}, {m}', f'{e:.3g} deg', f'exp {ex:.3g} deg{extra}',
+                         f'{ex / e:.0f}x', target, met)
+    return [acc, fast]
+
+
+def pattern(name, t, rng):
+    s = t.copy()
+    keep = np.ones(len(t), bool)
+    if name.startswith('bunched'):
+        gap = float(name.split()[1].replace('us', 'e-6'))
+        for k in range(0, len(t) - 1, 2):
+            s[k] = s[k + 1] - gap
+    elif name == 'triplets 10 us':
+        for k in range(0, len(t) - 2, 3):
+            s[k], s[k + 1] = s[k + 2] - 20e-6, s[k + 2] - 10e-6
+    elif name == 'jitter +-1 ms':
+        s = s + rng.uniform(-1e-3, 1e-3, len(t))
+    elif name == '10% dropped':
+        keep = rng.random(len(t)) > 0.1
+        keep[0] = True
+    elif name == '200 -> 100 Hz':
+        s = np.concatenate([t[:len(t) // 2], t[len(t) // 2] + np.arange(len(t) - len(t) // 2) / 100.0])
+    return s, keep
+
+
+PATTERNS = ['regular', 'bunched 10us', 'bunched 100us', 'bunched 1000us', 'triplets 10 us', 'jitter +-1 ms',
+            '10% dropped', '200 -> 100 Hz']
+
+
+def pattern_error(name, method, motion, seed, noise=0.01):
+    """deg after 5 s at 200 Hz (the issue's set-up: rates of the true times, stamps moved)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(5 * 200 + 1) / 200.0
+    s, keep = pattern(name, t, rng)
+    tt = s if name == '200 -> 100 Hz' else t            # where the samples really are
+    if motion == 'z':
+        q = np.stack([np.cos((1 - np.cos(np.pi * tt)) / np.pi / 2), 0 * tt, 0 * tt,
+                      np.sin((1 - np.cos(np.pi * tt)) / np.pi / 2)], 1)
+        w = np.zeros((len(tt), 3))
+        w[:, 2] = np.sin(np.pi * tt)
+    else:
+        q, w = coning(tt, om=2 * math.pi * 2.0, beta=math.radians(10))
+    w = w + noise * rng.normal(size=w.shape)
+    cfg = IntegratorConfig(integrator=method, initial_quaternion=tuple(q[0]))
+    out, _ = propagate(T0 + np.round(s[keep] * 1e9).astype(np.int64), w[keep], cfg)
+    err = math.degrees(Q.angle_between(tuple(out[-1]), tuple(q[keep][-1])))
+    if motion == 'z':                                      # signed yaw error, as the issue's table
+        yaw = 2 * math.atan2(out[-1][3], out[-1][0])
+        return math.degrees(yaw - 2 * math.atan2(q[keep][-1][3], q[keep][-1][0]))
+    return err
+
+
+def pattern_table():
+    t = Table('Stamp patterns drivers produce (issue 19)',
+              '200 Hz for 5 s, rates of the true sample times with their stamps moved as a driver moves them: '
+              'bunched (every other stamp moved to lie 10 us / 100 us / 1 ms before the next, USB and serial drivers '
+              'stamping on receipt), triplets, jitter, dropped samples, a rate change. Motions: 1 rad/s sin(pi t) '
+              'about z (the issue\'s; signed yaw error, deg) and 2 Hz coning (angle error, deg); gyro noise 0.01 rad/s. '
+              'Ours: the default and magnus4, mean |error| over 6 noise seeds (seed 0 alone in brackets); peer: exp. '
+              'Target: never much worse than exp (<= 1.3x exp + 0.005 deg, mean over seeds).')
+    for motion in ('z', 'coning'):
+        for name in PATTERNS:
+            ex = [pattern_error(name, 'exp', motion, s) for s in range(6)]
+            for m in METHODS:
+                if m == 'exp':
+                    continue
+                e = [pattern_error(name, m, motion, s) for s in range(6)]
+                mo, mx = np.mean(np.abs(e)), np.mean(np.abs(ex))
+                poly = m in ('magnus6', 'magnus4')
+                t.add(f'{"sin(pi t) about z" if motion == "z" else "coning"}, {name}, {m}',
+                      f'{mo:.3f} ({e[0]:+.3f})', f'exp {mx:.3f} ({ex[0]:+.3f})', f'{mo / mx:.2f}x',
+                      '<= 1.3x + 0.005' if poly else '-', mo <= 1.3 * mx + 0.005 if poly else None)
+    return t
 
 
 def bare_exp_loop(ws, dt):
@@ -52,28 +193,12 @@ def bare_exp_loop(ws, dt):
     return q
 
 
-def run():
-    """Return the tables."""
-    acc = Table('Integrator accuracy after 60 s, degrees (issue 4)',
-                'Exact attitude of each motion (frames_kin.core.motions); every method fed the same samples. '
-                'ahrs.filters.AngularRate steps with the rate at the end of each interval (its convention). '
-                'Targets: magnus4 >= 50x more accurate than ahrs on coning at 100 Hz; <= 1e-9 deg on constant rate.')
-    for motion in MOTIONS:
-        for hz in (100, 400):
-            a = ahrs_error(motion, hz)
-            for m in METHODS:
-                e = ours_error(m, motion, hz)
-                target, met = '-', None
-                if m == 'magnus4' and motion == 'coning' and hz == 100:
-                    target, met = '>= 50x better than ahrs', a / max(e, 1e-300) >= 50
-                if m in ('magnus4', 'exp') and motion == 'constant rate':
-                    target, met = '<= 1e-9 deg', e <= 1e-9
-                acc.add(f'{motion}, {hz} Hz, {m}', f'{e:.3g}', f'ahrs {a:.3g}', f'{a / max(e, 1e-300):.3g}x',
-                        target, met)
-    cost = Table('Integrator cost per sample (issue 4)',
+def cost_table():
+    cost = Table('Integrator cost per sample (issues 4 and 14)',
                  'Sequential update() with all the stream checks, 20 000 coning samples at 100 Hz. Targets: '
                  'exp <= 1.2x a bare inline loop of the same formula (plain Python, the floor for Python code); '
-                 'magnus4 <= 3x exp; both >= 20x faster than ahrs AngularRate per sample. '
+                 'magnus4 <= 3x exp; both >= 20x faster than ahrs AngularRate per sample; magnus6 <= 2x magnus4 on '
+                 'the compiled path and on the Python path alike. '
                  + ('update() runs its compiled hot path (frames_kin/core/_kernels.c) for a good sample in order; '
                     'the "pure Python" rows are the same class with its Python twin of that path.'
                     if kernels is not None else 'The compiled kernels are not built: Python hot path.'))
@@ -83,9 +208,9 @@ def run():
     wl = w.tolist()
     stamps = [T0 + round(x * 1e9) for x in t]
 
-    def run_method(m, cls=AttitudeIntegrator):
+    def run_method(m, cls=AttitudeIntegrator, model='instantaneous'):
         def f():
-            it = cls(IntegratorConfig(integrator=m))
+            it = cls(IntegratorConfig(integrator=m, rate_model=model))
             for s, r in zip(stamps, wl):
                 it.update(s, r)
         return f
@@ -97,25 +222,30 @@ def run():
         for k in range(2000):
             qq = ar.update(qq, w[k])
     bare_t = scaled(per_run(lambda: bare_exp_loop(wl, 0.01)), 1 / n)
-    ex_t = scaled(per_run(run_method('exp')), 1 / n)
-    mg_t = scaled(per_run(run_method('magnus4')), 1 / n)
     ah_t = scaled(per_run(ahrs_loop), 1 / 2000)
-    bare, ex, mg, ah = bare_t[0], ex_t[0], mg_t[0], ah_t[0]
-    cost.add('exp vs bare inline loop', us(ex_t), f'inline {us(bare_t)}', f'{ex / bare:.2f}x', '<= 1.2x',
+    tm = {m: scaled(per_run(run_method(m)), 1 / n) for m in ('exp', 'magnus4', 'magnus6')}
+    bare, ah = bare_t[0], ah_t[0]
+    ex, mg, m6 = tm['exp'][0], tm['magnus4'][0], tm['magnus6'][0]
+    cost.add('exp vs bare inline loop', us(tm['exp']), f'inline {us(bare_t)}', f'{ex / bare:.2f}x', '<= 1.2x',
              ex / bare <= 1.2)
-    cost.add('magnus4 vs exp', us(mg_t), f'exp {us(ex_t)}', f'{mg / ex:.2f}x', '<= 3x', mg / ex <= 3)
-    cost.add('exp vs ahrs AngularRate', us(ex_t), f'ahrs {us(ah_t)}', f'{ah / ex:.1f}x faster', '>= 20x',
-             ah / ex >= 20)
-    cost.add('magnus4 vs ahrs AngularRate', us(mg_t), f'ahrs {us(ah_t)}', f'{ah / mg:.1f}x faster', '>= 20x',
-             ah / mg >= 20)
+    cost.add('magnus4 vs exp', us(tm['magnus4']), f'exp {us(tm["exp"])}', f'{mg / ex:.2f}x', '<= 3x', mg / ex <= 3)
+    cost.add('magnus6 vs magnus4', us(tm['magnus6']), f'magnus4 {us(tm["magnus4"])}', f'{m6 / mg:.2f}x', '<= 2x',
+             m6 / mg <= 2)
+    for m in ('exp', 'magnus4', 'magnus6'):
+        cost.add(f'{m} vs ahrs AngularRate', us(tm[m]), f'ahrs {us(ah_t)}', f'{ah / tm[m][0]:.1f}x faster', '>= 20x',
+                 ah / tm[m][0] >= 20)
+    avg = scaled(per_run(run_method('magnus6', model='average')), 1 / n)
+    cost.add('magnus6, average rates, vs instantaneous', us(avg), f'instantaneous {us(tm["magnus6"])}',
+             f'{avg[0] / m6:.2f}x', '-', None)
     if kernels is not None:
-        pe_t = scaled(per_run(run_method('exp', PurePythonIntegrator)), 1 / n)
-        pm_t = scaled(per_run(run_method('magnus4', PurePythonIntegrator)), 1 / n)
-        cost.add('exp, pure Python, vs bare inline loop', us(pe_t), f'inline {us(bare_t)}',
-                 f'{pe_t[0] / bare:.2f}x', '-', None)
-        cost.add('magnus4, pure Python, vs ahrs AngularRate', us(pm_t), f'ahrs {us(ah_t)}',
-                 f'{ah / pm_t[0]:.1f}x faster', '-', None)
-    for m in ('exp', 'magnus4'):
+        pt = {m: scaled(per_run(run_method(m, PurePythonIntegrator)), 1 / n) for m in ('exp', 'magnus4', 'magnus6')}
+        cost.add('exp, pure Python, vs bare inline loop', us(pt['exp']), f'inline {us(bare_t)}',
+                 f'{pt["exp"][0] / bare:.2f}x', '-', None)
+        cost.add('magnus6 vs magnus4, pure Python', us(pt['magnus6']), f'magnus4 {us(pt["magnus4"])}',
+                 f'{pt["magnus6"][0] / pt["magnus4"][0]:.2f}x', '<= 2x', pt['magnus6'][0] / pt['magnus4'][0] <= 2)
+        cost.add('magnus6, pure Python, vs ahrs AngularRate', us(pt['magnus6']), f'ahrs {us(ah_t)}',
+                 f'{ah / pt["magnus6"][0]:.1f}x faster', '-', None)
+    for m in ('exp', 'magnus4', 'magnus6'):
         N = 1_000_000
         tt = np.arange(N) / 400.0
         _, ww = coning(tt)
@@ -123,4 +253,38 @@ def run():
         b = per_run(lambda: propagate(st, ww, IntegratorConfig(integrator=m)), repeat=3)
         cost.add(f'batch propagate, {m}, 1M samples', rate(N, b, 'samples/s'), '-', '-',
                  '>= 1 M/s', N / b[0] >= 1e6)
-    return [acc, cost]
+    return cost
+
+
+def realdata_table():
+    """RMS over every truth sample of the shared recordings, every Magnus method against exp."""
+    from realdata import DATA, README_FIGURES, recording
+    t = Table('Real recordings: RMS over every ground-truth sample, degrees (issues 14 and 18)',
+              'The shared BROAD and RepoIMU recordings, gyro only, from the first truth sample, bias = the rest-period '
+              'mean (the data README\'s set-up; the harness reproduces its figures to 0.01 deg), for both sample models '
+              'with and without the gyro_time_offset estimated from the recording. In brackets: the same with the '
+              'constant bias fitted to the truth for each method (what is left is the integration). Target: the '
+              'default no worse than exp (within 1e-3 deg) with the fitted bias; with the rest bias it is reported.')
+    if not DATA.is_dir():
+        t.add('the recordings', 'absent', '-', '-', '-', None)
+        return t
+    for name in sorted(README_FIGURES):
+        r = recording(name)
+        for model in ('instantaneous', 'average'):
+            off = r.time_offset(model)
+            for o, label in ((0.0, 'no offset'), (off, f'offset {off * 1e3:+.2f} ms')):
+                ex = r.rms(r.run('exp', model, o))
+                exf, _ = r.rms_fitted_bias('exp', model, o)
+                for m in ('magnus4', 'magnus6'):
+                    e = r.rms(r.run(m, model, o))
+                    ef, _ = r.rms_fitted_bias(m, model, o)
+                    target = m == DEFAULT
+                    t.add(f'{name.split("_")[0]}_{name.split("_")[1]}, {model}, {label}, {m}',
+                          f'{e:.4f} ({ef:.4f})', f'exp {ex:.4f} ({exf:.4f})', f'{e - ex:+.4f} ({ef - exf:+.4f})',
+                          '<= exp + 1e-3 (fitted bias)' if target else '-', ef <= exf + 1e-3 if target else None)
+    return t
+
+
+def run():
+    """Return the tables."""
+    return accuracy_tables() + [pattern_table(), cost_table(), realdata_table()]
