@@ -85,7 +85,8 @@ def accuracy_tables():
                         target, met = '>= 50x better than ahrs', a / max(e, 1e-300) >= 50
                     if m in ('magnus6', 'magnus4', 'exp') and motion == 'constant rate':
                         target, met = '<= 1e-9 deg', e <= 1e-9
-                    peer = f'ahrs {a:.3g}' if model == 'instantaneous' else f'two-sample {c2:.3g}, three-sample {c3:.3g}'
+                    peer = (f'ahrs {a:.3g}' if model == 'instantaneous'
+                            else f'two-sample {c2:.3g}, three-sample {c3:.3g}')
                     ref = a if model == 'instantaneous' else min(c2, c3)
                     acc.add(f'{motion}, {hz} Hz, {model}, {m}', f'{e:.3g}', peer, f'{ref / max(e, 1e-300):.3g}x',
                             target, met)
@@ -162,7 +163,8 @@ def pattern_table():
               '200 Hz for 5 s, rates of the true sample times with their stamps moved as a driver moves them: '
               'bunched (every other stamp moved to lie 10 us / 100 us / 1 ms before the next, USB and serial drivers '
               'stamping on receipt), triplets, jitter, dropped samples, a rate change. Motions: 1 rad/s sin(pi t) '
-              'about z (the issue\'s; signed yaw error, deg) and 2 Hz coning (angle error, deg); gyro noise 0.01 rad/s. '
+              "about z (the issue's; signed yaw error, deg) and 2 Hz coning (angle error, deg); gyro noise "
+              '0.01 rad/s. '
               'Ours: the default and magnus4, mean |error| over 6 noise seeds (seed 0 alone in brackets); peer: exp. '
               'Target: never much worse than exp (<= 1.3x exp + 0.005 deg, mean over seeds).')
     for motion in ('z', 'coning'):
@@ -261,7 +263,8 @@ def realdata_table():
     from realdata import DATA, README_FIGURES, recording
     t = Table('Real recordings: RMS over every ground-truth sample, degrees (issues 14 and 18)',
               'The shared BROAD and RepoIMU recordings, gyro only, from the first truth sample, bias = the rest-period '
-              'mean (the data README\'s set-up; the harness reproduces its figures to 0.01 deg), for both sample models '
+              "mean (the data README's set-up; the harness reproduces its figures to 0.01 deg), for both sample "
+              'models '
               'with and without the gyro_time_offset estimated from the recording. In brackets: the same with the '
               'constant bias fitted to the truth for each method (what is left is the integration). Target: the '
               'default no worse than exp (within 1e-3 deg) with the fitted bias; with the rest bias it is reported.')

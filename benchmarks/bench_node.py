@@ -83,8 +83,9 @@ def cpu_per_sample(cmd, up, rate=RATED_HZ, seconds=10.0):
 
 def cpu_table():
     t = Table('attitude_node CPU per IMU sample (issue 13)',
-              f'{RATED_HZ} Hz for 10 s from an IMU driver process; the figure is the node process\'s user + system '
-              'CPU per sample (best of 2 runs), the peers are bare rclpy echo nodes (Imu in, PoseStamped out, no maths): '
+              f"{RATED_HZ} Hz for 10 s from an IMU driver process; the figure is the node process's user + system "
+              'CPU per sample (best of 2 runs), the peers are bare rclpy echo nodes (Imu in, PoseStamped out, no '
+              'maths): '
               'the plain one (message classes, executor callback) and one with raw=True and a pre-serialized output. '
               'Target: <= 1.0x the plain echo node.')
     runs = {}
@@ -196,7 +197,7 @@ def listener_table():
         v, p = (0.3, -1.2, 2.0), (1.0, 0.5, -0.25)
         worst = 0.0
         for _ in range(200):
-            for kind, a, b in ((0, fl.transform_point, fc.transform_point), (1, fl.transform_vector, fc.transform_vector)):
+            for a, b in ((fl.transform_point, fc.transform_point), (fl.transform_vector, fc.transform_vector)):
                 got, want = a('imu_link', 'enu', v), b('imu_link', 'enu', v)
                 worst = max(worst, max(abs(x - y) for x, y in zip(got, want)))
             got = fl.transform_velocity('imu_link', 'enu', v, p)

@@ -154,18 +154,22 @@ def _frame_apply(c, s, inv, kind, vec, pt):
         tx = 2.0 * (y0 * wz - z0 * wy)
         ty = 2.0 * (z0 * wx - x0 * wz)
         tz = 2.0 * (x0 * wy - y0 * wx)
-        wpx, wpy, wpz = wx + w0 * tx + y0 * tz - z0 * ty, wy + w0 * ty + z0 * tx - x0 * tz, wz + w0 * tz + x0 * ty - y0 * tx
+        wpx = wx + w0 * tx + y0 * tz - z0 * ty
+        wpy = wy + w0 * ty + z0 * tx - x0 * tz
+        wpz = wz + w0 * tz + x0 * ty - y0 * tx
         px, py, pz = dp
         ux, uy, uz = dv[0] - (wpy * pz - wpz * py), dv[1] - (wpz * px - wpx * pz), dv[2] - (wpx * py - wpy * px)
         x0, y0, z0 = -x0, -y0, -z0
         tx = 2.0 * (y0 * pz - z0 * py)
         ty = 2.0 * (z0 * px - x0 * pz)
         tz = 2.0 * (x0 * py - y0 * px)
-        dp = (-(px + w0 * tx + y0 * tz - z0 * ty), -(py + w0 * ty + z0 * tx - x0 * tz), -(pz + w0 * tz + x0 * ty - y0 * tx))
+        dp = (-(px + w0 * tx + y0 * tz - z0 * ty), -(py + w0 * ty + z0 * tx - x0 * tz),
+              -(pz + w0 * tz + x0 * ty - y0 * tx))
         tx = 2.0 * (y0 * uz - z0 * uy)
         ty = 2.0 * (z0 * ux - x0 * uz)
         tz = 2.0 * (x0 * uy - y0 * ux)
-        dv = (-(ux + w0 * tx + y0 * tz - z0 * ty), -(uy + w0 * ty + z0 * tx - x0 * tz), -(uz + w0 * tz + x0 * ty - y0 * tx))
+        dv = (-(ux + w0 * tx + y0 * tz - z0 * ty), -(uy + w0 * ty + z0 * tx - x0 * tz),
+              -(uz + w0 * tz + x0 * ty - y0 * tx))
         dwc = (-wpx, -wpy, -wpz)           # in the inverse's child axes (D's parent) = -w_parent
         dq = (w0, x0, y0, z0)
     (l0, l1, l2, l3, r0, r1, r2, r3, lpx, lpy, lpz, rpx, rpy, rpz,
@@ -204,7 +208,9 @@ def _frame_apply(c, s, inv, kind, vec, pt):
     tx = 2.0 * (y0 * wz - z0 * wy)
     ty = 2.0 * (z0 * wx - x0 * wz)
     tz = 2.0 * (x0 * wy - y0 * wx)
-    wpx, wpy, wpz = wx + w0 * tx + y0 * tz - z0 * ty, wy + w0 * ty + z0 * tx - x0 * tz, wz + w0 * tz + x0 * ty - y0 * tx
+    wpx = wx + w0 * tx + y0 * tz - z0 * ty
+    wpy = wy + w0 * ty + z0 * tx - x0 * tz
+    wpz = wz + w0 * tz + x0 * ty - y0 * tx
     if kind == 3:
         # p = L(D(R.p)); w = ML w_D; v = ML (v_D + w_D x R_D R.p)
         px, py, pz = zx + dp[0], zy + dp[1], zz + dp[2]
