@@ -16,7 +16,6 @@ import sys
 import threading
 import time
 
-from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -34,7 +33,7 @@ from std_srvs.srv import Trigger
 from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
 from . import cdr
-from .convert import ns_to_stamp, quat_from_msg, quat_to_msg, stamp_to_ns, vec_from_msg, vec_to_msg
+from .convert import quat_from_msg, quat_to_msg, vec_from_msg
 from .health import EventLog, judge, Window
 from .params import (check_range, coerce, config_errors, config_warnings, integrator_config,
                      NODE_NAME, PARAMETERS, unknown_keys_warning)
