@@ -185,7 +185,8 @@ def test_service_fuzz(ros):
             src, tgt = r.source_frame, r.target_frame
             v = np.array((r.vector.x, r.vector.y, r.vector.z))
             pt = np.array((r.point.x, r.point.y, r.point.z))
-            finite = np.all(np.isfinite(v)) and np.all(np.isfinite(pt))
+            # `point` is read (and must be finite) for VELOCITY (2) only
+            finite = np.all(np.isfinite(v)) and (r.kind != 2 or np.all(np.isfinite(pt)))
             if r.kind > 2 or src not in known or tgt not in known or not finite:
                 assert not res.success and res.message, (k, r, res)
                 continue
@@ -195,7 +196,7 @@ def test_service_fuzz(ros):
                 continue
             with np.errstate(over='ignore', invalid='ignore'):
                 want = (known[tgt].inv() * known[src]).apply(v)      # static: R v, no translation, w = 0
-            if max(np.max(np.abs(v)), np.max(np.abs(pt))) > 1e300:
+            if max(np.max(np.abs(v)), np.max(np.abs(pt)) if r.kind == 2 else 0.0) > 1e300:
                 # near the float limit the rotation's intermediate terms may overflow: then it is
                 # refused with the reason, else answered finite
                 assert res.success or 'overflowed' in res.message, (k, res.message)

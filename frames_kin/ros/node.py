@@ -347,12 +347,14 @@ class AttitudeNode(Node):
         try:
             if kind > 2:
                 raise ValueError(f'kind {kind} is not POINT (0), VECTOR (1) or VELOCITY (2)')
+            fin = math.isfinite
+            if not (fin(vec[0]) and fin(vec[1]) and fin(vec[2])):
+                raise ValueError('vector holds a non-finite value')
             if kind == 2:
+                # `point` is read for VELOCITY only, so only then must it be finite
                 pt = (pt.x, pt.y, pt.z)
-                if not (abs(vec[0]) + abs(vec[1]) + abs(vec[2]) + abs(pt[0]) + abs(pt[1]) + abs(pt[2]) < math.inf):
-                    raise ValueError('vector or point holds a non-finite value')
-            elif not abs(vec[0]) + abs(vec[1]) + abs(vec[2]) < math.inf:
-                raise ValueError('vector or point holds a non-finite value')
+                if not (fin(pt[0]) and fin(pt[1]) and fin(pt[2])):
+                    raise ValueError('point holds a non-finite value')
             st = req.stamp
             stamp = st.sec * 1_000_000_000 + st.nanosec
             tree = self.tree
