@@ -43,6 +43,14 @@ CHANGES = [
     ('imu_data_world_frame', 'ned'), ('publish_enu', False), ('orientation_stddev', 0.02),
     ('no_data_timeout', 2.0), ('output_decimation', 2), ('output_decimation', 1), ('rate_model', 'instantaneous'),
     ('initial_attitude_source', 'euler'), ('bias_estimation_duration', 0.0),
+    # the aiding's settings (correction itself is read-only)
+    ('magnetic_declination_deg', 3), ('accel_time_constant', 2.0), ('mag_time_constant', 5),
+    ('accel_rejection_deg', 10.0), ('accel_rejection_time', 1.0), ('accel_release_velocity', 0.3),
+    ('online_bias', False), ('online_bias', True), ('bias_sigma_init', 0.01), ('bias_forgetting_time', 50),
+    ('bias_clip', 0.05), ('bias_sigma_motion', 0.002), ('bias_vertical_factor', 0.001), ('bias_sigma_rest', 0.001),
+    ('rest_time_constant', 1), ('rest_gyro_threshold', 0.05), ('rest_accel_threshold', 0.4),
+    ('rest_min_duration', 2), ('mag_rejection', False), ('mag_norm_threshold', 0.2), ('mag_dip_threshold_deg', 5),
+    ('mag_max_rejection_time', 30), ('mag_max_age', 1), ('accel_stddev_floor_deg', 1), ('mag_stddev_floor_deg', 3),
 ]
 
 

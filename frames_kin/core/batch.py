@@ -10,7 +10,7 @@ import numpy as np
 
 from .integrator import AttitudeIntegrator, STATUSES
 
-__all__ = ['propagate']
+__all__ = ['filter_run', 'propagate']
 
 _STATUS_NAMES = np.array(STATUSES, dtype=object)
 
@@ -39,3 +39,41 @@ def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=
     if with_rates:
         return q, _STATUS_NAMES[codes], w
     return q, _STATUS_NAMES[codes]
+
+
+def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, mag_stamps=None,
+               mag_fields=None, explicit_initial=False, initial_q=None):
+    """``AttitudeFilter`` over a recording, the node's per-sample path (the batch twin of
+    ``aiding.AttitudeFilter.update``/``add_mag``).
+
+    Magnetometer samples (``mag_stamps`` (M,) int64 ns, ``mag_fields`` (M, 3) in frd, any unit)
+    are queued before the first IMU sample whose stamp is later than theirs, as a node
+    receives them when they are not late.
+
+    Returns ``(q, status, w, stddev, counts)``: (N, 4) ``q_frd_ned``, (N,) status strings,
+    (N, 3) bias-corrected ``w_frd_ned`` rad/s, (N, 2) inclination and heading 1-sigma (rad),
+    and the filter's counts.
+    """
+    from .aiding import AttitudeFilter
+    f = AttitudeFilter(config, aiding, explicit_initial or initial_q is not None)
+    if initial_q is not None:
+        f.reset(tuple(initial_q))
+    n = len(stamps_ns)
+    q, w, sd = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 2))
+    status = np.empty(n, dtype=object)
+    st = np.asarray(stamps_ns, dtype=np.int64).tolist()
+    r = np.asarray(rates, dtype=float).tolist()
+    a = None if accel is None else np.asarray(accel, dtype=float).tolist()
+    ok = [True] * n if rates_valid is None else np.asarray(rates_valid, dtype=bool).tolist()
+    ms = [] if mag_stamps is None else np.asarray(mag_stamps, dtype=np.int64).tolist()
+    mf = [] if mag_fields is None else np.asarray(mag_fields, dtype=float).tolist()
+    j = 0
+    for k in range(n):
+        while j < len(ms) and ms[j] < st[k]:
+            f.add_mag(ms[j], mf[j])
+            j += 1
+        status[k] = f.update(st[k], r[k], None if a is None else a[k], ok[k])
+        q[k] = f.q_at_stamp
+        w[k] = f.angular_velocity
+        sd[k] = (f.inclination_stddev, f.heading_stddev)
+    return q, status.astype(str), w, sd, dict(f.counts)

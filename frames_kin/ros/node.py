@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """attitude_node: the rclpy adapter over the core integrator and frame tree (no maths here).
 
-Subscribes ``imu/data_raw``; publishes ``attitude/pose``, ``attitude/euler``,
-``attitude/twist``, ``imu/data``, ``attitude/pose_enu`` (optional) and ``/diagnostics``;
+Subscribes ``imu/data_raw`` (and ``imu/mag`` with ``correction: gravity_mag``); publishes
+``attitude/pose``, ``attitude/euler``, ``attitude/twist``, ``imu/data``, ``attitude/pose_enu``
+(optional) and ``/diagnostics``;
 serves ``transform_vector``, ``set_attitude``, ``reset_attitude`` and ``list_frames``.
 Topics, parameters, QoS and the stream rules: docs/node.md.
 
@@ -27,7 +28,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, MagneticField
 from std_srvs.srv import Trigger
 
 from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
@@ -35,14 +36,16 @@ from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 from . import cdr
 from .convert import quat_from_msg, quat_to_msg, vec_from_msg
 from .health import EventLog, judge, Window
-from .params import (check_range, coerce, config_errors, config_warnings, integrator_config,
-                     NODE_NAME, PARAMETERS, unknown_keys_warning)
+from .params import (aiding_config, check_range, coerce, config_errors, config_warnings,
+                     explicit_initial, integrator_config, NODE_NAME, PARAMETERS, resolved_rate_model,
+                     unknown_keys_warning)
 from .pump import Pump
+from ..core.aiding import AttitudeFilter, FILTER_COUNTS, orientation_variances
 from ..core.checks import QUATERNION_NORM_TOLERANCE
 from ..core.errors import ConfigError, FramesKinError
 from ..core.euler import euler321_from_quaternion, quaternion_from_euler321
 from ..core.frames_config import load_frames
-from ..core.integrator import ACCEPTED_STATUSES, AttitudeIntegrator, REJECT_REASONS
+from ..core.integrator import ACCEPTED_STATUSES, REJECT_REASONS
 from ..core.quaternion import multiply
 from ..paths import share_file
 
@@ -60,7 +63,7 @@ class AttitudeNode(Node):
         self._p = p
         self._lock = threading.Lock()
         config_errors(p)
-        self.integrator = AttitudeIntegrator(integrator_config(p))
+        self.integrator = AttitudeFilter(integrator_config(p), aiding_config(p), explicit_initial(p))
         self.tree = load_frames(p['frames_file'] or share_file('config', 'frames.yaml'), history_s=p['history_s'])
         for f in (p['world_frame'], p['body_frame']):
             if not self.tree.has_frame(f):
@@ -71,7 +74,7 @@ class AttitudeNode(Node):
         self._check_frames(p)
         for w in config_warnings(p):
             self.get_logger().warn(w)
-        self.rejected = {'unknown_frame': 0, 'malformed': 0}
+        self.rejected = {'unknown_frame': 0, 'malformed': 0, 'mag_unknown_frame': 0, 'mag_malformed': 0}
         self._events = EventLog(lambda text: self.get_logger().warn(text))
         self._window = Window()
         self._mount = {}                  # frame id -> (Motion of that frame in the body, imu/data rotation)
@@ -98,6 +101,13 @@ class AttitudeNode(Node):
         # the IMU samples and the frame services share one lean thread (see pump.py): requests
         # are answered between samples, without the executor's per-wake-up Python work
         self.pump = Pump(self, on_error=self._on_pump_error)
+        self._mag_rx = 0
+        self._imu_index = 0
+        if self.integrator.use_mag:
+            # drained before the IMU in each wake-up: a field that came with an IMU sample is
+            # queued before the next one is integrated (the filter's order rule, aiding.py)
+            self.pump.add_subscription(MagneticField, 'imu/mag', imu_qos, self._on_mag)
+            self._imu_index = 1
         self.pump.add_subscription(Imu, 'imu/data_raw', imu_qos, self._on_raw)
         self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform)
         self.pump.add_service(SetAttitude, 'set_attitude', self._srv_set)
@@ -115,7 +125,7 @@ class AttitudeNode(Node):
     def log_up(self):
         """The start-up line (tests and users wait on it): everything is serving from here."""
         p = self._p
-        self.get_logger().info(f"attitude_node up: integrator {p['integrator']} ({p['rate_model']} "
+        self.get_logger().info(f"attitude_node up: integrator {p['integrator']} ({resolved_rate_model(p)} "
                                f"rates), frames {', '.join(self.tree.frames())}")
 
     # -- parameters ---------------------------------------------------------------------
@@ -174,13 +184,14 @@ class AttitudeNode(Node):
                 return SetParametersResult(successful=False, reason=str(exc))
         try:
             cfg = integrator_config(new)
+            aid = aiding_config(new)
             config_errors(new)
             self._check_frames(new)
         except FramesKinError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         with self._lock:
-            if cfg != self.integrator.config:
-                self.integrator.reconfigure(cfg)
+            if cfg != self.integrator.config or aid != self.integrator.aiding:
+                self.integrator.reconfigure(cfg, aid)
             self._p = new
             self._mount.clear()
             self._imu_frame_warned.clear()
@@ -275,6 +286,29 @@ class AttitudeNode(Node):
             return
         self._publish(stamp, q, w_body, view, frame, fixed)
 
+    def _on_mag(self, raw):
+        """One serialized MagneticField from the pump: rotated into the body, queued by stamp."""
+        self._mag_rx += 1
+        try:
+            m = deserialize_message(raw, MagneticField)
+        except Exception as exc:
+            self.rejected['mag_malformed'] += 1
+            self._events.event('mag_malformed', f'{type(exc).__name__}: {exc}')
+            return
+        frame = m.header.frame_id
+        try:
+            mount, _ = self._mount_of(frame)
+        except FramesKinError as exc:
+            self.rejected['mag_unknown_frame'] += 1
+            self._events.event('mag_unknown_frame', str(exc))
+            return
+        f = m.magnetic_field
+        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        with self._lock:
+            status = self.integrator.add_mag(stamp, mount.vector((f.x, f.y, f.z)))
+        if status != 'queued':
+            self._events.event(status)
+
     def _decode_slow(self, raw):
         # Not little-endian CDR of the fixed layout: rclpy's deserializer, same fields.
         try:
@@ -302,9 +336,7 @@ class AttitudeNode(Node):
                     qi = multiply(multiply(fixed[0], q), fixed[1])
                 else:
                     qi = self.tree.lookup(p['imu_data_world_frame'], frame, stamp).q
-                var = p['orientation_stddev'] ** 2
-                out = cdr.imu_with_orientation(view, (qi[1], qi[2], qi[3], qi[0]),
-                                               (var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, var))
+                out = cdr.imu_with_orientation(view, (qi[1], qi[2], qi[3], qi[0]), self._covariance())
             except FramesKinError:
                 out = cdr.imu_with_orientation(view, (0.0, 0.0, 0.0, 1.0), (-1.0,) + (0.0,) * 8)
             self.pub_imu.publish(out)
@@ -319,6 +351,15 @@ class AttitudeNode(Node):
                 self.pub_enu.publish(self._enc_enu.encode(stamp, (0.0, 0.0, 0.0, qe[1], qe[2], qe[3], qe[0])))
             except FramesKinError:
                 pass
+
+    def _covariance(self):
+        # orientation covariance of imu/data: the filter's own with correction on
+        it = self.integrator
+        if it.on:
+            vx, vy, vz = orientation_variances((it.inclination_stddev, it.heading_stddev)).tolist()
+        else:
+            vx = vy = vz = self._p['orientation_stddev'] ** 2
+        return (vx, 0.0, 0.0, 0.0, vy, 0.0, 0.0, 0.0, vz)
 
     def _on_pump_error(self, exc):
         self.get_logger().error(f'internal error (a sample or request dropped): {type(exc).__name__}: {exc}',
@@ -433,6 +474,9 @@ class AttitudeNode(Node):
         with self._lock:
             c = dict(self.integrator.counts)
         c.update(self.rejected)
+        if not self.integrator.on:                # the aiding's counters only when it runs
+            for k in FILTER_COUNTS + ('mag_unknown_frame', 'mag_malformed'):
+                c.pop(k, None)
         return c
 
     def _diagnostics(self):
@@ -446,6 +490,8 @@ class AttitudeNode(Node):
         since = (now - self._last_rx) if self._last_rx is not None else math.inf
         it = self.integrator
         level, message = judge(received, accepted, since, self._p['no_data_timeout'], it.initialized)
+        if it.use_mag and not it.mag_received:
+            message += '; no imu/mag samples: gravity only'
         st = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: attitude integrator',
                               hardware_id='frames_kin', level=bytes([level]), message=message)
         vals = {'integrator': it.config.integrator, 'rate_model': it.config.rate_model,
@@ -456,14 +502,29 @@ class AttitudeNode(Node):
                 'bias_rad_s': ' '.join(f'{b:.6g}' for b in it.bias),
                 'initialized': str(it.initialized),
                 'time_since_last_sample_s': f'{since:.3f}' if since != math.inf else 'never',
-                'imu_publishers': str(self.pump.publisher_count()),
+                'imu_publishers': str(self.pump.publisher_count(self._imu_index)),
                 'pose_subscribers': str(self.pub_pose.get_subscription_count())}
+        if it.on:
+            vals.update(self._aiding_values(it))
         vals.update({f'count_{k}': str(v) for k, v in c.items()})
         st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [st]
         self.pub_diag.publish(arr)
+
+    def _aiding_values(self, it):
+        # what the aiding did: the correction in force, the magnetometer's state, the sigmas
+        vals = {'correction': it.aiding.correction,
+                'inclination_stddev_deg': f'{math.degrees(it.inclination_stddev):.4g}',
+                'accel_rejected_recently': str(it.accel_rejected_t is not None and it.stamp_ns is not None
+                                               and it.stamp_ns - it.accel_rejected_t < 5_000_000_000)}
+        if it.use_mag:
+            vals['heading_stddev_deg'] = f'{math.degrees(it.heading_stddev):.4g}'
+            vals['mag_received'] = str(self._mag_rx)
+            vals['mag_status'] = ('no imu/mag samples: gravity only' if not it.mag_received else
+                                  'disturbed: rejected' if it.mag.rejected else 'applied')
+        return vals
 
 
 def main(args=None):

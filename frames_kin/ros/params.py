@@ -17,6 +17,7 @@ from dataclasses import fields
 import difflib
 import re
 
+from ..core.aiding import AidingConfig, CORRECTIONS, initial_attitude_explicit
 from ..core.errors import ConfigError
 from ..core.integrator import IntegratorConfig, METHODS
 
@@ -29,13 +30,15 @@ class _Defaults:
 
 
 _D = _Defaults()
+_A = AidingConfig()
 NODE_NAME = 'attitude_node'
 
 # name: (default, description, read_only, (min, max) or None)
 PARAMETERS = {
     'integrator': (_D.integrator, f'attitude propagation method: {", ".join(METHODS)}', False, None),
-    'rate_model': (_D.rate_model, 'a gyro sample is the rate at its stamp (instantaneous) or the mean '
-                   'since the previous sample (average: delta-angle IMUs)', False, None),
+    'rate_model': ('auto', 'a gyro sample is the rate at its stamp (instantaneous) or the mean '
+                   'since the previous sample (average: delta-angle IMUs); auto = instantaneous with '
+                   'correction none, average with correction on', False, None),
     'gyro_time_offset': (_D.gyro_time_offset, 's added to every gyro stamp (< 0 when samples lag); '
                          'frames-kin-replay --estimate-time-offset measures it', False, (-1.0, 1.0)),
     'initial_attitude_source': (_D.initial_attitude_source,
@@ -57,6 +60,47 @@ PARAMETERS = {
     'max_rate': (_D.max_rate, 'rad/s on any axis beyond which a sample is rejected as saturated',
                  False, (1e-3, 1e4)),
     'dcm_orthonormalize_every': (_D.dcm_orthonormalize_every, 'steps between Gram-Schmidt (dcm)', False, None),
+    # aiding (core/aiding.py, docs/aiding.md); SI units and rad, deg where the name says so
+    'correction': ('none', f'aiding: {" | ".join(CORRECTIONS)} (none = pure propagation); set at start',
+                   True, None),
+    'magnetic_declination_deg': (_A.magnetic_declination_deg, 'deg, magnetic north east of true north',
+                                 False, (-180.0, 180.0)),
+    'accel_time_constant': (_A.accel_time_constant, 's, inclination correction (gravity)', False, (1e-3, 1e4)),
+    'mag_time_constant': (_A.mag_time_constant, 's, heading correction (gravity_mag)', False, (1e-3, 1e4)),
+    'accel_rejection_deg': (_A.accel_rejection_deg, 'deg off the estimate that starts an acceleration '
+                            'excursion (held back, dropped when lasting); 0 = off', False, (0.0, 89.0)),
+    'accel_rejection_time': (_A.accel_rejection_time, 's an excursion may last before it is dropped',
+                             False, (0.0, 600.0)),
+    'accel_release_velocity': (_A.accel_release_velocity, 'm/s: an excursion back within it is used after all',
+                               False, (0.0, 100.0)),
+    'online_bias': (_A.online_bias, 'estimate the gyro bias at rest and in motion (with correction)', False, None),
+    'bias_sigma_init': (_A.bias_sigma_init, 'rad/s, prior 1-sigma of the bias', False, (1e-9, 1.0)),
+    'bias_forgetting_time': (_A.bias_forgetting_time, 's for the bias to be allowed to drift by 0.1 deg/s',
+                             False, (1e-3, 1e6)),
+    'bias_clip': (_A.bias_clip, 'rad/s, the largest bias and innovation taken', False, (0.0, 1.0)),
+    'bias_sigma_motion': (_A.bias_sigma_motion, 'rad/s, steady-state 1-sigma of the bias in motion', False,
+                          (1e-9, 1.0)),
+    'bias_vertical_factor': (_A.bias_vertical_factor, 'weight of the vertical bias axis in motion', False,
+                             (0.0, 1.0)),
+    'bias_sigma_rest': (_A.bias_sigma_rest, 'rad/s, steady-state 1-sigma of the bias at rest', False, (1e-9, 1.0)),
+    'rest_time_constant': (_A.rest_time_constant, 's, low-pass of the rest detector', False, (1e-3, 100.0)),
+    'rest_gyro_threshold': (_A.rest_gyro_threshold, 'rad/s from the low-passed rate for rest', False, (0.0, 10.0)),
+    'rest_accel_threshold': (_A.rest_accel_threshold, 'm/s^2 from the low-passed specific force for rest',
+                             False, (0.0, 100.0)),
+    'rest_min_duration': (_A.rest_min_duration, 's steady before rest counts', False, (0.0, 600.0)),
+    'mag_rejection': (_A.mag_rejection, 'reject magnetic disturbances (field norm and dip)', False, None),
+    'mag_norm_threshold': (_A.mag_norm_threshold, 'relative field-norm deviation that is a disturbance',
+                           False, (0.0, 10.0)),
+    'mag_dip_threshold_deg': (_A.mag_dip_threshold_deg, 'deg of dip deviation that is a disturbance', False,
+                              (0.0, 180.0)),
+    'mag_max_rejection_time': (_A.mag_max_rejection_time, 's of rejection before correcting slowly again',
+                               False, (0.0, 1e5)),
+    'mag_max_age': (_A.mag_max_age, 's: a magnetometer sample older than the IMU sample is dropped', False,
+                    (1e-3, 60.0)),
+    'accel_stddev_floor_deg': (_A.accel_stddev_floor_deg, 'deg, the inclination 1-sigma the specific force '
+                               'supports at best (covariance)', False, (0.0, 90.0)),
+    'mag_stddev_floor_deg': (_A.mag_stddev_floor_deg, 'deg, the heading 1-sigma the magnetometer supports '
+                             'at best (covariance)', False, (0.0, 180.0)),
     'world_frame': ('ned', 'frame id of attitude/pose (the integrator world)', True, None),
     'body_frame': ('frd', 'frame id of the body (the dynamic edge written)', True, None),
     'frames_file': ('', 'frames YAML; empty = the installed config/frames.yaml', True, None),
@@ -72,6 +116,7 @@ PARAMETERS = {
 }
 
 INTEGRATOR_KEYS = tuple(f.name for f in fields(IntegratorConfig))
+AIDING_KEYS = tuple(f.name for f in fields(AidingConfig))
 #: Keys a params file may hold besides ours (rclpy's own).
 ROS_KEYS = ('use_sim_time',)
 
@@ -196,9 +241,32 @@ def load_params_yaml(path, node=None):
     return out, warnings
 
 
+def resolved_rate_model(values):
+    """``rate_model`` with ``auto`` resolved: ``instantaneous`` for pure propagation, ``average``
+    with correction on (the aiding follows VQF, which takes each sample as the rate over the
+    interval before it; docs/aiding.md)."""
+    m = values.get('rate_model', 'auto')
+    if m != 'auto':
+        return m
+    return 'instantaneous' if values.get('correction', 'none') == 'none' else 'average'
+
+
 def integrator_config(values):
     """IntegratorConfig from a parameter dict (raises ConfigError naming the parameter)."""
-    return IntegratorConfig.from_dict({k: values[k] for k in INTEGRATOR_KEYS if k in values})
+    d = {k: values[k] for k in INTEGRATOR_KEYS if k in values}
+    d['rate_model'] = resolved_rate_model(values)
+    return IntegratorConfig.from_dict(d)
+
+
+def aiding_config(values):
+    """AidingConfig from a parameter dict (raises ConfigError naming the parameter)."""
+    return AidingConfig.from_dict({k: values[k] for k in AIDING_KEYS if k in values})
+
+
+def explicit_initial(values):
+    """Whether the parameters set the initial attitude (else, with correction on, the data
+    gives it)."""
+    return initial_attitude_explicit(dict(defaults(), **values))
 
 
 def config_errors(values):
@@ -230,6 +298,17 @@ def config_warnings(values):
         for k in ('stationarity_max_std', 'moving_start'):
             if v[k] != d[k]:
                 out.append(f'{k} has no effect: bias_estimation_duration is 0 (no rest period)')
+    aid = [k for k in AIDING_KEYS if k != 'correction' and v[k] != d[k]]
+    if v['correction'] == 'none' and aid:
+        out.append(f"{', '.join(aid)} {'has' if len(aid) == 1 else 'have'} no effect: correction is 'none'")
+    elif v['correction'] == 'gravity':
+        mag = [k for k in aid if k.startswith('mag') or k == 'magnetic_declination_deg']
+        if mag:
+            out.append(f"{', '.join(mag)} {'has' if len(mag) == 1 else 'have'} no effect: correction is "
+                       "'gravity', not 'gravity_mag'")
+    if v['correction'] != 'none' and v['orientation_stddev'] != d['orientation_stddev']:
+        out.append('orientation_stddev has no effect: with correction on the covariances are the '
+                   "filter's own")
     if v['constant_dt'] > 0.0 and v['max_dt'] != d['max_dt']:
         out.append(f"max_dt has no effect: constant_dt {v['constant_dt']:g} s integrates every "
                    'sample with that step, gaps included')

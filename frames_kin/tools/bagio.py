@@ -22,6 +22,7 @@ POSE = 'geometry_msgs/msg/PoseStamped'
 QSTAMPED = 'geometry_msgs/msg/QuaternionStamped'
 V3STAMPED = 'geometry_msgs/msg/Vector3Stamped'
 TWIST = 'geometry_msgs/msg/TwistStamped'
+MAG = 'sensor_msgs/msg/MagneticField'
 
 
 class ImuArrays:
@@ -176,6 +177,36 @@ def _fixed_layout(raws, n_doubles):
     dbl = buf[:, off:off + 8 * n_doubles].copy().view('<f8').reshape(-1, n_doubles)
     stamps = head[:, 0].astype(np.int64) * 1_000_000_000 + head[:, 1].view('<u4').astype(np.int64)
     return stamps, dbl, first[16:16 + n - 1].decode()
+
+
+class MagArrays:
+    """Columns of a MagneticField topic: stamps (ns), field (tesla, message frame), frame ids."""
+
+    def __init__(self, stamps, fields, frame_ids):
+        """All arrays row-aligned."""
+        self.stamps, self.fields, self.frame_ids = stamps, fields, frame_ids
+
+
+def read_mag(reader, topic, raws=None):
+    """All messages of a MagneticField topic as ``MagArrays`` (bulk decode where the layout is fixed)."""
+    if raws is None:
+        raws = read_raw(reader, {topic: (MAG,)})[topic][1]
+    fixed = _fixed_layout(raws, 12)
+    if fixed is not None:
+        stamps, dbl, frame = fixed
+        return MagArrays(stamps, dbl[:, 0:3].copy(), np.full(len(raws), frame, dtype=object))
+    n = len(raws)
+    stamps, fields, frames = np.empty(n, dtype=np.int64), np.empty((n, 3)), np.empty(n, dtype=object)
+    for k, raw in enumerate(raws):
+        try:
+            m = reader.deserialize(raw, MAG)
+        except Exception as exc:
+            raise ToolError(f'message {k} of the magnetometer topic cannot be decoded: {exc}') from None
+        stamps[k] = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        f = m.magnetic_field
+        fields[k] = (f.x, f.y, f.z)
+        frames[k] = m.header.frame_id
+    return MagArrays(stamps, fields, frames)
 
 
 def read_orientations(reader, topic, raws=None, msgtype=None):

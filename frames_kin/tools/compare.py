@@ -20,6 +20,18 @@ def errors_deg(q_est, q_ref):
     return np.degrees(angle_between(q_est, q_ref))
 
 
+def heading_inclination_deg(q_est, q_ref):
+    """(heading, inclination) error per row, degrees, of ``e = q_est (x) q_ref^-1`` (both map
+    the body into a world whose z axis is vertical, up or down): BROAD's split, heading
+    ``2 atan|e_z / e_w|`` and inclination ``2 acos sqrt(e_w^2 + e_z^2)``."""
+    from ..core.quaternion import _mul_np, conjugate
+    e = _mul_np(np.asarray(q_est, dtype=float), conjugate(np.asarray(q_ref, dtype=float)))
+    w, z = np.abs(e[:, 0]), e[:, 3]
+    head = 2.0 * np.arctan2(np.abs(z), w)
+    incl = 2.0 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0.0, 1.0))
+    return np.degrees(head), np.degrees(incl)
+
+
 def summary(t_s, err_deg, at_s=()):
     """max, RMS and the error at given times: s from the first compared sample, taken at the
     compared sample nearest to that time (none past the last one)."""

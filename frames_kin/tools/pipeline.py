@@ -10,14 +10,15 @@ and ``core.batch.propagate`` runs the integrator (bit-for-bit the sequential rul
 import numpy as np
 
 from .errors import ToolError
-from ..core.batch import propagate
+from ..core.aiding import FILTER_COUNTS
+from ..core.batch import filter_run, propagate
 from ..core.errors import FramesKinError
 from ..core.euler import euler_from_quaternion
 from ..core.frames_config import load_frames
 from ..core.integrator import ACCEPTED_STATUSES
 from ..core.quaternion import _mul_np, rotate_vector
 from ..core.rosframes import q_flu_enu_from_q_frd_ned
-from ..ros.params import config_errors, defaults, integrator_config
+from ..ros.params import aiding_config, config_errors, defaults, explicit_initial, integrator_config
 
 
 class Result:
@@ -28,10 +29,12 @@ class Result:
         self.__dict__.update(kw)
 
 
-def run(imu, params, frames_file, initial_q=None):
+def run(imu, params, frames_file, initial_q=None, mag=None):
     """Integrate an ``ImuArrays`` with node parameters; returns a ``Result``.
 
     ``initial_q`` (w, x, y, z) overrides the configured initial attitude (``--init-from-truth``).
+    ``mag``: a ``MagArrays`` for ``correction: gravity_mag`` (None: gravity only, as the node
+    without magnetometer messages).
     """
     p = defaults()
     p.update(params)
@@ -41,6 +44,7 @@ def run(imu, params, frames_file, initial_q=None):
         p['initial_euler_deg'] = [0.0, 0.0, 0.0]
     try:
         cfg = integrator_config(p)
+        aid = aiding_config(p)
         config_errors(p)
         tree = load_frames(frames_file, history_s=p['history_s'])
         for f in (p['world_frame'], p['body_frame']):
@@ -66,12 +70,22 @@ def run(imu, params, frames_file, initial_q=None):
         rates[sel] = rotate_vector(np.asarray(m.q), imu.rates[sel])
         accel[sel] = rotate_vector(np.asarray(m.q), np.nan_to_num(imu.accel[sel]))
     idx = np.nonzero(known)[0]
+    stddev, fcounts = None, {}
     try:
-        q, status, w_body = propagate(imu.stamps[idx], rates[idx], cfg, accel=accel[idx],
-                                      rates_valid=imu.rates_valid[idx], with_rates=True)
+        if aid.correction == 'none':
+            q, status, w_body = propagate(imu.stamps[idx], rates[idx], cfg, accel=accel[idx],
+                                          rates_valid=imu.rates_valid[idx], with_rates=True)
+        else:
+            ms, mf, fcounts['mag_unknown_frame'] = _mag_in_body(mag, tree, body, aid)
+            q, status, w_body, stddev, c = filter_run(
+                imu.stamps[idx], rates[idx], cfg, aid, accel=accel[idx], rates_valid=imu.rates_valid[idx],
+                mag_stamps=ms, mag_fields=mf, explicit_initial=explicit_initial(p), initial_q=initial_q)
+            fcounts.update((k, v) for k, v in c.items() if k in FILTER_COUNTS)
     except FramesKinError as exc:
         raise ToolError(str(exc)) from None
     status = status.astype(str)
+    if stddev is not None:
+        stddev = stddev[np.isin(status, ACCEPTED_STATUSES)]
     pub = np.isin(status, ACCEPTED_STATUSES)
     out_idx = idx[pub]
     q = q[pub]
@@ -91,6 +105,26 @@ def run(imu, params, frames_file, initial_q=None):
         q_imu[sel] = _mul_np(q_world_ned[None, :], q_imu_world[sel])
     counts = {str(s): int(c) for s, c in zip(*np.unique(status, return_counts=True))}
     counts['unknown_frame'] = int(n - len(idx))
+    counts.update(fcounts)
     return Result(index=out_idx, stamps=imu.stamps[out_idx], q=q, w=w_body, euler=euler, q_imu=q_imu,
                   q_imu_world=q_imu_world, q_enu=q_flu_enu_from_q_frd_ned(q) if len(q) else q,
-                  frames=fr_out, params=p, counts=counts, tree=tree, integrated=integrated)
+                  frames=fr_out, params=p, counts=counts, tree=tree, integrated=integrated,
+                  stddev=stddev)
+
+
+def _mag_in_body(mag, tree, body, aid):
+    """Magnetometer stamps and fields in the body frame (mounting through the frame tree, as
+    for the rates); samples of an unknown frame are counted and left out."""
+    if mag is None or aid.correction != 'gravity_mag' or not len(mag.stamps):
+        return None, None, 0
+    fields = np.empty_like(mag.fields)
+    keep = np.zeros(len(mag.stamps), dtype=bool)
+    for f in set(mag.frame_ids.tolist()):
+        sel = mag.frame_ids == f
+        try:
+            m = tree.lookup(body, f)
+        except FramesKinError:
+            continue
+        keep[sel] = True
+        fields[sel] = rotate_vector(np.asarray(m.q), mag.fields[sel])
+    return mag.stamps[keep], fields[keep], int(np.count_nonzero(~keep))

@@ -18,8 +18,10 @@ import numpy as np
 from . import bagio
 from .errors import ToolError
 from .. import __version__
+from ..core.aiding import orientation_variances
 from ..core.errors import FramesKinError
 from ..paths import share_file
+from ..ros.params import resolved_rate_model
 
 EPILOG = """examples:
   frames-kin-replay in_bag --output out_bag
@@ -70,10 +72,16 @@ def parser():
                     '/robot1/attitude_node (default: the one attitude_node the file names)')
     ap.add_argument('--frames', help='frames YAML (default: frames_file of the params, else the installed one)')
     ap.add_argument('--imu-topic', default='/imu/data_raw', help='sensor_msgs/Imu topic (default %(default)s)')
+    ap.add_argument('--mag-topic', default=None, help='sensor_msgs/MagneticField topic read with '
+                    'correction: gravity_mag (default /imu/mag; when the bag has none: gravity only, '
+                    'with a warning)')
     ap.add_argument('--compare', metavar='REF_BAG', help='compare /attitude/pose with this reference bag')
     ap.add_argument('--truth-topic', help='compare the IMU frame orientation with this PoseStamped/'
                     'QuaternionStamped topic of the input bag (with --compare: only for '
                     '--init-from-truth and --estimate-time-offset)')
+    ap.add_argument('--truth-frame', metavar='FRAME', help='frame of the frames file the truth is '
+                    'expressed in, e.g. enu (default: world_frame; the truth header.frame_id must be '
+                    'in the frames file to be taken instead)')
     ap.add_argument('--init-from-truth', action='store_true',
                     help='start from the first truth orientation (with --truth-topic)')
     ap.add_argument('--bias-from-rest', type=_positive, metavar='SECONDS',
@@ -142,6 +150,8 @@ def check_args(args):
     comparing = bool(args.compare or args.truth_topic)
     if not (args.output or comparing):
         raise ToolError('nothing to do: give --output, --compare or --truth-topic')
+    if args.truth_frame and not args.truth_topic:
+        raise ToolError('--truth-frame needs --truth-topic')
     if args.init_from_truth and not args.truth_topic:
         raise ToolError('--init-from-truth needs --truth-topic')
     if args.estimate_time_offset and not args.truth_topic:
@@ -173,11 +183,19 @@ def replay(args):
             if args.truth_topic == args.imu_topic:
                 raise ToolError('--truth-topic must differ from --imu-topic')
             wanted[args.truth_topic] = (bagio.POSE, bagio.QSTAMPED)
+        mag_topic = _mag_topic(args, params, reader)
+        if mag_topic:
+            if mag_topic in wanted:
+                raise ToolError('--mag-topic must differ from --imu-topic and --truth-topic')
+            wanted[mag_topic] = (bagio.MAG,)
         total = sum(c.msgcount for t in wanted for c in bagio.connection(reader, t, wanted[t]))
         raw = bagio.read_raw(reader, wanted, Progress(total, 'reading', args.quiet))
         imu = bagio.read_imu(reader, args.imu_topic, raws=raw[args.imu_topic][1])
         truth = (bagio.read_orientations(reader, args.truth_topic, *raw[args.truth_topic][::-1])
                  if args.truth_topic else None)
+        mag = bagio.read_mag(reader, mag_topic, raw[mag_topic][1]) if mag_topic else None
+    if truth is not None:
+        truth = truth_in_world(truth, args.truth_frame, params, frames)
     if args.estimate_time_offset:
         print_time_offset(imu, truth, params)
         if not (args.output or args.compare or args.init_from_truth or args.plot or args.at
@@ -188,9 +206,11 @@ def replay(args):
         q0, first = init_from_truth(imu, truth, params, frames)
         if args.bias_from_rest is None:
             imu = imu.tail(first)      # with a rest period the bag's start is the rest
-    res = pipeline.run(imu, params, frames, initial_q=q0)
+    res = pipeline.run(imu, params, frames, initial_q=q0, mag=mag)
+    corr = res.params['correction']
     print(f'frames-kin-replay: {len(imu.stamps)} IMU messages, {len(res.stamps)} attitudes '
-          f'({res.params["integrator"]}, {res.params["rate_model"]} rates); counts: '
+          f'({res.params["integrator"]}, {resolved_rate_model(res.params)} rates'
+          + (f', correction {corr}' if corr != 'none' else '') + '); counts: '
           + ', '.join(f'{k} {v}' for k, v in sorted(res.counts.items()) if v))
     if args.bias_from_rest is not None and res.integrated == 0:
         span = (imu.stamps[-1] - imu.stamps[0]) * 1e-9 if len(imu.stamps) else 0.0
@@ -235,6 +255,10 @@ def compare_outputs(args, res, truth):
                         f'(the last common sample is at {t_s[-1]:.3f} s)')
     lines = [f'compare: {s["samples"]} samples against {label}: max {s["max_deg"]:.6g} deg, '
              f'RMS {s["rms_deg"]:.6g} deg']
+    if res.params.get('correction', 'none') != 'none':
+        head, incl = compare.heading_inclination_deg(est_q[ia], ref_q[ib])
+        lines.append(f'compare: RMS inclination {math.sqrt(np.mean(incl ** 2)):.6g} deg, heading '
+                     f'{math.sqrt(np.mean(head ** 2)):.6g} deg (world z vertical)')
     for a, (tt, e) in s['at'].items():
         lines.append(f'compare: at {a:g} s (sample at {tt:.3f} s): {e:.6g} deg')
     rc = 0
@@ -267,7 +291,7 @@ def print_time_offset(imu, truth, params):
     """Estimate gyro_time_offset against the truth and print the line for the params file."""
     from ..core.timing import estimate_time_offset
     t_t, q_t, _ = truth
-    model = params.get('rate_model', 'instantaneous')
+    model = resolved_rate_model(params)
     try:
         off, d = estimate_time_offset(imu.stamps, imu.rates, t_t, q_t, rate_model=model)
     except FramesKinError as exc:
@@ -277,6 +301,24 @@ def print_time_offset(imu, truth, params):
           f'{d["period_s"] * 1e3:.4g} ms{edge} ({d["intervals"]} moving truth intervals; RMS rate '
           f'difference {d["rms_rad_s"]:.4g} rad/s, {d["rms_at_zero_rad_s"]:.4g} at zero lag)')
     print(f'time offset: for rate_model {model}, put in the params file:  gyro_time_offset: {off:.6f}')
+
+
+def truth_in_world(truth, frame, params, frames):
+    """The truth orientations re-expressed in world_frame: from ``frame`` (--truth-frame), else
+    from the truth's header.frame_id when the frames file has it, else taken as world_frame."""
+    from ..core.frames_config import load_frames
+    from ..core.quaternion import _mul_np
+    t_t, q_t, header = truth
+    world = params.get('world_frame', 'ned')
+    try:
+        tree = load_frames(frames)
+        src = frame or (header if header and tree.has_frame(header) else world)
+        q_w = np.asarray(tree.lookup(world, src).q)
+    except FramesKinError as exc:
+        raise ToolError(f'--truth-frame: {exc}') from None
+    if src == world:
+        return truth
+    return t_t, _mul_np(q_w[None, :], q_t), world
 
 
 def init_from_truth(imu, truth, params, frames):
@@ -300,6 +342,22 @@ def init_from_truth(imu, truth, params, frames):
     return multiply(tuple(q_t[0]), conjugate(q_imu_frd)), k
 
 
+def _mag_topic(args, params, reader):
+    """The magnetometer topic to read ('' for none): gravity_mag only; a missing default topic
+    is a warning (gravity only, as the node without imu/mag), a missing named one an error."""
+    if params.get('correction') != 'gravity_mag':
+        if args.mag_topic:
+            raise ToolError('--mag-topic needs correction: gravity_mag (it is '
+                            f"{params.get('correction', 'none')!r})")
+        return ''
+    topic = args.mag_topic or '/imu/mag'
+    if not args.mag_topic and not any(c.topic == topic for c in reader.connections):
+        print(f'frames-kin-replay: warning: correction gravity_mag but the bag has no {topic}: '
+              'gravity only (give --mag-topic)', file=sys.stderr)
+        return ''
+    return topic
+
+
 def write_outputs(writer, imu, res, quiet=False):
     """The node's output topics, same stamps as the inputs, into the atomic bag
     (every ``output_decimation``-th accepted sample, as the node publishes)."""
@@ -314,8 +372,12 @@ def write_outputs(writer, imu, res, quiet=False):
     twist[:, 3:] = res.w[keep]
     imu_d = imu.raw_doubles[res.index[keep]].copy()
     imu_d[:, 0:4] = res.q_imu[keep][:, [1, 2, 3, 0]]
-    var = p['orientation_stddev'] ** 2
-    imu_d[:, 4:13] = [var, 0, 0, 0, var, 0, 0, 0, var]
+    if res.stddev is None:
+        var = p['orientation_stddev'] ** 2
+        imu_d[:, 4:13] = [var, 0, 0, 0, var, 0, 0, 0, var]
+    else:
+        imu_d[:, 4:13] = 0.0
+        imu_d[:, [4, 8, 12]] = orientation_variances(res.stddev[keep])
     bar = Progress(n, 'writing', quiet)
     with writer as w:
         topics = [('/attitude/pose', bagio.POSE, p['world_frame'], pose),

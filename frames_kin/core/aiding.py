@@ -1,0 +1,521 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""Gravity and magnetometer aiding on top of the project's own propagation.
+
+``AttitudeFilter`` keeps the integrator's attitude as a strapdown frame and corrects it from
+the left, in the manner of VQF (Laidig & Seel, Information Fusion 91, 2023): ::
+
+    q_frd_ned = q_heading(delta) (x) q_incl (x) q_frd_gyr
+
+- ``q_frd_gyr``: the integrator (any method, every stream rule) fed with the rates minus
+  the online bias estimate;
+- ``q_incl``: the inclination correction. The specific force is rotated into the strapdown
+  frame, where it is nearly still, and low-passed there (``accel_time_constant``); each
+  sample, ``q_incl`` turns that filtered direction onto up (-z in NED). Short accelerations
+  average out in the filter; a sample whose direction disagrees with the current estimate by
+  more than ``accel_rejection_deg`` is not fed to it (counted as rejected; after
+  ``accel_rejection_timeout`` s of rejections in a row the estimate is assumed wrong and the
+  samples are taken again);
+- ``q_heading``: a rotation about down by ``delta``, which turns the horizontal magnetic field
+  to ``magnetic_declination_deg`` east of north (``mag_heading.MagHeading``; rejected while
+  the field's norm or dip is off);
+- the bias: ``gyro_bias.BiasEstimator`` from rest (``rest.RestDetector``) and from the
+  inclination correction in motion.
+
+With correction on and no initial attitude set, the attitude comes from the data: the first
+specific-force sample levels it and the first magnetometer sample finds north. An initial
+attitude set explicitly (``initial_quaternion``, ``initial_euler_deg``, or a source other
+than ``auto``) is the start instead, and the filters start in agreement with it.
+
+Magnetometer samples are queued (``add_mag``) and applied once each, in stamp order, at the
+first IMU sample whose stamp is later than theirs, with the attitude at the IMU stamp at or
+before them: the result does not depend on whether a magnetometer message arrived just
+before or just after the IMU message of its stamp. A sample that arrives after a later IMU
+sample was processed is applied at the next one; one older than ``mag_max_age`` is dropped.
+
+The orientation uncertainty (``inclination_stddev``, ``heading_stddev``) is a variance that
+grows with the gyro's uncertainty and is drawn towards what the aiding supports; see
+docs/aiding.md.
+"""
+from collections import deque
+from dataclasses import dataclass, fields
+import math
+
+from .errors import ConfigError
+from .gyro_bias import BiasEstimator
+from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, IntegratorConfig
+from .lowpass import LowPass
+from .mag_heading import MagHeading
+from .quaternion import _mul_tuple, _rotate_tuple
+from .rest import RestDetector
+
+__all__ = ['AidingConfig', 'AttitudeFilter', 'CORRECTIONS', 'initial_attitude_explicit',
+           'orientation_variances']
+
+CORRECTIONS = ('none', 'gravity', 'gravity_mag')
+_D2R = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class AidingConfig:
+    """The aiding options; names are the ROS parameter names (config/params.yaml).
+
+    SI units and radians, degrees only where the name says ``_deg``. Every default serves
+    every recording (they are VQF's published defaults where VQF has the same quantity).
+    """
+
+    correction: str = 'none'                   # none | gravity | gravity_mag
+    magnetic_declination_deg: float = 0.0      # deg, magnetic north east of true north
+    accel_time_constant: float = 3.0           # s, inclination correction
+    mag_time_constant: float = 9.0             # s, heading correction
+    accel_rejection_deg: float = 0.0           # deg off the estimate that starts an excursion; 0 = off
+    accel_rejection_time: float = 2.0          # s: an excursion still moving after it is dropped
+    accel_release_velocity: float = 0.2        # m/s: back within it, an excursion is fed after all
+    online_bias: bool = True                   # estimate the gyro bias at rest and in motion
+    bias_sigma_init: float = 0.5 * _D2R        # rad/s, prior uncertainty of the bias
+    bias_forgetting_time: float = 100.0        # s for the bias to drift by 0.1 deg/s
+    bias_clip: float = 2.0 * _D2R              # rad/s, the largest bias (and disagreement) taken
+    bias_sigma_motion: float = 0.1 * _D2R      # rad/s, steady-state sigma from motion
+    bias_vertical_factor: float = 1e-4         # weight of the vertical row in motion
+    bias_sigma_rest: float = 0.03 * _D2R       # rad/s, steady-state sigma from rest
+    rest_time_constant: float = 0.5            # s, low-pass of the rest detector
+    rest_gyro_threshold: float = 2.0 * _D2R    # rad/s from the low-passed rate
+    rest_accel_threshold: float = 0.5          # m/s^2 from the low-passed specific force
+    rest_min_duration: float = 1.5             # s steady before rest counts
+    mag_rejection: bool = True                 # reject magnetic disturbances
+    mag_norm_threshold: float = 0.1            # relative deviation of the field norm
+    mag_dip_threshold_deg: float = 10.0        # deg deviation of the dip
+    mag_max_rejection_time: float = 60.0       # s of rejection before correcting slowly again
+    mag_max_age: float = 0.5                   # s: an older magnetometer sample is dropped
+    accel_stddev_floor_deg: float = 0.5        # deg, what the specific force supports at best
+    mag_stddev_floor_deg: float = 2.0          # deg, what the magnetometer supports at best
+
+    def __post_init__(self):
+        """Validate every field; raise ConfigError naming the offending one."""
+        def bad(name, why):
+            raise ConfigError(f'aiding parameter {name!r} = {getattr(self, name)!r}: {why}')
+        if self.correction not in CORRECTIONS:
+            bad('correction', f'choose one of {", ".join(CORRECTIONS)}')
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type == 'bool' or isinstance(f.default, bool):
+                if not isinstance(v, bool):
+                    bad(f.name, 'must be true or false')
+                continue
+            if f.name == 'correction':
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                bad(f.name, 'must be a finite number')
+            object.__setattr__(self, f.name, float(v))
+            if f.name != 'magnetic_declination_deg' and v < 0.0:
+                bad(f.name, 'must be >= 0')
+        if not -180.0 <= self.magnetic_declination_deg <= 180.0:
+            bad('magnetic_declination_deg', 'must be in [-180, 180]')
+        for name in ('accel_time_constant', 'mag_time_constant', 'rest_time_constant',
+                     'bias_forgetting_time', 'bias_sigma_init', 'bias_sigma_motion',
+                     'bias_sigma_rest', 'mag_max_age'):
+            if getattr(self, name) <= 0.0:
+                bad(name, 'must be > 0')
+        if self.accel_rejection_deg >= 90.0:
+            bad('accel_rejection_deg', 'must be < 90 (0 = off)')
+
+    @classmethod
+    def from_dict(cls, d):
+        """Build from a parameter dict (unknown keys ignored)."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+def initial_attitude_explicit(params):
+    """Whether a parameter dict sets the initial attitude (else, with correction on, the data
+    gives it): a source other than ``auto``, or a non-default quaternion or Euler angles."""
+    src = params.get('initial_attitude_source', 'auto')
+    q = tuple(float(x) for x in params.get('initial_quaternion', (1.0, 0.0, 0.0, 0.0)))
+    e = tuple(float(x) for x in params.get('initial_euler_deg', (0.0, 0.0, 0.0)))
+    return src != 'auto' or q != (1.0, 0.0, 0.0, 0.0) or e != (0.0, 0.0, 0.0)
+
+
+def orientation_variances(stddev):
+    """Diagonal of an orientation covariance (rad^2, about the world's x, y, z axes, up or down
+    as z) from ``(..., 2)`` inclination and heading 1-sigma (rad): the inclination sigma is
+    per horizontal axis."""
+    import numpy as np
+    sd = np.asarray(stddev, dtype=float)
+    return np.stack((sd[..., 0] ** 2, sd[..., 0] ** 2, sd[..., 1] ** 2), axis=-1)
+
+
+_IDENTITY = (1.0, 0.0, 0.0, 0.0)
+#: Diagnostics counters of the filter (besides the integrator's).
+FILTER_COUNTS = ('accel_missing', 'accel_rejected', 'mag_applied', 'mag_rejected',
+                 'mag_invalid', 'mag_out_of_order', 'mag_stale')
+
+
+class AttitudeFilter:
+    """Propagation plus aiding; the same interface as ``AttitudeIntegrator`` where they meet.
+
+    ``update(stamp_ns, rate, accel=None, rates_valid=True)`` per IMU sample returns the
+    integrator's status; ``add_mag(stamp_ns, field)`` queues a magnetometer sample (any unit,
+    body axes). ``q_at_stamp`` is ``q_frd_ned``; ``counts`` holds the integrator's counts and
+    ``FILTER_COUNTS``. With ``correction: none`` it is the integrator, bit for bit.
+    """
+
+    def __init__(self, config=None, aiding=None, explicit_initial=False, integrator_cls=None):
+        """``config``: IntegratorConfig; ``aiding``: AidingConfig; ``explicit_initial``: the
+        initial attitude was set (``initial_attitude_explicit``)."""
+        self._cls = integrator_cls or AttitudeIntegrator
+        self.config = config if config is not None else IntegratorConfig()
+        self.aiding = aiding if aiding is not None else AidingConfig()
+        self.explicit_initial = bool(explicit_initial)
+        self.it = self._cls(self._integrator_config())
+        self.counts = self.it.counts
+        for k in FILTER_COUNTS:
+            self.counts[k] = 0
+        self._build()
+        self.reset()
+
+    # -- set-up -----------------------------------------------------------------------------
+
+    def _integrator_config(self):
+        return self.config
+
+    def _build(self):
+        a = self.aiding
+        self.on = a.correction != 'none'
+        self.use_mag = a.correction == 'gravity_mag'
+        self._acc_lp = LowPass(3, a.accel_time_constant)
+        self._R_lp = LowPass(9, a.accel_time_constant)
+        self._Rb_lp = LowPass(2, a.accel_time_constant)
+        self.rest = RestDetector(a.rest_time_constant, a.rest_gyro_threshold,
+                                 a.rest_accel_threshold, a.rest_min_duration, a.bias_clip)
+        self.bias_kf = BiasEstimator(a.bias_sigma_init, a.bias_forgetting_time, a.bias_clip,
+                                     a.bias_sigma_motion, a.bias_vertical_factor, a.bias_sigma_rest)
+        self.mag = MagHeading(a.mag_time_constant, a.magnetic_declination_deg * _D2R, 0.05, 20.0,
+                              a.mag_norm_threshold, a.mag_dip_threshold_deg * _D2R, 20.0, 5.0,
+                              20.0 * _D2R, 0.5, a.mag_max_rejection_time, 2.0, a.mag_rejection)
+        self._cos_reject = math.cos(a.accel_rejection_deg * _D2R) if a.accel_rejection_deg > 0 else -2.0
+
+    def reset(self, q_frd_ned=None):
+        """Back to the start (the integrator's reset, the filters' start)."""
+        self.it.reset(q_frd_ned)
+        self._reset_filters(q_frd_ned is not None or self.explicit_initial)
+
+    def _reset_filters(self, known):
+        self.q_incl = _IDENTITY
+        self.bias_kf.reset(self.it.bias)
+        self.rest.reset()
+        self._acc_lp.reset()
+        self._R_lp.reset()
+        self._Rb_lp.reset()
+        self._known = known               # start from the set attitude, not from the data
+        self.mag.reset(0.0, known)
+        self._mags = deque()
+        self._mag_stamp = None            # stamp of the last applied magnetometer sample
+        self._exc = None                  # held-back samples of an excursion
+        self._exc_v = [0.0, 0.0]
+        self._exc_t = 0.0
+        self._exc_moved = False
+        self.accel_rejected_t = None      # stamp of the last dropped excursion
+        self.mag_received = False
+        self._aided_once = False
+        self._P_incl = (self.aiding.bias_sigma_init * 10.0) ** 2 if not known else 0.0
+        self._P_head = 0.0 if known else math.pi ** 2 / 3.0
+        self.q = self._compose()
+
+    def reconfigure(self, config, aiding=None):
+        """New settings mid-stream, continuing from the current attitude."""
+        q = self.q_at_stamp
+        self.config = config
+        if aiding is not None and aiding != self.aiding:
+            self.aiding = aiding
+            self._build()
+            self.it.reconfigure(self._integrator_config())
+            self._set_all(q)
+        else:
+            self.it.reconfigure(self._integrator_config())
+            self._set_all(q)
+
+    def set_attitude(self, q_frd_ned):
+        """Make ``q_frd_ned`` the attitude at the last stamp (the set-attitude service); the
+        corrections restart from it (they do not undo it at once)."""
+        self._set_all(tuple(map(float, q_frd_ned)))
+
+    def _set_all(self, q):
+        self.it.set_attitude(q)
+        self.q_incl = _IDENTITY
+        self.mag.delta = 0.0
+        self.mag.k_init = 0.0
+        self._acc_lp.reset()              # the filtered direction restarts at the set attitude
+        self._R_lp.reset()
+        self._Rb_lp.reset()
+        self._exc = None
+        self._known = True
+        self.q = self._compose()
+
+    # -- per sample -------------------------------------------------------------------------
+
+    def add_mag(self, stamp_ns, m):
+        """Queue one magnetometer sample (stamp int ns, field in body axes, any unit)."""
+        if not self.use_mag:
+            return 'ignored'
+        mx, my, mz = (float(v) for v in m)
+        n = abs(mx) + abs(my) + abs(mz)
+        if not (0.0 < n < math.inf):
+            self.counts['mag_invalid'] += 1
+            return 'mag_invalid'
+        last = self._mags[-1][0] if self._mags else self._mag_stamp
+        if last is not None and stamp_ns <= last:
+            self.counts['mag_out_of_order'] += 1
+            return 'mag_out_of_order'
+        self._mags.append((int(stamp_ns), (mx, my, mz)))
+        self.mag_received = True
+        return 'queued'
+
+    def update(self, stamp_ns, rate, accel=None, rates_valid=True):
+        """One IMU sample; returns the integrator's status (see ``AttitudeIntegrator.update``)."""
+        it = self.it
+        if not self.on:
+            return it.update(stamp_ns, rate, accel, rates_valid)
+        t_prev = it.stamp_ns
+        if self._mags and t_prev is not None:
+            self._apply_mags(t_prev, stamp_ns, before=True)
+        if self.aiding.online_bias and it.initialized:
+            it.bias = tuple(self.bias_kf.b)
+        status = it.update(stamp_ns, rate, accel, rates_valid)
+        if status not in ACCEPTED_STATUSES:
+            return status
+        if status == 'time_jump_reset':
+            self._reset_filters(self.explicit_initial)
+        if not it.initialized:
+            return status
+        if not self._aided_once:
+            self.bias_kf.b = list(it.bias)
+            self._aided_once = True
+        dt = it.last_dt
+        w = rate
+        self.rest.gyro((float(w[0]), float(w[1]), float(w[2])), dt)
+        ok = accel is not None
+        if ok:
+            fx, fy, fz = (float(v) for v in accel)
+            s = abs(fx) + abs(fy) + abs(fz)
+            ok = 0.0 < s < math.inf
+        if ok:
+            self._accel_step((fx, fy, fz), dt)
+        else:
+            self.counts['accel_missing'] += 1
+            self.bias_kf.update(dt, None, None, False)
+        self._grow(dt)
+        if self._mags:
+            self._apply_mags(stamp_ns, stamp_ns, before=False)
+        self.q = self._compose()
+        return status
+
+    def _accel_step(self, f, dt):
+        self.rest.accel(f, dt)
+        q_g = self.it.q_at_stamp
+        f_g = _rotate_tuple(q_g, f)
+        if self._cos_reject < -1.0 or self._acc_lp.s0 is None:
+            self._feed(f_g, dt, q_g, self.rest.at_rest, self.rest.gyro_lp)
+            return
+        # an excursion: from a sample whose direction is off by more than accel_rejection_deg,
+        # samples are held back while the horizontal velocity they add up to is followed
+        u = _rotate_tuple(self.q_incl, f_g)
+        off = -u[2] < self._cos_reject * math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+        exc = self._exc
+        if exc is None:
+            if not off:
+                self._feed(f_g, dt, q_g, self.rest.at_rest, self.rest.gyro_lp)
+                return
+            exc = self._exc = []
+            self._exc_v = [0.0, 0.0]
+            self._exc_t = 0.0
+            self._exc_moved = False
+        exc.append((f_g, dt, q_g, self.rest.at_rest, self.rest.gyro_lp))
+        v = self._exc_v
+        v[0] += u[0] * dt
+        v[1] += u[1] * dt
+        self._exc_t += dt
+        a = self.aiding
+        slow = v[0] * v[0] + v[1] * v[1] < a.accel_release_velocity ** 2
+        if not slow:
+            self._exc_moved = True
+        if slow and (self._exc_moved or not off):
+            # back to the velocity it started from (or never away from it): the accelerations
+            # average out in the low-pass, so they are fed after all
+            self._exc = None
+            for item in exc:
+                self._feed(*item)
+        elif self._exc_t > a.accel_rejection_time:
+            # a lasting change of velocity: the samples would tilt the estimate; drop them
+            self._exc = None
+            self.counts['accel_rejected'] += len(exc)
+            self.accel_rejected_t = self.it.stamp_ns
+
+    def _feed(self, f_g, dt, q_g, at_rest, gyro_lp):
+        # one specific-force sample (strapdown axes) into the inclination filter and the bias
+        if self._known and self._acc_lp.s0 is None and self._acc_lp.count == 0:
+            # a set attitude: the filter starts at the direction it implies (no correction yet)
+            n = math.sqrt(f_g[0] * f_g[0] + f_g[1] * f_g[1] + f_g[2] * f_g[2])
+            self._acc_lp.seed(_rotate_tuple(_conj(self.q_incl), (0.0, 0.0, -n)))
+        lp = self._acc_lp.step(f_g, dt)
+        u = _rotate_tuple(self.q_incl, lp)
+        n = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+        if n == 0.0:
+            return
+        ax, ay, az = u[0] / n, u[1] / n, u[2] / n
+        # the shortest rotation taking (ax, ay, az) to (0, 0, -1), applied from the left
+        cw = math.sqrt(max(0.5 * (1.0 - az), 0.0))
+        c = (cw, -0.5 * ay / cw, 0.5 * ax / cw, 0.0) if cw > 1e-6 else (0.0, 1.0, 0.0, 0.0)
+        q = _mul_tuple(c, self.q_incl)
+        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        self.q_incl = (q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn)
+        self._correct_variance(dt, ax, ay)
+        if self.aiding.online_bias:
+            self._bias_step(dt, ax, ay, q_g, at_rest, gyro_lp)
+
+    def _bias_step(self, dt, ax, ay, q_g, at_rest, gyro_lp):
+        b = self.bias_kf.b
+        r = _matrix(_mul_tuple(self.q_incl, q_g))       # body -> levelled
+        rb = [r[0] * b[0] + r[1] * b[1] + r[2] * b[2], r[3] * b[0] + r[4] * b[1] + r[5] * b[2]]
+        R = self._R_lp.step(r, dt)
+        rb = self._Rb_lp.step(rb, dt)
+        if dt <= 0.0:
+            self.bias_kf.update(dt, None, None, False)
+            return
+        if at_rest:
+            g = gyro_lp
+            self.bias_kf.update(dt, ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+                                (g[0] - b[0], g[1] - b[1], g[2] - b[2]), True)
+            return
+        # -w_corr + lp(R b) - lp(R) b, with w_corr = (-ay, ax, 0) / dt (small-angle rate)
+        H = ((R[0], R[1], R[2]), (R[3], R[4], R[5]), (R[6], R[7], R[8]))
+        e = (ay / dt + rb[0] - (R[0] * b[0] + R[1] * b[1] + R[2] * b[2]),
+             -ax / dt + rb[1] - (R[3] * b[0] + R[4] * b[1] + R[5] * b[2]),
+             -(R[6] * b[0] + R[7] * b[1] + R[8] * b[2]))
+        self.bias_kf.update(dt, H, e, False)
+
+    def _apply_mags(self, t_at, t_new, before):
+        # before the step: every sample up to the previous IMU stamp; after it: up to t_new
+        limit = t_at if before else t_new - 1
+        mags = self._mags
+        while mags and mags[0][0] <= limit:
+            s, m = mags.popleft()
+            if t_at - s > self.aiding.mag_max_age * 1e9:
+                self.counts['mag_stale'] += 1
+                self._mag_stamp = s
+                continue
+            dt = 0.0 if self._mag_stamp is None else (s - self._mag_stamp) * 1e-9
+            self._mag_stamp = s
+            self._mag_step(m, dt)
+
+    def _mag_step(self, m, dt):
+        q6 = _mul_tuple(self.q_incl, self.it.q_at_stamp)
+        m_l = _rotate_tuple(q6, m)
+        g = self.rest.gyro_lp
+        self.mag.update(m_l, dt, math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]))
+        if self.mag.rejected:
+            self.counts['mag_rejected'] += 1
+        else:
+            self.counts['mag_applied'] += 1
+            self._correct_heading(dt)
+        self.q = self._compose()
+
+    # -- uncertainty ------------------------------------------------------------------------
+
+    def _grow(self, dt):
+        # gyro-only growth over dt: the bias uncertainty integrates into the attitude
+        P = self.bias_kf.P
+        sh = P[0][0] + P[1][1]
+        self._P_incl += 0.5 * sh * dt * dt + 2.0 * math.sqrt(0.5 * sh * self._P_incl) * dt
+        self._P_head += P[2][2] * dt * dt + 2.0 * math.sqrt(P[2][2] * self._P_head) * dt
+
+    def _correct_variance(self, dt, ax, ay):
+        a = self.aiding
+        floor = (a.accel_stddev_floor_deg * _D2R) ** 2
+        k = 1.0 - math.exp(-dt / a.accel_time_constant) if dt > 0.0 else 0.0
+        if self._acc_lp.s0 is None:
+            k = 1.0 / max(self._acc_lp.count, 1)
+        self._P_incl += k * (floor - self._P_incl)
+
+    def _correct_heading(self, dt):
+        a = self.aiding
+        floor = (a.mag_stddev_floor_deg * _D2R) ** 2
+        k = 1.0 - math.exp(-dt / a.mag_time_constant) if dt > 0.0 else 1.0
+        if self.mag.k_init:
+            k = max(k, self.mag.k_init)
+        self._P_head += k * (floor - self._P_head)
+
+    @property
+    def inclination_stddev(self):
+        """1-sigma of the roll/pitch error (rad)."""
+        return math.sqrt(self._P_incl)
+
+    @property
+    def heading_stddev(self):
+        """1-sigma of the heading error (rad)."""
+        return math.sqrt(self._P_head)
+
+    # -- outputs ----------------------------------------------------------------------------
+
+    def _compose(self):
+        q = _mul_tuple(self.q_incl, self.it.q_at_stamp)
+        d = self.mag.delta
+        if d:
+            q = _mul_tuple((math.cos(0.5 * d), 0.0, 0.0, math.sin(0.5 * d)), q)
+        return q
+
+    @property
+    def q_at_stamp(self):
+        """``q_frd_ned`` at the last accepted stamp."""
+        return self.q if self.on else self.it.q_at_stamp
+
+    @property
+    def stamp_ns(self):
+        """Stamp of the last accepted sample."""
+        return self.it.stamp_ns
+
+    @property
+    def angular_velocity(self):
+        """Latest bias-corrected body rate (rad/s, frd)."""
+        return self.it.angular_velocity
+
+    @property
+    def initialized(self):
+        """The integrator's rest period is over."""
+        return self.it.initialized
+
+    @property
+    def last_message(self):
+        """The integrator's last event message."""
+        return self.it.last_message
+
+    @property
+    def rejected(self):
+        """Total rejected IMU samples (every reason)."""
+        return self.it.rejected
+
+    @property
+    def last_dt(self):
+        """The integrator's last step (s)."""
+        return self.it.last_dt
+
+    @property
+    def bias(self):
+        """The bias in use (rad/s, frd); ``gyro_bias``."""
+        return self.gyro_bias
+
+    @property
+    def gyro_bias(self):
+        """The bias in use (rad/s, frd)."""
+        return tuple(self.bias_kf.b) if self.on and self.aiding.online_bias else tuple(self.it.bias)
+
+
+def _conj(q):
+    return (q[0], -q[1], -q[2], -q[3])
+
+
+def _matrix(q):
+    # rows of R(q) (maps the frame's coordinates into the parent's), flattened
+    w, x, y, z = q
+    return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+            2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
+            2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))

@@ -1,0 +1,149 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""Heading from the magnetometer, with magnetic-disturbance rejection.
+
+Works on the field already rotated into the levelled frame (NED axes, heading still free):
+its azimuth ``atan2(m_e, m_n)`` says where magnetic north lies. The heading offset ``delta``
+(rad, about down) follows ``declination - azimuth`` with first-order gain
+``1 - exp(-dt / tau)``; the first samples take at least ``1/N`` of the disagreement so the
+heading is found from the data at once.
+
+Disturbances: the field's norm and dip (angle below the horizon) are low-passed
+(``current_tau``) and compared with a reference learned from undisturbed data (``ref_tau``).
+Off by more than ``norm_threshold`` (relative) or ``dip_threshold`` (rad), the field is
+disturbed and corrections stop for up to ``max_rejection_time`` s (after that they go on at
+1/``rejection_factor`` of the gain). A field that stays steady at new values is accepted as
+the new reference after ``new_time`` s of turning faster than ``new_min_rate`` (``new_first_time``
+for the very first reference).
+"""
+import math
+
+from .lowpass import LowPass
+
+__all__ = ['MagHeading']
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _wrap(a):
+    if a > math.pi:
+        return a - _TWO_PI
+    if a < -math.pi:
+        return a + _TWO_PI
+    return a
+
+
+def gain(tau, dt):
+    """First-order gain ``1 - exp(-dt / tau)``; 0 for ``tau < 0``, 1 for ``tau == 0``."""
+    if tau < 0.0:
+        return 0.0
+    if tau == 0.0:
+        return 1.0
+    return 1.0 - math.exp(-dt / tau)
+
+
+class MagHeading:
+    """``update(m_lev, dt, gyro_lp_norm)`` per magnetometer sample; ``delta`` after it."""
+
+    __slots__ = ('tau', 'declination', 'current_tau', 'ref_tau', 'norm_threshold',
+                 'dip_threshold', 'new_time', 'new_first_time', 'new_min_rate',
+                 'min_undisturbed_time', 'max_rejection_time', 'rejection_factor', 'reject',
+                 '_lp', 'delta', 'k_init', 'disturbed', 'ref_norm', 'ref_dip', 'undisturbed_t',
+                 'reject_t', 'cand_norm', 'cand_dip', 'cand_t', 'last_disagreement', 'rejected',
+                 'norm', 'dip')
+
+    def __init__(self, tau, declination, current_tau, ref_tau, norm_threshold, dip_threshold,
+                 new_time, new_first_time, new_min_rate, min_undisturbed_time,
+                 max_rejection_time, rejection_factor, reject=True):
+        """Times in s, angles in rad, rates in rad/s."""
+        self.tau = tau
+        self.declination = declination
+        self.current_tau = current_tau
+        self.ref_tau = ref_tau
+        self.norm_threshold = norm_threshold
+        self.dip_threshold = dip_threshold
+        self.new_time = new_time
+        self.new_first_time = new_first_time
+        self.new_min_rate = new_min_rate
+        self.min_undisturbed_time = min_undisturbed_time
+        self.max_rejection_time = max_rejection_time
+        self.rejection_factor = rejection_factor
+        self.reject = reject
+        self._lp = LowPass(2, current_tau)
+        self.reset()
+
+    def reset(self, delta=0.0, known=False):
+        """Heading offset ``delta`` (rad); ``known`` skips the fast start (an explicit heading)."""
+        self._lp.reset()
+        self.delta = float(delta)
+        self.k_init = 0.0 if known else 1.0
+        self.disturbed = True
+        self.ref_norm = 0.0
+        self.ref_dip = 0.0
+        self.undisturbed_t = 0.0
+        self.reject_t = -1.0
+        self.cand_norm = -1.0
+        self.cand_dip = 0.0
+        self.cand_t = 0.0
+        self.last_disagreement = 0.0
+        self.rejected = False          # the last sample's correction was withheld
+        self.norm = 0.0
+        self.dip = 0.0
+
+    def update(self, m, dt, gyro_lp_norm):
+        """One field sample ``m`` (any unit, levelled NED axes) ``dt`` s after the previous one."""
+        n = math.sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2])
+        k = gain(self.tau, dt)
+        if self.reject:
+            nd = [n, math.asin(max(-1.0, min(1.0, m[2] / n)))]
+            if self.current_tau > 0.0:
+                nd = self._lp.step(nd, dt)
+            norm, dip = nd
+            self.norm, self.dip = norm, dip
+            nth, dth = self.norm_threshold, self.dip_threshold
+            kref = gain(self.ref_tau, dt)
+            if abs(norm - self.ref_norm) < nth * self.ref_norm and abs(dip - self.ref_dip) < dth:
+                self.undisturbed_t += dt
+                if self.undisturbed_t >= self.min_undisturbed_time:
+                    self.disturbed = False
+                    self.ref_norm += kref * (norm - self.ref_norm)
+                    self.ref_dip += kref * (dip - self.ref_dip)
+            else:
+                self.undisturbed_t = 0.0
+                self.disturbed = True
+            # a new field that stays steady becomes the reference
+            if abs(norm - self.cand_norm) < nth * self.cand_norm and abs(dip - self.cand_dip) < dth:
+                if gyro_lp_norm >= self.new_min_rate:
+                    self.cand_t += dt
+                self.cand_norm += kref * (norm - self.cand_norm)
+                self.cand_dip += kref * (dip - self.cand_dip)
+                if self.disturbed and (self.cand_t >= self.new_time or (
+                        self.ref_norm == 0.0 and self.cand_t >= self.new_first_time)):
+                    self.ref_norm = self.cand_norm
+                    self.ref_dip = self.cand_dip
+                    self.disturbed = False
+                    self.undisturbed_t = self.min_undisturbed_time
+            else:
+                self.cand_t = 0.0
+                self.cand_norm = norm
+                self.cand_dip = dip
+            self.rejected = False
+            if self.disturbed:
+                if self.reject_t <= self.max_rejection_time:
+                    self.reject_t += dt
+                    k = 0.0
+                    self.rejected = True
+                else:
+                    k /= self.rejection_factor
+            else:
+                self.reject_t = max(self.reject_t - self.rejection_factor * dt, 0.0)
+        # where the levelled field says north is, against where delta puts it
+        dis = _wrap(self.declination - math.atan2(m[1], m[0]) - self.delta)
+        self.last_disagreement = dis
+        if self.k_init != 0.0:
+            if k < self.k_init:
+                k = self.k_init
+            self.k_init = self.k_init / (self.k_init + 1.0)
+            if self.k_init * self.tau < dt:
+                self.k_init = 0.0
+        self.delta = _wrap(self.delta + k * dis)
