@@ -91,7 +91,8 @@ def cpu_table():
     runs = {}
     cases = [('echo', echo_cmd(), 'echo_node up'), ('echo_raw', echo_cmd(True), 'echo_node up'),
              ('node', node_cmd(), 'attitude_node up'),
-             ('node_dec10', node_cmd('-p', 'output_decimation:=10'), 'attitude_node up')]
+             ('node_dec10', node_cmd('-p', 'output_decimation:=10'), 'attitude_node up'),
+             ('node_gravity', node_cmd('-p', 'correction:=gravity'), 'attitude_node up')]
     for _ in range(2):
         for name, cmd, up in cases:
             runs.setdefault(name, []).append(cpu_per_sample(cmd, up))
@@ -101,6 +102,9 @@ def cpu_table():
           '<= 1.0x', best['node'] <= e)
     t.add('attitude_node vs the raw echo node', f'{best["node"]:.0f} us', f'echo raw {er:.0f} us',
           f'{best["node"] / er:.2f}x', '-', None)
+    t.add('attitude_node, correction gravity (issue 15)', f'{best["node_gravity"]:.0f} us',
+          f'correction none {best["node"]:.0f} us', f'{best["node_gravity"] / best["node"]:.2f}x', '<= 2x',
+          best['node_gravity'] <= 2 * best['node'])
     t.add('attitude_node, output_decimation 10', f'{best["node_dec10"]:.0f} us', f'echo {e:.0f} us',
           f'{best["node_dec10"] / e:.2f}x', '-', None)
     return t

@@ -56,6 +56,7 @@
     mag_norm_threshold: 0.1                   # relative field-norm deviation that is a disturbance
     mag_dip_threshold_deg: 10.0               # deg of dip deviation that is a disturbance
     mag_max_rejection_time: 60.0              # s of rejection before correcting slowly again
+    mag_new_min_rate: 0.3490658503988659     # rad/s of turning over which a steady new field becomes the reference (0: also without turning, for slow vehicles)
     mag_max_age: 0.5                          # s: a magnetometer sample older than the IMU sample is dropped
     accel_stddev_floor_deg: 0.5               # deg, the inclination 1-sigma the specific force supports at best (covariance)
     mag_stddev_floor_deg: 2.0                 # deg, the heading 1-sigma the magnetometer supports at best (covariance)

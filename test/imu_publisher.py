@@ -27,6 +27,7 @@ def main():
     m = Imu()
     m.header.frame_id = 'imu_link'
     m.orientation_covariance[0] = -1.0
+    m.linear_acceleration.z = 9.81       # level: the aiding has a specific force to use
     n = int(rate * seconds)
     start = time.monotonic()
     try:

@@ -399,3 +399,18 @@ def test_replay_applies_the_correction_from_the_yaml(tmp_path, capsys):
     assert 'topic /nope is not in the bag' in capsys.readouterr().err
     assert main([str(bag), '--truth-topic', '/ground_truth/pose', '--mag-topic', '/imu/mag', '--quiet']) == 2
     assert '--mag-topic needs correction: gravity_mag' in capsys.readouterr().err
+
+
+def test_a_slow_vehicle_takes_a_steady_field_with_mag_new_min_rate_zero():
+    # VQF's rule (the default): a field becomes the reference only after 5 s of turning faster
+    # than 20 deg/s, so a slowly turning vehicle corrects its heading only at the start. With
+    # mag_new_min_rate 0 a steady field is taken without turning, and the z bias cannot drift.
+    stamps, gyro, f, m, Rt = simulate(50.0, omega=lambda t: (0.0, 0.0, 0.1 * math.sin(0.1 * t)),
+                                      bias=(0.0, 0.0, 0.3 * D2R))
+    Rd, _, c_default = run(stamps, gyro, f, m, correction='gravity_mag')
+    Re, _, c = run(stamps, gyro, f, m, correction='gravity_mag', mag_new_min_rate=0.0)
+    assert c_default['mag_applied'] == 0 and c['mag_applied'] > 0.8 * stamps.size, (c_default, c)
+    # the heading is then held to the field; without it the z bias turns it by 0.3 deg/s. (The
+    # turns below 2 deg/s near each reversal pass for rest and disturb the bias on the way.)
+    head, head_default = incl_head_deg(Re, Rt)[1], incl_head_deg(Rd, Rt)[1]
+    assert head.max() < 12.0 and head[-1] < 3.0 and head_default[-1] > 15.0, (head.max(), head_default[-1])

@@ -50,7 +50,8 @@ CHANGES = [
     ('bias_clip', 0.05), ('bias_sigma_motion', 0.002), ('bias_vertical_factor', 0.001), ('bias_sigma_rest', 0.001),
     ('rest_time_constant', 1), ('rest_gyro_threshold', 0.05), ('rest_accel_threshold', 0.4),
     ('rest_min_duration', 2), ('mag_rejection', False), ('mag_norm_threshold', 0.2), ('mag_dip_threshold_deg', 5),
-    ('mag_max_rejection_time', 30), ('mag_max_age', 1), ('accel_stddev_floor_deg', 1), ('mag_stddev_floor_deg', 3),
+    ('mag_max_rejection_time', 30), ('mag_new_min_rate', 0.0), ('mag_max_age', 1), ('accel_stddev_floor_deg', 1),
+    ('mag_stddev_floor_deg', 3),
 ]
 
 

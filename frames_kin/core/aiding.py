@@ -86,6 +86,7 @@ class AidingConfig:
     mag_norm_threshold: float = 0.1            # relative deviation of the field norm
     mag_dip_threshold_deg: float = 10.0        # deg deviation of the dip
     mag_max_rejection_time: float = 60.0       # s of rejection before correcting slowly again
+    mag_new_min_rate: float = 20.0 * _D2R      # rad/s of turning for a steady new field to count
     mag_max_age: float = 0.5                   # s: an older magnetometer sample is dropped
     accel_stddev_floor_deg: float = 0.5        # deg, what the specific force supports at best
     mag_stddev_floor_deg: float = 2.0          # deg, what the magnetometer supports at best
@@ -191,7 +192,7 @@ class AttitudeFilter:
                                      a.bias_sigma_motion, a.bias_vertical_factor, a.bias_sigma_rest)
         self.mag = MagHeading(a.mag_time_constant, a.magnetic_declination_deg * _D2R, 0.05, 20.0,
                               a.mag_norm_threshold, a.mag_dip_threshold_deg * _D2R, 20.0, 5.0,
-                              20.0 * _D2R, 0.5, a.mag_max_rejection_time, 2.0, a.mag_rejection)
+                              a.mag_new_min_rate, 0.5, a.mag_max_rejection_time, 2.0, a.mag_rejection)
         self._cos_reject = math.cos(a.accel_rejection_deg * _D2R) if a.accel_rejection_deg > 0 else -2.0
 
     def reset(self, q_frd_ned=None):

@@ -95,6 +95,8 @@ PARAMETERS = {
                               (0.0, 180.0)),
     'mag_max_rejection_time': (_A.mag_max_rejection_time, 's of rejection before correcting slowly again',
                                False, (0.0, 1e5)),
+    'mag_new_min_rate': (_A.mag_new_min_rate, 'rad/s of turning over which a steady new field becomes the '
+                         'reference (0: also without turning, for slow vehicles)', False, (0.0, 10.0)),
     'mag_max_age': (_A.mag_max_age, 's: a magnetometer sample older than the IMU sample is dropped', False,
                     (1e-3, 60.0)),
     'accel_stddev_floor_deg': (_A.accel_stddev_floor_deg, 'deg, the inclination 1-sigma the specific force '

@@ -3,8 +3,10 @@
 """frames-kin-simulate: a motion with an exact attitude, written as a rosbag2 bag.
 
 Topics: ``/imu/data_raw`` (sensor_msgs/Imu: body rates with optional noise, bias and
-quantisation; specific force of gravity; covariances) and ``/ground_truth/pose``
-(geometry_msgs/PoseStamped: the exact orientation of the IMU frame in ``ned``).
+quantisation; specific force of gravity; covariances), ``/imu/mag`` (sensor_msgs/MagneticField:
+the Earth's field, 50 uT dipping 60 deg towards magnetic north, tesla, in the IMU's axes) and
+``/ground_truth/pose`` (geometry_msgs/PoseStamped: the exact orientation of the IMU frame in
+``ned``).
 ``--rate-model average`` writes the mean rate over the interval up to each stamp (the integral
 of the exact rate by 16-point Gauss-Legendre quadrature, divided by the interval), as
 delta-angle IMUs deliver it; the default writes the exact rate at the stamp.
@@ -22,6 +24,7 @@ from ..core.motions import SCENARIOS
 from ..core.quaternion import rotate_vector
 
 G = 9.80665
+MAG_NED = 50e-6 * np.array([math.cos(math.radians(60.0)), 0.0, math.sin(math.radians(60.0))])
 
 
 def parser():
@@ -119,15 +122,22 @@ def main(argv=None):
         imu[:, 16:25] = np.array([1, 0, 0, 0, 1, 0, 0, 0, 1]) * max(a.gyro_noise, 1e-6) ** 2
         imu[:, 25:28] = f
         imu[:, 28:37] = np.array([1, 0, 0, 0, 1, 0, 0, 0, 1]) * 1e-4
+        # the Earth's field, 50 uT at 60 deg dip towards magnetic north, in the IMU's axes
+        mag = np.zeros((n, 12))
+        mag[:, 0:3] = rotate_vector(q * np.array([1, -1, -1, -1]), np.tile(MAG_NED, (n, 1)))
+        mag[:, 3:12] = np.array([1, 0, 0, 0, 1, 0, 0, 0, 1]) * 1e-14
         pose = np.zeros((n, 7))
         pose[:, 3:] = q[:, [1, 2, 3, 0]]
         with bagio.AtomicBag(a.output, a.overwrite, a.storage) as bag:
             bag.add('/imu/data_raw', bagio.IMU)
             bag.add('/ground_truth/pose', bagio.POSE)
+            bag.add('/imu/mag', bagio.MAG)
             m_imu = bagio.encode_stamped(stamps, a.frame_id, imu)
+            m_mag = bagio.encode_stamped(stamps, a.frame_id, mag)
             m_pose = bagio.encode_stamped(stamps, 'ned', pose)
             for k, s in enumerate(stamps.tolist()):
                 bag.write('/imu/data_raw', s, m_imu[k])
+                bag.write('/imu/mag', s, m_mag[k])
                 bag.write('/ground_truth/pose', s, m_pose[k])
     except ToolError as exc:
         print(f'frames-kin-simulate: error: {exc}', file=sys.stderr)

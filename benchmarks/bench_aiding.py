@@ -1,0 +1,142 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""Issue 15: gravity and magnetometer aiding on the shared BROAD trials, side by side with vqf,
+imufusion and ahrs (Madgwick, Mahony; Madgwick at beta 0.1 stands for imu_tools' node), with
+BROAD's metrics; and the cost per sample against correction none."""
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from common import per_run, Table
+
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / 'test'))
+
+TRIALS = ('broad_02_undisturbed_slow_rotation_B', 'broad_11_undisturbed_slow_translation_B')
+R_ENU_NED = Rotation.from_rotvec(math.pi * np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0))
+R_ENU_NWU = Rotation.from_euler('z', 90.0, degrees=True)      # ahrs' Madgwick works in NWU
+
+
+def score(stamps, R_imu_enu, truth, meta):
+    """BROAD's RMS (deg) over the movement samples with truth: total, heading, inclination."""
+    idx = np.concatenate([np.arange(a, b) for a, b in meta['movement_segments_index']])
+    _, ia, ib = np.intersect1d(stamps[idx], truth[0], return_indices=True)
+    e = (R_imu_enu[idx[ia]] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()).as_quat()
+    w, z = np.abs(e[:, 3]), e[:, 2]
+
+    def rms(x):
+        return float(np.degrees(np.sqrt(np.mean(x ** 2))))
+    return (rms(2 * np.arccos(np.clip(w, 0, 1))), rms(2 * np.arctan2(np.abs(z), w)),
+            rms(2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1))))
+
+
+def _wxyz(q):
+    return Rotation.from_quat(np.asarray(q)[:, [1, 2, 3, 0]])
+
+
+def peers(imu, mag, meta):
+    """{name: (R 9D or None, R 6D)} of every peer, imu_link in ENU."""
+    import imufusion
+    import vqf
+    from ahrs.filters import Madgwick, Mahony
+    hz = meta['timing']['sample_rate_hz']
+    gyr, acc, m_ut = (np.ascontiguousarray(x) for x in (imu.rates, imu.accel, mag.fields * 1e6))
+    out = {}
+    v = vqf.VQF(1.0 / hz).updateBatch(gyr, acc, m_ut)
+    out['vqf 2.1.2 online'] = (_wxyz(v['quat9D']), _wxyz(v['quat6D']))
+    v = vqf.offlineVQF(gyr, acc, m_ut, 1.0 / hz)
+    out['vqf offline (acausal)'] = (_wxyz(v['quat9D']), _wxyz(v['quat6D']))
+    s = imufusion.AhrsSettings()
+    s.convention = imufusion.CONVENTION_ENU      # the keyword is ignored in 1.3.3: the property works
+    s.sample_rate = int(round(hz))
+    q9, q6 = np.empty((len(gyr), 4)), np.empty((len(gyr), 4))
+    a9, a6 = imufusion.Ahrs(), imufusion.Ahrs()
+    a9.set_settings(s)
+    a6.set_settings(s)
+    g_deg, acc_g = np.degrees(gyr), acc / 9.81
+    for k in range(len(gyr)):
+        a9.update(g_deg[k], acc_g[k], m_ut[k])
+        a6.update_no_magnetometer(g_deg[k], acc_g[k])
+        q9[k], q6[k] = a9.get_quaternion(), a6.get_quaternion()
+    out['imufusion 1.3.3 defaults'] = (_wxyz(q9), _wxyz(q6))
+    out['ahrs Madgwick defaults'] = (R_ENU_NWU * _wxyz(Madgwick(gyr=gyr, acc=acc, mag=m_ut, frequency=hz).Q),
+                                     _wxyz(Madgwick(gyr=gyr, acc=acc, frequency=hz).Q))
+    out['imu_tools (ahrs Madgwick beta 0.1)'] = (
+        R_ENU_NWU * _wxyz(Madgwick(gyr=gyr, acc=acc, mag=m_ut, frequency=hz, gain=0.1).Q),
+        _wxyz(Madgwick(gyr=gyr, acc=acc, frequency=hz, gain=0.1).Q))
+    out['ahrs Mahony defaults'] = (_wxyz(Mahony(gyr=gyr, acc=acc, mag=m_ut, frequency=hz).Q),
+                                   _wxyz(Mahony(gyr=gyr, acc=acc, frequency=hz).Q))
+    return out
+
+
+def run():
+    """Return the tables."""
+    from test_aiding import _broad
+
+    from frames_kin.core.aiding import AidingConfig
+    from frames_kin.core.batch import filter_run, propagate
+    from frames_kin.paths import share_file
+    from frames_kin.ros.params import integrator_config
+    from frames_kin.tools import pipeline
+    acc_t = Table('Aiding on the BROAD trials (issue 15)',
+                  "BROAD's metrics (total, heading, inclination RMS in degrees over the movement samples with truth; "
+                  'imu_link in ENU against the truth). frames_kin with the shipped defaults and `correction` as the '
+                  'only setting, through the replay pipeline; every peer with its defaults, in the same run. Ratios '
+                  'are ours / peer. The imu_tools node equals ahrs Madgwick at beta 0.1 within 0.1 deg.')
+    cost_t = Table('Aiding cost per sample (issue 15)',
+                   'Seconds per IMU sample over a whole BROAD trial (53 240 samples), best of 3: the batch path of the '
+                   'replay (core.batch), compiled propagation. Target: correction on <= 2x correction none.')
+    frames = share_file('config', 'frames.yaml')
+    for name in TRIALS:
+        imu, mag, truth, meta = _broad(name)
+        short = name[:8]
+        ours = {}
+        for corr in ('gravity', 'gravity_mag'):
+            res = pipeline.run(imu, {'correction': corr}, frames, mag=mag)
+            ours[corr] = score(imu.stamps, R_ENU_NED * _wxyz(res.q_imu_world), truth, meta)
+        figs = {k: (score(imu.stamps, r9, truth, meta), score(imu.stamps, r6, truth, meta))
+                for k, (r9, r6) in peers(imu, mag, meta).items()}
+        vqf9, vqf6 = figs['vqf 2.1.2 online']
+        it6 = figs['imu_tools (ahrs Madgwick beta 0.1)'][1]
+        g, gm = ours['gravity'][2], ours['gravity_mag']
+        acc_t.add(f'{short} gravity: inclination', f'{g:.4f}', f'vqf online 6D {vqf6[2]:.4f}',
+                  f'{g / vqf6[2]:.4f}x', '<= 1.0x', g <= vqf6[2])
+        acc_t.add(f'{short} gravity: inclination', f'{g:.4f}', f'imu_tools 6D {it6[2]:.4f}',
+                  f'{g / it6[2]:.3f}x', '<= 0.5x', g <= 0.5 * it6[2])
+        acc_t.add(f'{short} gravity_mag: total', f'{gm[0]:.4f}', f'vqf online 9D {vqf9[0]:.4f}',
+                  f'{gm[0] / vqf9[0]:.3f}x', '<= 1.0x', gm[0] <= vqf9[0])
+        acc_t.add(f'{short} gravity_mag: heading', f'{gm[1]:.4f}', f'vqf online 9D {vqf9[1]:.4f}',
+                  f'{gm[1] / vqf9[1]:.3f}x', '<= 1.0x', gm[1] <= vqf9[1])
+        for k, (f9, f6) in figs.items():
+            if k == 'vqf 2.1.2 online':
+                continue
+            acc_t.add(f'{short} gravity_mag total / heading; gravity inclination',
+                      f'{gm[0]:.3f} / {gm[1]:.3f}; {g:.3f}', f'{k}: {f9[0]:.3f} / {f9[1]:.3f}; {f6[2]:.3f}',
+                      f'{gm[0] / f9[0]:.2f}x / {gm[1] / f9[1]:.2f}x; {g / f6[2]:.2f}x', '-', None)
+        if name != TRIALS[0]:
+            continue
+        body = Rotation.from_rotvec([math.pi, 0.0, 0.0])
+        rates, acc = body.apply(imu.rates), body.apply(imu.accel)
+        cfg = integrator_config({'correction': 'gravity'})
+        none_t = per_run(lambda: propagate(imu.stamps, rates, integrator_config({}), accel=acc), repeat=3)
+        grav_t = per_run(lambda: filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity'), accel=acc),
+                         repeat=3)
+        mag_b = body.apply(mag.fields)
+        gm_t = per_run(lambda: filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity_mag'), accel=acc,
+                                          mag_stamps=mag.stamps, mag_fields=mag_b), repeat=3)
+        n = len(imu.stamps)
+        import vqf
+        t0 = time.perf_counter()
+        vqf.VQF(1.0 / meta['timing']['sample_rate_hz']).updateBatch(
+            np.ascontiguousarray(imu.rates), np.ascontiguousarray(imu.accel), np.ascontiguousarray(mag.fields * 1e6))
+        vqf_s = (time.perf_counter() - t0) / n
+        for label, t in (('gravity', grav_t), ('gravity_mag', gm_t)):
+            cost_t.add(f'correction {label}', f'{t[0] / n * 1e6:.1f} us', f'none {none_t[0] / n * 1e6:.2f} us',
+                       f'{t[0] / none_t[0]:.1f}x', '<= 2x', t[0] <= 2 * none_t[0])
+        cost_t.add('correction gravity_mag against vqf (C++ batch)', f'{gm_t[0] / n * 1e6:.1f} us',
+                   f'vqf {vqf_s * 1e6:.2f} us', f'{gm_t[0] / n / vqf_s:.0f}x', '-', None)
+    return [acc_t, cost_t]
