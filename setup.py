@@ -35,6 +35,7 @@ setup(
             'frames-kin-replay = frames_kin.tools.replay:main',
             'frames-kin-simulate = frames_kin.tools.simulate:main',
             'frames-kin-play = frames_kin.tools.play:main',
+            'frames-kin-regress = frames_kin.tools.regress:main',
             'frames-kin-demo = frames_kin.tools.demo:main',
         ],
     },

@@ -12,7 +12,7 @@ sys.path.insert(0, str(HERE.parent))
 
 import common  # noqa: E402
 
-SECTIONS = ['core', 'integrator', 'frames', 'replay', 'aiding', 'node']
+SECTIONS = ['core', 'integrator', 'frames', 'replay', 'aiding', 'regress', 'node']
 
 
 def previous_sections(path):

@@ -230,6 +230,10 @@ def replay(args):
         if args.plot:
             write_plot(args.plot, report)
             print(f'compare: plot written to {args.plot}')
+    # what a regression suite reads back (tools/case.py)
+    args.result = {'rc': rc, 'counts': dict(res.counts), 'attitudes': int(len(res.stamps)),
+                   'summary': None if report is None else report['summary'],
+                   'label': None if report is None else report['label']}
     return rc
 
 

@@ -1,0 +1,131 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""One regression case, run where a worker is: ``run_guarded(case)`` runs ``frames-kin-replay``
+with the case's options in a case process of the calling thread (kept for the next case; a
+new one after a hang, which is stopped at ``timeout_s``, or a crash). The local pool and the Dask workers call the
+same function, so a case's result depends only on its inputs.
+
+A result is a dict: ``name``, ``status`` (``passed``, ``failed`` outside the tolerance,
+``error`` for bad input, a crash or a timeout), ``message`` and ``figures`` (``max_deg``,
+``rms_deg``, ``samples``, ``at`` {s: deg}, ``attitudes``, ``counts``), plus ``time_s``.
+"""
+import contextlib
+import io
+import multiprocessing
+import threading
+import time
+import traceback
+
+__all__ = ['run_case', 'run_guarded']
+
+_CTX = None
+
+
+def _context():
+    global _CTX
+    if _CTX is None:
+        _CTX = multiprocessing.get_context('forkserver')
+        _CTX.set_forkserver_preload(['frames_kin.tools.case', 'frames_kin.tools.replay',
+                                     'frames_kin.tools.pipeline', 'numpy', 'rosbags.highlevel'])
+    return _CTX
+
+
+def run_case(case):
+    """The case in this process: the result dict (never raises)."""
+    from .errors import ToolError
+    from .replay import parser, replay
+    out = io.StringIO()
+    res = {'name': case['name'], 'status': 'error', 'message': '', 'figures': {}}
+    try:
+        args = parser().parse_args(case['argv'])
+    except SystemExit:
+        res['message'] = f'bad options: {" ".join(case["argv"])}'
+        return res
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+            rc = replay(args)
+    except ToolError as exc:
+        res['message'] = str(exc)
+        return res
+    except Exception as exc:                                   # a crash is this case's error only
+        res['message'] = f'{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}'
+        return res
+    r = getattr(args, 'result', {})
+    s = r.get('summary') or {}
+    res['figures'] = {'max_deg': s.get('max_deg'), 'rms_deg': s.get('rms_deg'), 'samples': s.get('samples'),
+                      'at': {f'{a:g}': e for a, (_, e) in s.get('at', {}).items()},
+                      'attitudes': r.get('attitudes'), 'counts': r.get('counts', {})}
+    tol = next((case['argv'][i + 1] for i, a in enumerate(case['argv']) if a == '--tolerance-deg'), None)
+    if rc == 0:
+        res['status'] = 'passed'
+        res['message'] = (f'max {s["max_deg"]:.6g} deg within {tol} deg' if tol and s else 'done')
+    else:
+        res['status'] = 'failed'
+        res['message'] = f'max {s.get("max_deg", float("nan")):.6g} deg outside the tolerance {tol} deg ' \
+                         f'(RMS {s.get("rms_deg", float("nan")):.6g} deg, {s.get("samples")} samples against ' \
+                         f'{r.get("label")})'
+    return res
+
+
+def _serve(conn):
+    # a case process: runs cases until its pipe closes (one per pool thread or Dask thread)
+    try:
+        while True:
+            try:
+                case = conn.recv()
+            except EOFError:
+                return
+            conn.send(run_case(case))
+    finally:
+        conn.close()
+
+
+class _Worker:
+    """A persistent case process; replaced when a case hangs or kills it."""
+
+    def __init__(self):
+        ctx = _context()
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_serve, args=(child,), daemon=True)
+        self.proc.start()
+        child.close()
+
+    def run(self, case):
+        """The case's result, or None after a timeout or a death (the process is then gone)."""
+        try:
+            self.conn.send(case)
+            if self.conn.poll(case['timeout_s']):
+                return self.conn.recv()
+            self.stop()
+            return 'timeout'
+        except (EOFError, OSError, BrokenPipeError):
+            self.stop()
+            return None
+
+    def stop(self):
+        """End the process (killed: it may be stuck in a case)."""
+        if self.proc.is_alive():
+            self.proc.kill()
+        self.proc.join(5.0)
+        self.conn.close()
+
+
+_LOCAL = threading.local()
+
+
+def run_guarded(case):
+    """``run_case`` in this thread's case process, stopped after ``case['timeout_s']``; adds
+    ``time_s``. A hang or a crash costs that case only: the next one gets a new process."""
+    t0 = time.monotonic()
+    w = getattr(_LOCAL, 'worker', None)
+    if w is None or not w.proc.is_alive():
+        w = _LOCAL.worker = _Worker()
+    res = w.run(case)
+    if res is None or res == 'timeout':
+        code = w.proc.exitcode
+        _LOCAL.worker = None
+        msg = (f'timed out after {case["timeout_s"]:g} s (stopped)' if res == 'timeout' else
+               f'the case process died (exit code {code})')
+        res = {'name': case['name'], 'status': 'error', 'figures': {}, 'message': msg}
+    res['time_s'] = time.monotonic() - t0
+    return res
