@@ -59,4 +59,23 @@ def run():
     dl = per_call(lambda: tree.lookup('a5', 'b5'), 5000)
     t.add('leaf-to-leaf lookup, dynamic edge on the path, vs TransformManager(check=False)', us(dl), us(f),
           f'{f[0] / dl[0]:.1f}x', '-', None)
+    # the same two branches arriving over TF (issue 16): TfIngest puts them in, a /tf-fed
+    # dynamic edge at the top of one branch, and lookups through them
+    from frames_kin.core.tf_ingest import TfIngest
+    tf_tree = FrameTree(history_s=1e6)
+    ing = TfIngest(tf_tree)
+    ing.add('root', 'b1', 1, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), False)
+    for child, parent in [('b2', 'b1'), ('b3', 'b2'), ('b4', 'b3'), ('b5', 'b4'), ('a1', 'root'), ('a2', 'a1'),
+                          ('a3', 'a2'), ('a4', 'a3'), ('a5', 'a4')]:
+        ing.add(parent, child, 0, (0.1, 0.2, 0.3), (1.0, 0.0, 0.0, 0.0), True)
+    k2 = [1]
+
+    def tf_update():
+        k2[0] += 1
+        ing.add('root', 'b1', k2[0], (0.0, 0.0, 0.0), q, False)
+    tu = per_call(tf_update, 50000)
+    t.add('a /tf transform into the tree (TfIngest, issue 16)', us(tu), '-', '-', '-', None)
+    tl = per_call(lambda: tf_tree.lookup('a5', 'b5'), 5000)
+    t.add('leaf-to-leaf lookup through TF-fed frames (issue 16) vs TransformManager(check=False)', us(tl), us(f),
+          f'{f[0] / tl[0]:.1f}x', '>= 1x', f[0] >= tl[0])
     return [t]

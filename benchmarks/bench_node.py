@@ -92,7 +92,8 @@ def cpu_table():
     cases = [('echo', echo_cmd(), 'echo_node up'), ('echo_raw', echo_cmd(True), 'echo_node up'),
              ('node', node_cmd(), 'attitude_node up'),
              ('node_dec10', node_cmd('-p', 'output_decimation:=10'), 'attitude_node up'),
-             ('node_gravity', node_cmd('-p', 'correction:=gravity'), 'attitude_node up')]
+             ('node_gravity', node_cmd('-p', 'correction:=gravity'), 'attitude_node up'),
+             ('node_tf', node_cmd('-p', 'publish_tf:=true'), 'attitude_node up')]
     for _ in range(2):
         for name, cmd, up in cases:
             runs.setdefault(name, []).append(cpu_per_sample(cmd, up))
@@ -105,6 +106,9 @@ def cpu_table():
     t.add('attitude_node, correction gravity (issue 15)', f'{best["node_gravity"]:.0f} us',
           f'correction none {best["node"]:.0f} us', f'{best["node_gravity"] / best["node"]:.2f}x', '<= 2x',
           best['node_gravity'] <= 2 * best['node'])
+    t.add('attitude_node, publish_tf (issue 16)', f'{best["node_tf"]:.0f} us',
+          f'publish_tf false {best["node"]:.0f} us',
+          f'+{best["node_tf"] - best["node"]:.0f} us per sample', '-', None)
     t.add('attitude_node, output_decimation 10', f'{best["node_dec10"]:.0f} us', f'echo {e:.0f} us',
           f'{best["node_dec10"] / e:.2f}x', '-', None)
     return t

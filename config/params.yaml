@@ -60,6 +60,12 @@
     mag_max_age: 0.5                          # s: a magnetometer sample older than the IMU sample is dropped
     accel_stddev_floor_deg: 0.5               # deg, the inclination 1-sigma the specific force supports at best (covariance)
     mag_stddev_floor_deg: 2.0                 # deg, the heading 1-sigma the magnetometer supports at best (covariance)
+    # TF (read-only): the robot's frames in from /tf_static and /tf; the attitude out on /tf
+    tf_listen: false                          # take /tf_static and /tf into the frame tree (tf2 rules)
+    publish_tf: false                         # publish tf_child_frame in tf_parent_frame on /tf per published sample
+    tf_parent_frame: enu                      # e.g. odom
+    tf_child_frame: flu                       # e.g. base_link (FLU of the body in the frames file)
+    publish_tf_static: false                  # the frames file's static edges once on /tf_static (transient local)
     world_frame: ned                          # frame id of attitude/pose (read-only)
     body_frame: frd                           # frame id of attitude/euler (read-only)
     frames_file: ''                           # frames YAML; '' = the installed config/frames.yaml (read-only)

@@ -34,13 +34,19 @@ fi
 
 # Rebuild only when what colcon installs has changed (Python sources are symlinked).
 src_hash=$( { cat scripts/setup.sh requirements.txt package.xml setup.py setup.cfg frames_kin/core/_kernels.c; ls config launch frames_kin frames_kin/*/ 2>/dev/null | grep -v '[.]so$';
-              cat frames_kin_interfaces/CMakeLists.txt frames_kin_interfaces/package.xml frames_kin_interfaces/srv/*; } \
+              cat frames_kin_interfaces/CMakeLists.txt frames_kin_interfaces/package.xml frames_kin_interfaces/srv/*;
+              cat third_party/tf2_msgs/CMakeLists.txt third_party/tf2_msgs/package.xml third_party/tf2_msgs/msg/*; } \
             | sha256sum | cut -d' ' -f1)
 if [ "$(cat .stamps/colcon 2>/dev/null)" != "$src_hash" ] || [ ! -f install/setup.bash ]; then
-  echo "[setup] colcon build (frames_kin_interfaces, frames_kin)"
+  echo "[setup] colcon build (frames_kin_interfaces, frames_kin, tf2_msgs where missing)"
   export AMENT_PREFIX_PATH="$VIRTUAL_ENV"
   export CMAKE_PREFIX_PATH="$VIRTUAL_ENV"
-  if ! colcon build --symlink-install --base-paths . frames_kin_interfaces \
+  # tf2_msgs: the pip wheels have none; build ours (third_party/tf2_msgs, the upstream
+  # definition) unless the environment already has the real one
+  tf2=""
+  python -c 'import tf2_msgs.msg' >/dev/null 2>&1 || tf2="third_party/tf2_msgs"
+  # shellcheck disable=SC2086
+  if ! colcon build --symlink-install --base-paths . frames_kin_interfaces $tf2 \
         --cmake-args -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE="$VIRTUAL_ENV/bin/python" \
         > log/colcon-build.txt 2>&1 < /dev/null; then
     cat log/colcon-build.txt >&2

@@ -339,6 +339,24 @@ class FrameTree:
                 self._roots.add(parent)
             self._structure_changed()
 
+    def update_static(self, child, q, p=_ZERO):
+        """New values for the static edge ``child`` (a /tf_static message repeated with other
+        numbers); FrameTreeError for bad values or an edge that is not static."""
+        q, p, _, _ = self._check_values(child, q, p, _ZERO, _ZERO)
+        with self._lock:
+            e = self._edges.get(child)
+            if e is None or e.kind != 'static':
+                raise FrameTreeError(f'{child!r} is not a static frame of this tree')
+            e.q, e.p = q, p
+            self._structure_changed()
+
+    def edge(self, child):
+        """(parent, kind, q, p) of the edge ``child`` -> its parent (kind: static, rate,
+        dynamic), or None when ``child`` has no parent here."""
+        with self._lock:
+            e = self._edges.get(child)
+            return None if e is None else (e.parent, e.kind, e.q, e.p)
+
     def _structure_changed(self):
         # every cache that depends on the edges (call with the lock held)
         self._paths.clear()

@@ -11,6 +11,12 @@ __all__ = ['EventLog', 'Window', 'judge']
 REASON_TEXT = {
     'no_rates': 'angular_velocity_covariance[0] is -1 (no rates in the message)',
     'non_finite': 'NaN or infinite angular velocity',
+    'tf_invalid': 'refused (empty or bad frame id, NaN, or a quaternion off unit norm)',
+    'tf_conflicting_parent': 'refused: a frame has one parent',
+    'tf_cycle': 'refused: it would close a cycle',
+    'tf_conflict_with_file': 'refused: it disagrees with the frames file',
+    'tf_protected': "refused: the integrator's own edge",
+    'tf_old_data': 'refused: older than the newest sample of its edge (TF_OLD_DATA)',
     'zero_stamp': 'header.stamp is zero',
     'duplicate_stamp': 'same stamp as the previous sample',
     'backwards_stamp': 'stamp older than the previous sample (less than time_jump_threshold back)',
@@ -44,7 +50,8 @@ class EventLog:
         self._pending[reason] = 0
         self._last[reason] = now
         more = f' ({n} since the last message)' if n > 1 else ''
-        self._log(f'IMU sample {reason}: {REASON_TEXT.get(reason, reason)}{more}'
+        what = 'TF' if reason.startswith('tf_') else 'magnetometer' if reason.startswith('mag_') else 'IMU sample'
+        self._log(f'{what} {reason}: {REASON_TEXT.get(reason, reason)}{more}'
                   + (f'; {detail}' if detail else ''))
 
 

@@ -42,7 +42,7 @@ from .params import (aiding_config, check_range, coerce, config_errors, config_w
 from .pump import Pump
 from ..core.aiding import AttitudeFilter, FILTER_COUNTS, orientation_variances
 from ..core.checks import QUATERNION_NORM_TOLERANCE
-from ..core.errors import ConfigError, FramesKinError
+from ..core.errors import ConfigError, ExtrapolationError, FramesKinError
 from ..core.euler import euler321_from_quaternion, quaternion_from_euler321
 from ..core.frames_config import load_frames
 from ..core.integrator import ACCEPTED_STATUSES, REJECT_REASONS
@@ -85,6 +85,18 @@ class AttitudeNode(Node):
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
         self._last_rx = None
         self._encoders()
+        self.tf = None
+        if p['tf_listen'] or p['publish_tf'] or p['publish_tf_static']:
+            if p['publish_tf'] and not p['tf_listen']:
+                try:
+                    self.tree.lookup(p['tf_parent_frame'], p['tf_child_frame'])
+                except ExtrapolationError:
+                    pass                          # connected; the attitude comes with the data
+                except FramesKinError as exc:
+                    raise ConfigError(f"publish_tf: tf_parent_frame {p['tf_parent_frame']!r} / tf_child_frame "
+                                      f"{p['tf_child_frame']!r}: {exc}") from None
+            from .tf_bridge import TfBridge
+            self.tf = TfBridge(self, self.tree, p, self._events)
         self.add_on_set_parameters_callback(self._on_params)
 
         # depth 100: a subscriber may fall 0.25 s behind at 400 Hz before it loses samples
@@ -340,6 +352,8 @@ class AttitudeNode(Node):
             except FramesKinError:
                 out = cdr.imu_with_orientation(view, (0.0, 0.0, 0.0, 1.0), (-1.0,) + (0.0,) * 8)
             self.pub_imu.publish(out)
+        if self.tf is not None and self.tf.pub is not None:
+            self.tf.publish(stamp)
         if self._enu_on:
             try:
                 if self._enu_rot is not None:
@@ -474,6 +488,8 @@ class AttitudeNode(Node):
         with self._lock:
             c = dict(self.integrator.counts)
         c.update(self.rejected)
+        if self.tf is not None:
+            c.update(self.tf.counts)
         if not self.integrator.on:                # the aiding's counters only when it runs
             for k in FILTER_COUNTS + ('mag_unknown_frame', 'mag_malformed'):
                 c.pop(k, None)

@@ -103,6 +103,12 @@ PARAMETERS = {
                                'supports at best (covariance)', False, (0.0, 90.0)),
     'mag_stddev_floor_deg': (_A.mag_stddev_floor_deg, 'deg, the heading 1-sigma the magnetometer supports '
                              'at best (covariance)', False, (0.0, 180.0)),
+    # TF (ros/tf_bridge.py, docs/node.md)
+    'tf_listen': (False, 'take /tf_static and /tf into the frame tree (tf2 rules)', True, None),
+    'publish_tf': (False, 'publish the attitude on /tf as tf_child_frame in tf_parent_frame', True, None),
+    'tf_parent_frame': ('enu', 'parent frame of the published /tf transform', True, None),
+    'tf_child_frame': ('flu', 'child frame of the published /tf transform (e.g. base_link)', True, None),
+    'publish_tf_static': (False, "publish the frames file's static edges once on /tf_static", True, None),
     'world_frame': ('ned', 'frame id of attitude/pose (the integrator world)', True, None),
     'body_frame': ('frd', 'frame id of the body (the dynamic edge written)', True, None),
     'frames_file': ('', 'frames YAML; empty = the installed config/frames.yaml', True, None),

@@ -23,6 +23,7 @@ QSTAMPED = 'geometry_msgs/msg/QuaternionStamped'
 V3STAMPED = 'geometry_msgs/msg/Vector3Stamped'
 TWIST = 'geometry_msgs/msg/TwistStamped'
 MAG = 'sensor_msgs/msg/MagneticField'
+TF = 'tf2_msgs/msg/TFMessage'
 
 
 class ImuArrays:
@@ -264,6 +265,42 @@ def encode_stamped(stamps, frame_id, doubles):
     raw = rec.tobytes()
     size = rec.dtype.itemsize
     return [raw[i * size:(i + 1) * size] for i in range(n)]
+
+
+def _tf_message(ts, items):
+    T = ts.types
+    return T[TF](transforms=[T['geometry_msgs/msg/TransformStamped'](
+        header=T['std_msgs/msg/Header'](
+            stamp=T['builtin_interfaces/msg/Time'](sec=int(s // 1_000_000_000), nanosec=int(s % 1_000_000_000)),
+            frame_id=parent),
+        child_frame_id=child, transform=T['geometry_msgs/msg/Transform'](
+            translation=T['geometry_msgs/msg/Vector3'](x=float(p[0]), y=float(p[1]), z=float(p[2])),
+            rotation=T['geometry_msgs/msg/Quaternion'](x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0]))))
+        for s, parent, child, q, p in items])
+
+
+def encode_tf(stamps, parent, child, q, p):
+    """One TFMessage per stamp: ``child`` in ``parent`` with (N, 4) wxyz ``q`` and (N, 3) ``p``."""
+    ts = typestore()
+    return [bytes(ts.serialize_cdr(_tf_message(ts, [(int(s), parent, child, qq, pp)]), TF))
+            for s, qq, pp in zip(stamps.tolist(), q, p)]
+
+
+def encode_tf_many(stamp, edges):
+    """One TFMessage holding every (parent, child, q, p) edge at ``stamp``."""
+    ts = typestore()
+    return bytes(ts.serialize_cdr(_tf_message(ts, [(stamp, a, b, q, p) for a, b, q, p in edges]), TF))
+
+
+def read_tf_static(reader):
+    """(parent, child, p, q) of every transform on the bag's /tf_static (none without it)."""
+    cons = [c for c in reader.connections if c.topic == '/tf_static' and c.msgtype == TF]
+    out = []
+    for con, _, raw in _iter(reader, cons, '/tf_static'):
+        for t in reader.deserialize(raw, con.msgtype).transforms:
+            tr, r = t.transform.translation, t.transform.rotation
+            out.append((t.header.frame_id, t.child_frame_id, (tr.x, tr.y, tr.z), (r.w, r.x, r.y, r.z)))
+    return out
 
 
 def check_writable_folder(folder, what):

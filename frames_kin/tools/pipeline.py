@@ -7,6 +7,8 @@ frame are rotated into the body frame through the frame tree, unknown frames are
 and ``core.batch.propagate`` runs the integrator (bit-for-bit the sequential rules, within
 1e-13 of the per-sample path).
 """
+import sys
+
 import numpy as np
 
 from .errors import ToolError
@@ -29,12 +31,13 @@ class Result:
         self.__dict__.update(kw)
 
 
-def run(imu, params, frames_file, initial_q=None, mag=None):
+def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     """Integrate an ``ImuArrays`` with node parameters; returns a ``Result``.
 
     ``initial_q`` (w, x, y, z) overrides the configured initial attitude (``--init-from-truth``).
     ``mag``: a ``MagArrays`` for ``correction: gravity_mag`` (None: gravity only, as the node
-    without magnetometer messages).
+    without magnetometer messages). ``tf_static``: (parent, child, p, q) edges of the bag's
+    ``/tf_static`` (with ``tf_listen``), taken by the node's rules.
     """
     p = defaults()
     p.update(params)
@@ -47,6 +50,14 @@ def run(imu, params, frames_file, initial_q=None, mag=None):
         aid = aiding_config(p)
         config_errors(p)
         tree = load_frames(frames_file, history_s=p['history_s'])
+        if tf_static:
+            from ..core.tf_ingest import TfIngest, TfRejected
+            ing = TfIngest(tree, protected=(p['body_frame'],))
+            for parent, child, pos, q in tf_static:
+                try:
+                    ing.add(parent, child, 0, pos, q, True)
+                except TfRejected as exc:
+                    print(f'frames-kin-replay: warning: /tf_static: {exc}', file=sys.stderr)
         for f in (p['world_frame'], p['body_frame']):
             if not tree.has_frame(f):
                 raise ToolError(f'frame {f!r} (world_frame/body_frame) is not in {frames_file}')

@@ -194,6 +194,7 @@ def replay(args):
         truth = (bagio.read_orientations(reader, args.truth_topic, *raw[args.truth_topic][::-1])
                  if args.truth_topic else None)
         mag = bagio.read_mag(reader, mag_topic, raw[mag_topic][1]) if mag_topic else None
+        tf_static = bagio.read_tf_static(reader) if params.get('tf_listen') else ()
     if truth is not None:
         truth = truth_in_world(truth, args.truth_frame, params, frames)
     if args.estimate_time_offset:
@@ -206,7 +207,7 @@ def replay(args):
         q0, first = init_from_truth(imu, truth, params, frames)
         if args.bias_from_rest is None:
             imu = imu.tail(first)      # with a rest period the bag's start is the rest
-    res = pipeline.run(imu, params, frames, initial_q=q0, mag=mag)
+    res = pipeline.run(imu, params, frames, initial_q=q0, mag=mag, tf_static=tf_static)
     corr = res.params['correction']
     print(f'frames-kin-replay: {len(imu.stamps)} IMU messages, {len(res.stamps)} attitudes '
           f'({res.params["integrator"]}, {resolved_rate_model(res.params)} rates'
@@ -362,6 +363,27 @@ def _mag_topic(args, params, reader):
     return topic
 
 
+def tf_out(res, p, keep):
+    """(q, p) of tf_child_frame in tf_parent_frame at the kept samples: static parent-of-world
+    and body-to-child edges around the integrator's attitude (ToolError otherwise)."""
+    from ..core.quaternion import _mul_np
+    tree, world, body = res.tree, p['world_frame'], p['body_frame']
+    try:
+        m_pw = tree.lookup(p['tf_parent_frame'], world)
+        m_bc = tree.lookup(body, p['tf_child_frame'])
+    except FramesKinError as exc:
+        raise ToolError(f'publish_tf: {exc}') from None
+    if not (tree.is_static(p['tf_parent_frame'], world) and tree.is_static(body, p['tf_child_frame'])):
+        raise ToolError('publish_tf: the replay writes /tf only for static edges around the attitude')
+    q_wb = res.q[keep]
+    q = _mul_np(_mul_np(np.asarray(m_pw.q)[None, :], q_wb), np.asarray(m_bc.q)[None, :])
+    from ..core.quaternion import rotate_vector
+    pos = np.asarray(m_pw.p)[None, :] + rotate_vector(_mul_np(np.asarray(m_pw.q)[None, :], q_wb),
+                                                      np.broadcast_to(np.asarray(m_bc.p), (len(q_wb), 3)))
+    q = np.where(q[:, :1] < 0.0, -q, q)                 # w >= 0, as attitude/pose_enu
+    return q, pos
+
+
 def write_outputs(writer, imu, res, quiet=False):
     """The node's output topics, same stamps as the inputs, into the atomic bag
     (every ``output_decimation``-th accepted sample, as the node publishes)."""
@@ -403,6 +425,14 @@ def write_outputs(writer, imu, res, quiet=False):
             for i, m in zip(sel, bagio.encode_stamped(stamps_a[sel], f, imu_d[sel])):
                 by_frame[i] = m
         encoded.append(('/imu/data', [by_frame[i] for i in range(n)]))
+        if p.get('publish_tf'):
+            w.add('/tf', bagio.TF)
+            encoded.append(('/tf', bagio.encode_tf(stamps_a, p['tf_parent_frame'], p['tf_child_frame'],
+                                                   *tf_out(res, p, keep))))
+        if p.get('publish_tf_static') and n:
+            from ..core.tf_ingest import static_edges
+            w.add('/tf_static', bagio.TF)
+            w.write('/tf_static', int(stamps_a[0]), bagio.encode_tf_many(int(stamps_a[0]), static_edges(res.tree)))
         stamps = stamps_a.tolist()
         for k in range(n):
             for topic, msgs in encoded:

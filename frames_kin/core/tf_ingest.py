@@ -1,0 +1,116 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""TF's edges into a ``FrameTree`` with tf2's rules (no ROS here: the node passes plain tuples).
+
+``TfIngest(tree, protected).add(parent, child, stamp_ns, p, q, static)`` puts one transform
+(the pose of ``child`` in ``parent``: ``p`` m, ``q`` (w, x, y, z)) into the tree:
+
+- a new child becomes a static edge (``/tf_static``) or a dynamic one with history and
+  interpolation (``/tf``);
+- one parent per child: another parent for a known child is refused (``conflicting_parent``),
+  as is an edge that would close a cycle (``cycle``);
+- NaN or infinite values, a quaternion off unit norm, an empty frame id or a child that is its
+  own parent are refused (``invalid``); a ``/tf`` sample older than the newest one of its edge
+  is refused (``old_data``, tf2's TF_OLD_DATA);
+- the edges the tree had before (the frames file, and the integrator's own ``protected`` edge)
+  are not overwritten: a TF edge for one of them is taken only when it agrees (same parent and
+  kind, values within 1e-9 for a static one), otherwise refused naming both sources
+  (``conflict_with_file``; ``protected`` for the integrator's edge);
+- a leading ``/`` of a frame id is dropped (tf2 does the same).
+
+Each refusal raises ``TfRejected`` with a ``reason`` (one of ``REASONS``) and a message; the
+caller counts them. Frames that arrive are usable at once by every lookup.
+"""
+import math
+
+from .checks import QUATERNION_NORM_TOLERANCE
+from .errors import ExtrapolationError, FramesKinError, FrameTreeError
+
+__all__ = ['REASONS', 'static_edges', 'TfIngest', 'TfRejected']
+
+REASONS = ('invalid', 'conflicting_parent', 'cycle', 'conflict_with_file', 'protected', 'old_data')
+
+
+class TfRejected(FramesKinError):
+    """A TF transform not taken into the tree; ``reason`` is one of ``REASONS``."""
+
+    def __init__(self, reason, message):
+        """``reason`` and a message naming the frames."""
+        super().__init__(message)
+        self.reason = reason
+
+
+class TfIngest:
+    """The TF side of a frame tree whose file-defined edges (and ``protected``) stay as they are."""
+
+    def __init__(self, tree, protected=()):
+        """``tree``: a FrameTree already holding the frames file's edges; ``protected``: child
+        frames that TF may never write (the integrator's body frame)."""
+        self.tree = tree
+        self.protected = set(protected)
+        self.file_edges = {f for f in tree.frames() if tree.edge(f) is not None}
+        self.from_tf = {}                 # child -> 'static' | 'dynamic'
+
+    def add(self, parent, child, stamp_ns, p, q, static):
+        """One transform; returns 'added', 'updated' or 'agrees'; TfRejected otherwise."""
+        parent, child = str(parent).lstrip('/'), str(child).lstrip('/')
+        if not parent or not child or parent == child:
+            raise TfRejected('invalid', f'TF edge {parent!r} -> {child!r}: empty frame id or a frame '
+                             'that is its own parent')
+        vals = tuple(p) + tuple(q)
+        if not all(math.isfinite(x) for x in vals):
+            raise TfRejected('invalid', f'TF edge {parent!r} -> {child!r}: non-finite value')
+        n = math.sqrt(sum(x * x for x in q))
+        if abs(n - 1.0) > QUATERNION_NORM_TOLERANCE:
+            raise TfRejected('invalid', f'TF edge {parent!r} -> {child!r}: quaternion norm {n:.6g} is not '
+                             f'within {QUATERNION_NORM_TOLERANCE:g} of 1')
+        if child in self.protected:
+            raise TfRejected('protected', f'TF edge {parent!r} -> {child!r}: {child!r} is written by the '
+                             'integrator (world_frame -> body_frame); TF cannot overwrite it')
+        edge = self.tree.edge(child)
+        kind = 'static' if static else 'dynamic'
+        if edge is not None:
+            old_parent, old_kind, oq, op = edge
+            if old_parent != parent:
+                src = 'the frames file' if child in self.file_edges else 'TF'
+                raise TfRejected('conflicting_parent', f'TF edge {parent!r} -> {child!r}: {child!r} already has '
+                                 f'parent {old_parent!r} (from {src}); a frame has one parent')
+            if child in self.file_edges:
+                same = (old_kind == kind == 'static' and max(abs(a - b) for a, b in zip(op, p)) <= 1e-9
+                        and min(max(abs(a - b) for a, b in zip(oq, q)), max(abs(a + b) for a, b in zip(oq, q))) <= 1e-9)
+                if not same:
+                    raise TfRejected('conflict_with_file', f'TF edge {parent!r} -> {child!r} ({kind}) disagrees '
+                                     f"with the frames file's edge ({old_kind}, q {tuple(oq)}, p {tuple(op)})")
+                return 'agrees'
+            if self.from_tf.get(child) != kind:
+                raise TfRejected('conflicting_parent', f'TF edge {parent!r} -> {child!r}: published on both '
+                                 '/tf and /tf_static')
+            try:
+                if static:
+                    self.tree.update_static(child, q, p)
+                else:
+                    self.tree.set_dynamic(child, int(stamp_ns), q, p)
+            except ExtrapolationError as exc:
+                raise TfRejected('old_data', f'TF edge {parent!r} -> {child!r}: {exc}') from None
+            except FramesKinError as exc:
+                raise TfRejected('invalid', f'TF edge {parent!r} -> {child!r}: {exc}') from None
+            return 'updated'
+        try:
+            self.tree.add_frame(child, parent, q, p, dynamic=not static)
+        except FrameTreeError as exc:
+            reason = 'cycle' if 'cycle' in str(exc) else 'invalid'
+            raise TfRejected(reason, f'TF edge {parent!r} -> {child!r}: {exc}') from None
+        self.from_tf[child] = kind
+        if not static:
+            self.tree.set_dynamic(child, int(stamp_ns), q, p)
+        return 'added'
+
+
+def static_edges(tree):
+    """(parent, child, q, p) of every static edge of ``tree`` (what /tf_static carries)."""
+    out = []
+    for f in tree.frames():
+        e = tree.edge(f)
+        if e is not None and e[1] == 'static':
+            out.append((e[0], f, e[2], e[3]))
+    return out

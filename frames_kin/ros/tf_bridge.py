@@ -1,0 +1,94 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""TF on the wire for attitude_node: ``/tf_static`` and ``/tf`` into the frame tree
+(``tf_listen``), the attitude out on ``/tf`` (``publish_tf``), the frames file's static edges
+on ``/tf_static`` (``publish_tf_static``). Messages only; the rules are core.tf_ingest's.
+
+QoS as tf2 uses it: ``/tf`` reliable, volatile, depth 100; ``/tf_static`` reliable, transient
+local (late joiners get it), depth 100 for the listener and 1 for the broadcaster.
+"""
+from geometry_msgs.msg import TransformStamped
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from tf2_msgs.msg import TFMessage
+
+from ..core.errors import FramesKinError
+from ..core.tf_ingest import REASONS, static_edges, TfIngest, TfRejected
+
+__all__ = ['TfBridge', 'TF_COUNTS']
+
+#: Diagnostics counters of the bridge.
+TF_COUNTS = tuple(f'tf_{r}' for r in REASONS) + ('tf_received', 'tf_published')
+
+_DYNAMIC = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                      history=HistoryPolicy.KEEP_LAST, depth=100)
+_STATIC_IN = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                        history=HistoryPolicy.KEEP_LAST, depth=100)
+_STATIC_OUT = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         history=HistoryPolicy.KEEP_LAST, depth=1)
+
+
+def _stamp_ns(h):
+    return h.stamp.sec * 1_000_000_000 + h.stamp.nanosec
+
+
+def _transform(msg, parent, child, stamp_ns, q, p):
+    t = TransformStamped()
+    t.header.frame_id, t.child_frame_id = parent, child
+    t.header.stamp.sec, t.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = p
+    r = t.transform.rotation
+    r.w, r.x, r.y, r.z = q
+    msg.transforms.append(t)
+
+
+class TfBridge:
+    """Created by the node when any TF parameter is on."""
+
+    def __init__(self, node, tree, p, events):
+        """``p``: the node's parameters; ``events``: its EventLog (throttled warnings)."""
+        self.node, self.tree, self.events = node, tree, events
+        self.counts = dict.fromkeys(TF_COUNTS, 0)
+        self.ingest = TfIngest(tree, protected=(p['body_frame'],))
+        self.parent, self.child = p['tf_parent_frame'], p['tf_child_frame']
+        self.pub = node.create_publisher(TFMessage, '/tf', _DYNAMIC) if p['publish_tf'] else None
+        self.subs = []
+        if p['tf_listen']:
+            self.subs = [node.create_subscription(TFMessage, '/tf_static', lambda m: self._on_tf(m, True), _STATIC_IN),
+                         node.create_subscription(TFMessage, '/tf', lambda m: self._on_tf(m, False), _DYNAMIC)]
+        self.static_pub = None
+        if p['publish_tf_static']:
+            self.static_pub = node.create_publisher(TFMessage, '/tf_static', _STATIC_OUT)
+            self.static_pub.publish(self.static_message(self.tree, node.get_clock().now().nanoseconds))
+
+    @staticmethod
+    def static_message(tree, stamp_ns):
+        """Every static edge of the tree (the frames file's) as one TFMessage."""
+        msg = TFMessage()
+        for parent, child, q, p in static_edges(tree):
+            _transform(msg, parent, child, stamp_ns, q, p)
+        return msg
+
+    def _on_tf(self, msg, static):
+        for t in msg.transforms:
+            self.counts['tf_received'] += 1
+            tr, r = t.transform.translation, t.transform.rotation
+            if self.pub is not None and not static and t.child_frame_id.lstrip('/') == self.child \
+                    and t.header.frame_id.lstrip('/') == self.parent:
+                continue                      # our own /tf output coming back
+            try:
+                self.ingest.add(t.header.frame_id, t.child_frame_id, _stamp_ns(t.header),
+                                (tr.x, tr.y, tr.z), (r.w, r.x, r.y, r.z), static)
+            except TfRejected as exc:
+                self.counts[f'tf_{exc.reason}'] += 1
+                self.events.event(f'tf_{exc.reason}', str(exc))
+
+    def publish(self, stamp_ns):
+        """The attitude as ``tf_child_frame`` in ``tf_parent_frame`` at the sample's stamp."""
+        try:
+            m = self.tree.lookup(self.parent, self.child, stamp_ns)
+        except FramesKinError:
+            return                            # a frame TF has not given yet
+        msg = TFMessage()
+        _transform(msg, self.parent, self.child, stamp_ns, m.q, m.p)
+        self.pub.publish(msg)
+        self.counts['tf_published'] += 1

@@ -1,0 +1,287 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""TF in and out: tf2's rules in the core (TfIngest), the built tf2_msgs type against rosbags,
+and attitude_node with a robot_state_publisher stand-in in its own process (real DDS)."""
+import glob
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation, Slerp
+
+from conftest import REPO, require_ros
+from frames_kin.core.frame_tree import FrameTree
+from frames_kin.core.tf_ingest import TfIngest, TfRejected
+from rosclient import quat, Running, stamp_ns, stream
+
+T0 = 1_700_000_000_000_000_000
+HERE = os.path.dirname(os.path.abspath(__file__))
+IDENT = (1.0, 0.0, 0.0, 0.0)
+
+
+# -- the core rules -------------------------------------------------------------------------
+
+def _tree():
+    t = FrameTree()
+    t.add_frame('frd', 'ned', dynamic=True)
+    t.add_frame('flu', 'frd', (0.0, 1.0, 0.0, 0.0))
+    return t
+
+
+def test_ingest_takes_new_edges_and_refuses_what_tf2_refuses():
+    tree = _tree()
+    ing = TfIngest(tree, protected=('frd',))
+    assert ing.add('flu', 'base_link', 0, (0, 0, 0), IDENT, True) == 'added'
+    assert ing.add('base_link', 'cam', 0, (0.1, 0, 0), IDENT, True) == 'added'
+    assert ing.add('/base_link', 'lidar', 10, (0, 0, 0), IDENT, False) == 'added'     # leading / dropped
+    assert ing.add('base_link', 'lidar', 20, (0, 0, 0), IDENT, False) == 'updated'
+    assert ing.add('frd', 'flu', 0, (0, 0, 0), (0.0, 1.0, 0.0, 0.0), True) == 'agrees'
+    assert ing.add('base_link', 'cam', 0, (0.2, 0, 0), IDENT, True) == 'updated'      # a static edge re-sent
+    np.testing.assert_allclose(tree.lookup('base_link', 'cam').p, (0.2, 0, 0))
+    cases = [(('flu', 'cam', 0, (0, 0, 0), IDENT, True), 'conflicting_parent'),
+             (('cam', 'flu', 0, (0, 0, 0), IDENT, True), 'conflicting_parent'),
+             (('cam', 'base_link2', 0, (0, 0, 0), IDENT, True), None),
+             (('base_link2', 'flu2', 0, (0, 0, 0), IDENT, True), None),
+             (('lidar', 'x', 0, (math.nan, 0, 0), IDENT, True), 'invalid'),
+             (('lidar', 'x', 0, (0, 0, 0), (0, 0, 0, 0), True), 'invalid'),
+             (('', 'x', 0, (0, 0, 0), IDENT, True), 'invalid'),
+             (('x', 'x', 0, (0, 0, 0), IDENT, True), 'invalid'),
+             (('ned', 'frd', 0, (0, 0, 0), IDENT, False), 'protected'),
+             (('frd', 'flu', 0, (0, 0, 0), IDENT, True), 'conflict_with_file'),
+             (('base_link', 'lidar', 15, (0, 0, 0), IDENT, False), 'old_data'),
+             (('base_link', 'lidar', 30, (0, 0, 0), IDENT, True), 'conflicting_parent'),
+             (('flu2', 'cam', 0, (0, 0, 0), IDENT, True), 'conflicting_parent')]
+    for args, reason in cases:
+        if reason is None:
+            ing.add(*args)
+            continue
+        with pytest.raises(TfRejected) as e:
+            ing.add(*args)
+        assert e.value.reason == reason, (args, e.value)
+    # a cycle: base_link2 -> flu2 exists; flu2 as the parent of cam's parent chain's root closes one
+    with pytest.raises(TfRejected) as e:
+        ing.add('flu2', 'ned', 0, (0, 0, 0), IDENT, True)
+    assert e.value.reason == 'cycle'
+
+
+def test_tf_edges_interpolate_like_tf2():
+    tree = _tree()
+    ing = TfIngest(tree, protected=('frd',))
+    qa = Rotation.from_euler('z', 10, degrees=True)
+    qb = Rotation.from_euler('z', 30, degrees=True)
+    for s, r, p in ((1_000, qa, (0.0, 0.0, 0.0)), (2_000, qb, (1.0, 2.0, 0.0))):
+        x, y, z, w = r.as_quat()
+        ing.add('flu', 'lidar', s, p, (w, x, y, z), False)
+    m = tree.lookup('flu', 'lidar', 1_250)
+    want = Slerp([0, 1], Rotation.concatenate([qa, qb]))(0.25)
+    got = Rotation.from_quat([m.q[1], m.q[2], m.q[3], m.q[0]])
+    assert (got.inv() * want).magnitude() < 1e-12
+    np.testing.assert_allclose(m.p, (0.25, 0.5, 0.0), atol=1e-12)
+
+
+# -- the type -------------------------------------------------------------------------------
+
+def test_built_tf2_msgs_is_the_real_type():
+    require_ros()
+    from rclpy.serialization import serialize_message
+    from rosbags.typesys import get_typestore, Stores
+    from tf2_msgs.msg import TFMessage
+
+    import tf2_msgs
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    share = glob.glob(os.path.join(os.path.dirname(tf2_msgs.__file__), '..', '..', '..', '..', 'share',
+                                   'tf2_msgs', 'msg', 'TFMessage.json'))
+    if not share:                                   # an apt install: the real package, nothing built
+        share = glob.glob('/opt/ros/jazzy/share/tf2_msgs/msg/TFMessage.json')
+    hashes = {h['type_name']: h['hash_string'] for h in json.load(open(share[0]))['type_hashes']}
+    assert hashes['tf2_msgs/msg/TFMessage'] == ts.hash_rihs01('tf2_msgs/msg/TFMessage') == \
+        'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087'
+    from geometry_msgs.msg import TransformStamped
+    t = TransformStamped()
+    t.header.frame_id, t.child_frame_id = 'odom', 'base_link'
+    t.header.stamp.sec, t.header.stamp.nanosec = 12, 345
+    t.transform.translation.x, t.transform.rotation.w, t.transform.rotation.z = 1.5, 0.6, 0.8
+    ours = bytes(serialize_message(TFMessage(transforms=[t, t])))
+    R = ts.types
+    rb = R['tf2_msgs/msg/TFMessage'](transforms=[R['geometry_msgs/msg/TransformStamped'](
+        header=R['std_msgs/msg/Header'](stamp=R['builtin_interfaces/msg/Time'](sec=12, nanosec=345), frame_id='odom'),
+        child_frame_id='base_link', transform=R['geometry_msgs/msg/Transform'](
+            translation=R['geometry_msgs/msg/Vector3'](x=1.5, y=0.0, z=0.0),
+            rotation=R['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.8, w=0.6)))] * 2)
+    theirs = bytes(ts.serialize_cdr(rb, 'tf2_msgs/msg/TFMessage'))
+    # the same layout (the padding bytes are unspecified in CDR: rclpy leaves them as they are)
+    assert len(ours) == len(theirs)
+    back = ts.deserialize_cdr(ours, 'tf2_msgs/msg/TFMessage')
+    assert back == rb
+    from rclpy.serialization import deserialize_message
+    m = deserialize_message(theirs, TFMessage)
+    assert m.transforms[1].child_frame_id == 'base_link' and m.transforms[1].transform.rotation.z == 0.8
+    assert bytes(serialize_message(m)) == ours or len(bytes(serialize_message(m))) == len(ours)
+
+
+# -- the node -------------------------------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def ros():
+    require_ros()
+    import rclpy
+    from rclpy.node import Node
+    rclpy.init()
+    node = Node('frames_kin_tf_client')
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def _publisher(seconds, bad=False):
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    p = subprocess.Popen([sys.executable, os.path.join(HERE, 'tf_publisher.py'), str(T0), str(seconds)]
+                         + (['bad'] if bad else []), stdout=subprocess.PIPE, text=True, env=env)
+    assert p.stdout.readline().startswith('tf_publisher up')
+    return p
+
+
+def _camera_in_ned(q_frd_ned, kind, v, pt):
+    # by hand from the published numbers: camera_link in base_link (0.6 rad about y, offset),
+    # base_link = flu, flu = frd turned 180 deg about x, frd in ned = the node's attitude
+    from tf_publisher import CAMERA
+    (cp, cq) = CAMERA
+    R_bc = Rotation.from_quat([cq[1], cq[2], cq[3], cq[0]])
+    R_fb = Rotation.from_rotvec([math.pi, 0, 0])
+    R_nf = Rotation.from_quat([q_frd_ned[1], q_frd_ned[2], q_frd_ned[3], q_frd_ned[0]])
+    R = R_nf * R_fb * R_bc
+    p_cam = R_nf.apply(R_fb.apply(np.array(cp)))               # camera origin in ned
+    if kind == 0:
+        return R.apply(v) + p_cam
+    return R.apply(v)
+
+
+def test_tf_in_from_a_publisher_that_started_first_and_one_that_came_later(ros):
+    sys.path.insert(0, HERE)
+    pub = _publisher(60.0)
+    late = None
+    try:
+        n = Running(ros, '-p', 'tf_listen:=true', '-p', 'integrator:=exp')     # the publisher was first
+        try:
+            c = n.c
+            assert c.spin(20.0, lambda: 'camera_link' in c.call(c.lf, c.LF.Request()).frames)
+            samples = stream(40)
+            assert c.send_stream(samples)
+            s, _ = samples[-1]
+            q = quat(c.pose[-1].pose.orientation)
+            assert stamp_ns(c.pose[-1].header) == s
+            for kind in (0, 1):
+                v = (0.7, -1.2, 2.5)
+                r = c.transform('camera_link', 'ned', kind, vector=v, stamp=s)
+                assert r.success, r.message
+                np.testing.assert_allclose((r.vector.x, r.vector.y, r.vector.z), _camera_in_ned(q, kind, v, None),
+                                           atol=1e-9)
+            # the lidar from /tf: interpolated between the 50 Hz samples, like tf2
+            from tf_publisher import OMEGA
+            assert c.spin(10.0, lambda: c.transform('lidar', 'base_link', 1, vector=(1.0, 0, 0),
+                                                    stamp=T0 + 1_010_000_000).success)
+            r = c.transform('lidar', 'base_link', 1, vector=(1.0, 0.0, 0.0), stamp=T0 + 1_010_000_000)
+            a = OMEGA * 1.01
+            np.testing.assert_allclose((r.vector.x, r.vector.y, r.vector.z), (math.cos(a), math.sin(a), 0.0),
+                                       atol=1e-9)
+            # a node that starts after the publisher's only /tf_static message still gets it
+            late = Running(ros, '-p', 'tf_listen:=true', ns='/late')
+            assert late.c.spin(20.0, lambda: 'camera_link' in late.c.call(late.c.lf, late.c.LF.Request()).frames)
+        finally:
+            n.close()
+    finally:
+        if late is not None:
+            late.close()
+        pub.terminate()
+        pub.wait(timeout=30)
+
+
+def test_tf_out_equals_pose_enu_and_follows_the_frame_names(ros):
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from tf2_msgs.msg import TFMessage
+    got, static = [], []
+    sub = ros.create_subscription(TFMessage, '/tf', got.append, 1000)
+    sub_s = ros.create_subscription(TFMessage, '/tf_static', static.append, QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    n = Running(ros, '-p', 'publish_tf:=true', '-p', 'tf_child_frame:=base_link', '-p', 'publish_tf_static:=true')
+    try:
+        c = n.c
+        assert c.spin(20.0, lambda: sub.get_publisher_count() > 0)
+        samples = stream(50)
+        assert c.send_stream(samples)
+        assert c.spin(10.0, lambda: sum(len(m.transforms) for m in got) >= len(samples))
+        tfs = {stamp_ns(t.header): t for m in got for t in m.transforms}
+        enu = {stamp_ns(m.header): m for m in c.enu}
+        assert len(tfs) == len(samples) and set(tfs) == set(enu)
+        for s, t in tfs.items():
+            assert t.header.frame_id == 'enu' and t.child_frame_id == 'base_link'
+            r = t.transform.rotation
+            e = enu[s].pose.orientation
+            qa, qb = np.array([r.w, r.x, r.y, r.z]), np.array([e.w, e.x, e.y, e.z])
+            assert min(np.abs(qa - qb).max(), np.abs(qa + qb).max()) < 1e-12
+        assert c.spin(10.0, lambda: static)
+        names = {(t.header.frame_id, t.child_frame_id) for t in static[-1].transforms}
+        assert ('frd', 'flu') in names and ('ned', 'enu') in names and ('flu', 'base_link') in names
+        assert not any(child == 'frd' for _, child in names)          # the moving edge is on /tf only
+    finally:
+        n.close()
+        ros.destroy_subscription(sub)
+        ros.destroy_subscription(sub_s)
+
+
+def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
+    sys.path.insert(0, HERE)
+    n = Running(ros, '-p', 'tf_listen:=true')
+    try:
+        c = n.c
+        pub = _publisher(3.0, bad=True)
+        try:
+            assert c.spin(30.0, lambda: int(c.values().get('count_tf_received', 0)) >= 10_007 + 2)
+        finally:
+            pub.wait(timeout=60)
+        assert c.spin(10.0, lambda: all(int(c.values().get(f'count_tf_{r}', 0)) >= 1 for r in
+                                        ('invalid', 'conflicting_parent', 'protected', 'conflict_with_file'))), \
+            {k: v for k, v in c.values().items() if k.startswith('count_tf')}
+        v = c.values()
+        assert int(v['count_tf_invalid']) >= 3 and int(v['count_tf_conflicting_parent']) >= 2, v
+        frames = c.call(c.lf, c.LF.Request()).frames
+        assert 'flood_9999' in frames and 'cam2' not in frames and 'cam3' not in frames
+        assert n.proc.wait_for('conflicting_parent|already has parent', 5.0)
+        # still integrating and answering
+        samples = stream(20, t0=T0 + 10_000_000_000)
+        assert c.send_stream(samples)
+        r = c.transform('flood_9999', 'camera_link', 0, vector=(0.0, 0.0, 0.0))
+        assert r.success and r.vector.z == pytest.approx(9999.0)
+    finally:
+        n.close()
+
+
+def test_replay_writes_tf_matching_pose_enu(tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from frames_kin.tools import bagio
+    from frames_kin.tools.replay import main as replay
+    from frames_kin.tools.simulate import main as simulate
+    assert simulate(['coning', '-o', str(tmp_path / 'in'), '--duration', '2']) == 0
+    params = tmp_path / 'p.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    publish_tf: true\n    publish_tf_static: true\n')
+    assert replay([str(tmp_path / 'in'), '--params', str(params), '-o', str(tmp_path / 'out'), '--quiet']) == 0
+    with AnyReader([tmp_path / 'out'], default_typestore=bagio.typestore()) as r:
+        msgs = {}
+        for con, _, raw in r.messages(connections=[c for c in r.connections if c.topic in
+                                                   ('/tf', '/tf_static', '/attitude/pose_enu')]):
+            msgs.setdefault(con.topic, []).append(r.deserialize(raw, con.msgtype))
+    tfs = [t for m in msgs['/tf'] for t in m.transforms]
+    assert len(tfs) == len(msgs['/attitude/pose_enu']) > 100
+    for t, e in zip(tfs, msgs['/attitude/pose_enu']):
+        assert stamp_ns(t.header) == stamp_ns(e.header) and t.child_frame_id == 'flu'
+        qa = np.array([t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z])
+        o = e.pose.orientation
+        qb = np.array([o.w, o.x, o.y, o.z])
+        assert min(np.abs(qa - qb).max(), np.abs(qa + qb).max()) < 1e-12
+    assert len(msgs['/tf_static']) == 1 and len(msgs['/tf_static'][0].transforms) >= 4
+    assert REPO.exists()
