@@ -157,7 +157,12 @@ def _camera_in_ned(q_frd_ned, kind, v, pt):
     p_cam = R_nf.apply(R_fb.apply(np.array(cp)))               # camera origin in ned
     if kind == 0:
         return R.apply(v) + p_cam
-    return R.apply(v)
+    if kind == 1:
+        return R.apply(v)
+    # VELOCITY: the point at pt moving at v in camera_link, seen from ned: the camera turns with
+    # the body at w (frd), about ned's origin (the body's): v_ned = R v + w_ned x (R pt + p_cam)
+    w_ned = R_nf.apply(np.array(pt[1]))
+    return R.apply(v) + np.cross(w_ned, R.apply(pt[0]) + p_cam)
 
 
 def test_tf_in_from_a_publisher_that_started_first_and_one_that_came_later(ros):
@@ -174,12 +179,15 @@ def test_tf_in_from_a_publisher_that_started_first_and_one_that_came_later(ros):
             s, _ = samples[-1]
             q = quat(c.pose[-1].pose.orientation)
             assert stamp_ns(c.pose[-1].header) == s
-            for kind in (0, 1):
-                v = (0.7, -1.2, 2.5)
-                r = c.transform('camera_link', 'ned', kind, vector=v, stamp=s)
+            tw = next(m for m in c.twist if stamp_ns(m.header) == s).twist.angular
+            w_frd = (tw.x, tw.y, tw.z)
+            assert np.linalg.norm(w_frd) > 0.1                         # the body turns: VELOCITY is tested
+            for kind in (0, 1, 2):
+                v, pt = (0.7, -1.2, 2.5), (0.4, 0.9, -0.3)
+                r = c.transform('camera_link', 'ned', kind, vector=v, point=pt, stamp=s)
                 assert r.success, r.message
-                np.testing.assert_allclose((r.vector.x, r.vector.y, r.vector.z), _camera_in_ned(q, kind, v, None),
-                                           atol=1e-9)
+                np.testing.assert_allclose((r.vector.x, r.vector.y, r.vector.z),
+                                           _camera_in_ned(q, kind, v, (pt, w_frd)), atol=1e-9)
             # the lidar from /tf: interpolated between the 50 Hz samples, like tf2
             from tf_publisher import OMEGA
             assert c.spin(10.0, lambda: c.transform('lidar', 'base_link', 1, vector=(1.0, 0, 0),
