@@ -106,6 +106,8 @@ def test_services_against_independent_transforms(ros, tmp_path):
         samples = stream(80)
         assert c.send_stream(samples)
         last = samples[-1][0]
+        # the topics arrive independently: wait for the twist of the last stamp too
+        assert c.spin(10.0, lambda: any(stamp_ns(m.header) == last for m in c.twist))
         pose = next(m for m in c.pose if stamp_ns(m.header) == last)
         tw = next(m for m in c.twist if stamp_ns(m.header) == last)
         q = quat(pose.pose.orientation)

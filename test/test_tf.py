@@ -179,6 +179,7 @@ def test_tf_in_from_a_publisher_that_started_first_and_one_that_came_later(ros):
             s, _ = samples[-1]
             q = quat(c.pose[-1].pose.orientation)
             assert stamp_ns(c.pose[-1].header) == s
+            assert c.spin(10.0, lambda: any(stamp_ns(m.header) == s for m in c.twist))   # its own topic
             tw = next(m for m in c.twist if stamp_ns(m.header) == s).twist.angular
             w_frd = (tw.x, tw.y, tw.z)
             assert np.linalg.norm(w_frd) > 0.1                         # the body turns: VELOCITY is tested
@@ -258,6 +259,12 @@ def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
         assert int(v['count_tf_invalid']) >= 3 and int(v['count_tf_conflicting_parent']) >= 2, v
         frames = c.call(c.lf, c.LF.Request()).frames
         assert 'flood_9999' in frames and 'cam2' not in frames and 'cam3' not in frames
+        # this node was running before the publisher started: its static frames came in too
+        from tf_publisher import CAMERA
+        r = c.transform('camera_link', 'base_link', 0, vector=(1.0, 0.0, 0.0))
+        cq = CAMERA[1]
+        want = Rotation.from_quat([cq[1], cq[2], cq[3], cq[0]]).apply([1.0, 0, 0]) + CAMERA[0]
+        assert r.success and np.allclose((r.vector.x, r.vector.y, r.vector.z), want, atol=1e-12), r
         assert n.proc.wait_for('conflicting_parent|already has parent', 5.0)
         # still integrating and answering
         samples = stream(20, t0=T0 + 10_000_000_000)
