@@ -45,7 +45,9 @@ def main(argv=None):
             'ratios are the figures that count.', '',
             f'Machine: {common.machine()}', '']
     done = {t.title for t in tables}
-    kept = [sec for sec in previous_sections(pathlib.Path(a.output)) if sec[0] not in done]
+    # a subset run keeps the other sections of the file; a full run writes only what it measured
+    subset = set(a.sections) != set(SECTIONS)
+    kept = [sec for sec in previous_sections(pathlib.Path(a.output)) if sec[0] not in done] if subset else []
     import re
     sections = [(t.title, t.markdown()) for t in tables] + kept
 
