@@ -35,3 +35,16 @@ def require_ros():
         if os.environ.get('CI') == 'true':
             pytest.fail(msg)
         pytest.skip(msg)
+
+
+@pytest.fixture(scope='module')
+def ros_node(request):
+    """An rclpy context and a client node for one test module (named after the module)."""
+    require_ros()
+    import rclpy
+    from rclpy.node import Node
+    rclpy.init()
+    node = Node(f'frames_kin_{request.module.__name__.split(".")[-1]}_client')
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from conftest import require_ros
 from frames_kin.core.aiding import AidingConfig
 from frames_kin.core.batch import filter_run
 from frames_kin.core.integrator import IntegratorConfig
@@ -20,15 +19,8 @@ FLIP = np.array([1.0, -1.0, -1.0])     # imu_link in frd (frames.yaml): 180 deg 
 
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('frames_kin_aiding_client')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def ros(ros_node):
+    return ros_node
 
 
 def _send(c, pub_mag, stamps, gyro, f, m):

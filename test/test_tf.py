@@ -126,15 +126,8 @@ def test_built_tf2_msgs_is_the_real_type():
 # -- the node -------------------------------------------------------------------------------
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('frames_kin_tf_client')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def ros(ros_node):
+    return ros_node
 
 
 def _publisher(seconds, bad=False):
