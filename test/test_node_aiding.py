@@ -24,17 +24,18 @@ def ros(ros_node):
 
 
 def _send(c, pub_mag, stamps, gyro, f, m):
-    # the IMU message of each stamp, then the field of the same stamp (as a driver sends them)
+    # the field of each stamp, then the IMU message of that stamp: the field is applied before
+    # the next IMU sample is integrated, so it has a whole sample period to arrive
     from sensor_msgs.msg import MagneticField
     n0 = len(c.pose)
     for k in range(len(stamps)):
-        c.send(int(stamps[k]), gyro[k] * FLIP, accel=tuple(f[k] * FLIP))
         if pub_mag is not None:
             msg = MagneticField()
             msg.header.frame_id = 'imu_link'
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamps[k]), 1_000_000_000)
             msg.magnetic_field.x, msg.magnetic_field.y, msg.magnetic_field.z = (float(x) for x in m[k] * FLIP)
             pub_mag.publish(msg)
+        c.send(int(stamps[k]), gyro[k] * FLIP, accel=tuple(f[k] * FLIP))
         c.spin(0.004)
     return c.spin(10.0, lambda: len(c.pose) >= n0 + len(stamps))
 

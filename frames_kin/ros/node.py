@@ -244,6 +244,15 @@ class AttitudeNode(Node):
             self._mount[frame] = m
         return m
 
+    def _mount_or_reject(self, frame, reason):
+        # the mounting of a message's frame, or None after counting and logging the rejection
+        try:
+            return self._mount_of(frame)
+        except FramesKinError as exc:
+            self.rejected[reason] += 1
+            self._events.event(reason, str(exc))
+            return None
+
     def _on_raw(self, raw):
         """One serialized Imu from the pump."""
         self._n_in += 1
@@ -262,12 +271,10 @@ class AttitudeNode(Node):
             self._imu_frame_warned.add(view.frame_id)
             self.get_logger().warn(f"imu_frame {p['imu_frame']!r} overrides header.frame_id "
                                    f'{view.frame_id!r} of the IMU messages')
-        try:
-            mount, fixed = self._mount_of(frame)
-        except FramesKinError as exc:
-            self.rejected['unknown_frame'] += 1
-            self._events.event('unknown_frame', str(exc))
+        got = self._mount_or_reject(frame, 'unknown_frame')
+        if got is None:
             return
+        mount, fixed = got
         stamp = view.stamp_ns
         w = mount.vector(w_imu)
         a = mount.vector(a_imu)
@@ -308,12 +315,10 @@ class AttitudeNode(Node):
             self._events.event('mag_malformed', f'{type(exc).__name__}: {exc}')
             return
         frame = m.header.frame_id
-        try:
-            mount, _ = self._mount_of(frame)
-        except FramesKinError as exc:
-            self.rejected['mag_unknown_frame'] += 1
-            self._events.event('mag_unknown_frame', str(exc))
+        got = self._mount_or_reject(frame, 'mag_unknown_frame')
+        if got is None:
             return
+        mount = got[0]
         f = m.magnetic_field
         stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
         with self._lock:
