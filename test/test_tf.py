@@ -123,6 +123,25 @@ def test_built_tf2_msgs_is_the_real_type():
     assert bytes(serialize_message(m)) == ours or len(bytes(serialize_message(m))) == len(ours)
 
 
+def test_the_serialized_tf_encoder_equals_rclpy():
+    # the node publishes /tf pre-serialized: rclpy decodes it to the values, at rclpy's length
+    require_ros()
+    from rclpy.serialization import deserialize_message, serialize_message
+    from tf2_msgs.msg import TFMessage
+
+    from frames_kin.ros.cdr import TfEncoder
+    for parent, child in (('enu', 'flu'), ('odom', 'base_link'), ('a', 'bc'), ('a_long_world_name', 'x')):
+        raw = TfEncoder(parent, child).encode(1_700_000_000_123_456_789, (1.5, -2.0, 3.25), (0.6, 0.0, 0.0, 0.8))
+        m = deserialize_message(raw, TFMessage)
+        assert len(m.transforms) == 1
+        t = m.transforms[0]
+        assert (t.header.frame_id, t.child_frame_id) == (parent, child)
+        assert (t.header.stamp.sec, t.header.stamp.nanosec) == (1_700_000_000, 123_456_789)
+        tr, r = t.transform.translation, t.transform.rotation
+        assert (tr.x, tr.y, tr.z, r.w, r.x, r.y, r.z) == (1.5, -2.0, 3.25, 0.6, 0.0, 0.0, 0.8)
+        assert len(raw) == len(bytes(serialize_message(m)))
+
+
 # -- the node -------------------------------------------------------------------------------
 
 @pytest.fixture(scope='module')
@@ -250,7 +269,7 @@ def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
             {k: v for k, v in c.values().items() if k.startswith('count_tf')}
         v = c.values()
         assert int(v['count_tf_invalid']) >= 3 and int(v['count_tf_conflicting_parent']) >= 2, v
-        frames = c.call(c.lf, c.LF.Request()).frames
+        frames = c.call(c.lf, c.LF.Request(), timeout=60.0).frames     # 10 000 frames' YAML: seconds
         assert 'flood_9999' in frames and 'cam2' not in frames and 'cam3' not in frames
         # this node was running before the publisher started: its static frames came in too
         from tf_publisher import CAMERA

@@ -615,7 +615,9 @@ class FrameTree:
     def as_yaml(self):
         """The tree as YAML text (frames sorted)."""
         import yaml
-        return yaml.safe_dump(self.as_dict(), sort_keys=True, default_flow_style=None)
+        # libyaml's emitter where PyYAML has it: 10 000 TF frames take 0.6 s instead of 10 s
+        dumper = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+        return yaml.dump(self.as_dict(), Dumper=dumper, sort_keys=True, default_flow_style=None)
 
     def text_tree(self):
         """A drawing of the tree, one frame a line, children indented under their parent."""

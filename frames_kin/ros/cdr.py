@@ -73,6 +73,31 @@ class StampedEncoder:
         return self._fmt.pack(b'\x00\x01\x00\x00', sec, nsec, self._tail, *values)
 
 
+class TfEncoder:
+    """Serializes a ``tf2_msgs/TFMessage`` of one transform, ``child`` in ``parent``: the
+    sequence length, the header, both frame ids and the padding are built once; a message is
+    then the stamp and 7 doubles (translation x y z, rotation x y z w)."""
+
+    __slots__ = ('_mid', '_fmt')
+
+    def __init__(self, parent, child):
+        """The two frame ids of every message."""
+        def string(x):
+            b = x.encode('utf-8') + b'\x00'
+            return struct.pack('<I', len(b)) + b
+        mid = string(parent)                   # offsets from the data start: 12 on
+        mid += b'\x00' * ((-(12 + len(mid))) % 4) + string(child)
+        mid += b'\x00' * ((-(12 + len(mid))) % 8)
+        self._mid = mid
+        self._fmt = struct.Struct(f'<4sIiI{len(mid)}s7d')
+
+    def encode(self, stamp_ns, p, q_wxyz):
+        """The message bytes for a stamp (int ns), a translation and a (w, x, y, z) rotation."""
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        return self._fmt.pack(b'\x00\x01\x00\x00', 1, sec, nsec, self._mid, p[0], p[1], p[2],
+                              q_wxyz[1], q_wxyz[2], q_wxyz[3], q_wxyz[0])
+
+
 def imu_with_orientation(view, q_xyzw, cov9):
     """The input Imu's bytes with its orientation and orientation covariance replaced."""
     out = bytearray(view.raw)

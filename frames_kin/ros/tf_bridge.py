@@ -11,6 +11,7 @@ from geometry_msgs.msg import TransformStamped
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
 
+from .cdr import TfEncoder
 from ..core.errors import FramesKinError
 from ..core.tf_ingest import REASONS, static_edges, TfIngest, TfRejected
 
@@ -51,6 +52,7 @@ class TfBridge:
         self.ingest = TfIngest(tree, protected=(p['body_frame'],))
         self.parent, self.child = p['tf_parent_frame'], p['tf_child_frame']
         self.pub = node.create_publisher(TFMessage, '/tf', _DYNAMIC) if p['publish_tf'] else None
+        self._enc = TfEncoder(self.parent, self.child)
         self.subs = []
         if p['tf_listen']:
             self.subs = [node.create_subscription(TFMessage, '/tf_static', lambda m: self._on_tf(m, True), _STATIC_IN),
@@ -88,7 +90,5 @@ class TfBridge:
             m = self.tree.lookup(self.parent, self.child, stamp_ns)
         except FramesKinError:
             return                            # a frame TF has not given yet
-        msg = TFMessage()
-        _transform(msg, self.parent, self.child, stamp_ns, m.q, m.p)
-        self.pub.publish(msg)
+        self.pub.publish(self._enc.encode(stamp_ns, m.p, m.q))       # serialized, as the other outputs
         self.counts['tf_published'] += 1
