@@ -15,6 +15,7 @@ from rosclient import quat, Running, stamp_ns
 from test_aiding import incl_head_deg, simulate, wobble  # noqa: I100,I201
 
 T0 = 1_700_000_000_000_000_000
+AHEAD = 5
 FLIP = np.array([1.0, -1.0, -1.0])     # imu_link in frd (frames.yaml): 180 deg about x, exact in floats
 
 
@@ -24,17 +25,24 @@ def ros(ros_node):
 
 
 def _send(c, pub_mag, stamps, gyro, f, m):
-    # the field of each stamp, then the IMU message of that stamp: the field is applied before
-    # the next IMU sample is integrated, so it has a whole sample period to arrive
+    # the fields run AHEAD samples ahead of the IMU messages: each is applied before the first
+    # IMU sample later than its stamp, so it has AHEAD + 1 sample periods to arrive (DDS does not
+    # order two topics; on a busy machine one message may lag the other by milliseconds)
     from sensor_msgs.msg import MagneticField
     n0 = len(c.pose)
+
+    def field(k):
+        msg = MagneticField()
+        msg.header.frame_id = 'imu_link'
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamps[k]), 1_000_000_000)
+        msg.magnetic_field.x, msg.magnetic_field.y, msg.magnetic_field.z = (float(x) for x in m[k] * FLIP)
+        pub_mag.publish(msg)
+    if pub_mag is not None:
+        for k in range(min(AHEAD, len(stamps))):
+            field(k)
     for k in range(len(stamps)):
-        if pub_mag is not None:
-            msg = MagneticField()
-            msg.header.frame_id = 'imu_link'
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamps[k]), 1_000_000_000)
-            msg.magnetic_field.x, msg.magnetic_field.y, msg.magnetic_field.z = (float(x) for x in m[k] * FLIP)
-            pub_mag.publish(msg)
+        if pub_mag is not None and k + AHEAD < len(stamps):
+            field(k + AHEAD)
         c.send(int(stamps[k]), gyro[k] * FLIP, accel=tuple(f[k] * FLIP))
         c.spin(0.004)
     return c.spin(10.0, lambda: len(c.pose) >= n0 + len(stamps))

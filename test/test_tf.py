@@ -201,14 +201,18 @@ def test_tf_in_from_a_publisher_that_started_first_and_one_that_came_later(ros):
                 assert r.success, r.message
                 np.testing.assert_allclose((r.vector.x, r.vector.y, r.vector.z),
                                            _camera_in_ned(q, kind, v, (pt, w_frd)), atol=1e-9)
-            # the lidar from /tf: interpolated between the 50 Hz samples, like tf2
+            # the lidar from /tf: the latest sample, and 10 ms before it (between two 50 Hz
+            # samples: interpolated like tf2; a turn about one axis at a steady rate is exact)
             from tf_publisher import OMEGA
-            assert c.spin(10.0, lambda: c.transform('lidar', 'base_link', 1, vector=(1.0, 0, 0),
-                                                    stamp=T0 + 1_010_000_000).success)
-            r = c.transform('lidar', 'base_link', 1, vector=(1.0, 0.0, 0.0), stamp=T0 + 1_010_000_000)
-            a = OMEGA * 1.01
-            np.testing.assert_allclose((r.vector.x, r.vector.y, r.vector.z), (math.cos(a), math.sin(a), 0.0),
-                                       atol=1e-9)
+            assert c.spin(10.0, lambda: c.transform('lidar', 'base_link', 1, vector=(1.0, 0, 0)).success)
+            latest = c.transform('lidar', 'base_link', 1, vector=(1.0, 0.0, 0.0))
+            t_latest = latest.stamp.sec * 1_000_000_000 + latest.stamp.nanosec
+            for stamp in (t_latest, t_latest - 10_000_000):
+                r = c.transform('lidar', 'base_link', 1, vector=(1.0, 0.0, 0.0), stamp=stamp)
+                assert r.success, r.message
+                a = OMEGA * (stamp - T0) * 1e-9
+                np.testing.assert_allclose((r.vector.x, r.vector.y, r.vector.z), (math.cos(a), math.sin(a), 0.0),
+                                           atol=1e-9)
             # a node that starts after the publisher's only /tf_static message still gets it
             late = Running(ros, '-p', 'tf_listen:=true', ns='/late')
             assert late.c.spin(20.0, lambda: 'camera_link' in late.c.call(late.c.lf, late.c.LF.Request()).frames)
