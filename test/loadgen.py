@@ -160,6 +160,7 @@ class ServiceHammer:
                                              else (lambda k: srv_type.Request()))
         self.calls = self.answers = self.failures = 0
         self.latencies = []
+        self.lost = []              # (thread, call index, seconds waited) of each unanswered call
         self.lock = threading.Lock()
         self.stop_flag = False
         self.threads = []
@@ -168,7 +169,7 @@ class ServiceHammer:
             cli = node.create_client(srv_type, name)
             ex = SingleThreadedExecutor()
             ex.add_node(node)
-            self.threads.append((threading.Thread(target=self._run, args=(node, cli, ex), daemon=True), node))
+            self.threads.append((threading.Thread(target=self._run, args=(i, node, cli, ex), daemon=True), node))
 
     def default_request(self, k):
         """A VECTOR request imu_link -> enu, latest."""
@@ -176,7 +177,7 @@ class ServiceHammer:
         r.vector.x, r.vector.y, r.vector.z = 1.0, 2.0, 3.0
         return r
 
-    def _run(self, node, cli, ex):
+    def _run(self, i, node, cli, ex):
         if not cli.wait_for_service(timeout_sec=20):
             return
         k = 0
@@ -194,6 +195,9 @@ class ServiceHammer:
                     self.latencies.append((time.monotonic() - t0) * 1e3)
                     if not getattr(fut.result(), 'success', True):
                         self.failures += 1
+            else:
+                with self.lock:
+                    self.lost.append((i, k - 1, round(time.monotonic() - t0, 3)))
             time.sleep(0.002)
 
     def start(self):

@@ -320,7 +320,8 @@ def test_every_diagnostics_value(ros):
                 'received': '108', 'rejected': '8', 'window_received': '0', 'window_accepted': '0',
                 'bias_rad_s': '0.001 -0.002 0.003', 'initialized': 'True', 'imu_publishers': '1',
                 'pose_subscribers': '1', 'count_accepted': '100', 'count_non_finite': '5',
-                'count_unknown_frame': '3', 'count_malformed': '0', 'input_rate_hz': '0.00'}
+                'count_unknown_frame': '3', 'count_malformed': '0', 'input_rate_hz': '0.00',
+                'service_responses': '0'}
         want.update({f'count_{r}': '0' for r in REJECT_REASONS + EVENTS if f'count_{r}' not in want})
         assert {k: v.get(k) for k in want} == want
         assert set(v) == set(want) | {'time_since_last_sample_s'}, set(v) ^ (set(want) | {'time_since_last_sample_s'})

@@ -48,6 +48,7 @@ def load_run(seconds, rate_hz=RATED_HZ):
         received = int(d.node_counts().get('received', -1))
         m1 = rss_mb(proc.proc.pid)
         ham.stop()
+        responses = int(d.node_counts().get('service_responses', -1))      # after the last call
         d.close()
         alive = proc.proc.poll() is None
     finally:
@@ -56,7 +57,11 @@ def load_run(seconds, rate_hz=RATED_HZ):
           f'{ham.answers}/{ham.calls} calls, memory {m0:.1f} -> {m1:.1f} MB')
     primed = int(0.5 * rate_hz)
     assert alive and received == primed + len(sent) and n == len(sent), (received, n, len(sent))
-    assert ham.calls > 100 and ham.answers == ham.calls and ham.failures == 0
+    # unanswered calls with the node's own count of responses and its warnings tell a request
+    # that never reached the node from a response that never reached the client
+    assert ham.calls > 100 and ham.answers == ham.calls and ham.failures == 0, (
+        ham.answers, ham.calls, ham.failures, ham.lost, responses,
+        [line for line in err.splitlines() if '[INFO]' not in line][:10])
     assert m1 - m0 < 10.0
     assert '[ERROR]' not in err and 'Traceback' not in err, err
 

@@ -524,7 +524,8 @@ class AttitudeNode(Node):
                 'initialized': str(it.initialized),
                 'time_since_last_sample_s': f'{since:.3f}' if since != math.inf else 'never',
                 'imu_publishers': str(self.pump.publisher_count(self._imu_index)),
-                'pose_subscribers': str(self.pub_pose.get_subscription_count())}
+                'pose_subscribers': str(self.pub_pose.get_subscription_count()),
+                'service_responses': str(self.pump.served)}
         if it.on:
             vals.update(self._aiding_values(it))
         vals.update({f'count_{k}': str(v) for k, v in c.items()})

@@ -70,6 +70,11 @@ class Pump:
         return h
 
     @property
+    def served(self):
+        """Requests answered so far, over every service."""
+        return sum(s.served for s in self._srvs)
+
+    @property
     def taken(self):
         """Messages taken so far, over every subscription."""
         return sum(s.taken for s in self._subs)
