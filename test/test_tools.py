@@ -400,25 +400,53 @@ def test_readme_main_job_demo(tmp_path):
 
 
 @pytest.mark.parametrize('bag', ['golden', 'real'])
-def test_fast_mcap_reader_equals_rosbags(bag):
-    from frames_kin.tools.fastmcap import McapFormatError, read_payloads
+def test_fast_mcap_reader_equals_rosbags(bag, tmp_path):
+    from frames_kin.tools.fastmcap import McapFormatError, read_payloads, read_topics
     path = DATA / 'coning_100hz' if bag == 'golden' else require_data() / 'repoimu_tstick'   # real: zstd chunks
     topics = {'/imu/data_raw', '/ground_truth/pose'}
     fast = read_payloads(next(path.glob('*.mcap')), topics)
+    indexed = read_topics(next(path.glob('*.mcap')), topics)
     with bagio.open_reader(path) as r:
         ref = {t: [] for t in topics}
         for con, ts, raw in r.messages(connections=[c for c in r.connections if c.topic in topics]):
             ref[con.topic].append((ts, bytes(raw)))
     for t in topics:
         assert sorted(fast[t]) == sorted(ref[t]) and len(fast[t]) > 100
-    with pytest.raises(McapFormatError):
-        data = next(path.glob('*.mcap')).read_bytes()
-        trunc = DATA.parent / '_trunc.mcap'
-        try:
-            trunc.write_bytes(data[:len(data) // 2])
-            read_payloads(trunc, topics)
-        finally:
-            trunc.unlink()
+        lt, block = indexed[t]                 # fixed-size messages: one (N, L) block, in file order
+        assert isinstance(block, np.ndarray) and block.shape[0] == len(fast[t])
+        assert list(zip(lt.tolist(), (row.tobytes() for row in block))) == fast[t]
+    data = next(path.glob('*.mcap')).read_bytes()
+    trunc = tmp_path / '_trunc.mcap'
+    trunc.write_bytes(data[:len(data) // 2])
+    for reader in (read_payloads, read_topics):
+        with pytest.raises(McapFormatError):
+            reader(trunc, topics)
+
+
+def test_fast_mcap_reader_messages_of_varying_length(tmp_path):
+    # frame ids of two lengths on one topic (a list of bytes, not a block) and a second topic
+    # interleaved with it: the indexed reader gives what rosbags reads, in file order
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from frames_kin.tools.fastmcap import read_topics
+    ts = bagio.typestore()
+    names = ('sensor_msgs/msg/Imu', 'std_msgs/msg/Header', 'builtin_interfaces/msg/Time')
+    Imu, Header, Time = (ts.types[n] for n in names)
+    z3, z9 = ts.types['geometry_msgs/msg/Vector3'](0.0, 0.0, 0.0), np.zeros(9)
+    q = ts.types['geometry_msgs/msg/Quaternion'](0.0, 0.0, 0.0, 1.0)
+    bag = tmp_path / 'mixed'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        a = w.add_connection('/imu/data_raw', Imu.__msgtype__, typestore=ts)
+        b = w.add_connection('/other', Imu.__msgtype__, typestore=ts)
+        for k in range(500):
+            m = Imu(Header(Time(1, k), 'imu' if k % 3 else 'imu_link_long'), q, z9, z3, z9, z3, z9)
+            w.write(a if k % 7 else b, 1000 + k, ts.serialize_cdr(m, Imu.__msgtype__))
+    mcap = next(bag.glob('*.mcap'))
+    got = read_topics(mcap, {'/imu/data_raw', '/other'})
+    with bagio.open_reader(bag) as r:
+        for con in r.connections:
+            want = [(t, bytes(raw)) for _, t, raw in r.messages(connections=[con])]
+            lt, msgs = got[con.topic]
+            assert isinstance(msgs, list) and list(zip(lt.tolist(), msgs)) == want and len(want) > 50
 
 
 def test_sqlite3_and_ros1_input_bags(tmp_path):

@@ -18,9 +18,10 @@ __all__ = ['load_frames', 'tree_from_config']
 def load_frames(path, history_s=10.0):
     """Read a frames YAML file into a new ``FrameTree``."""
     import yaml
+    from .yamlio import safe_load
     try:
         with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
+            data = safe_load(f)
     except OSError as exc:
         raise ConfigError(f'frames file {path}: {exc.strerror}') from None
     except yaml.YAMLError as exc:

@@ -212,9 +212,9 @@ class FrameListener:
 
     def refresh(self, timeout=10.0):
         """Fetch the node's frames again (e.g. after frames arrived from TF at the node)."""
-        import yaml
+        from ..core.yamlio import safe_load
         res = self._lf.call(self._ListFrames.Request(), timeout)
-        d = yaml.safe_load(res.yaml) or {}
+        d = safe_load(res.yaml) or {}
         tree = FrameTree(history_s=self._history_s)
         dynamic = []
         # parents before children: a frame is added once its parent is known (or is a root)

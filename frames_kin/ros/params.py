@@ -207,9 +207,10 @@ def load_params_yaml(path, node=None):
     Values are coerced and range-checked; ConfigError names the file and the problem.
     """
     import yaml
+    from ..core.yamlio import safe_load
     try:
         with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f) or {}
+            data = safe_load(f) or {}
     except OSError as exc:
         raise ConfigError(f'params file {path}: {exc.strerror}') from None
     except yaml.YAMLError as exc:

@@ -106,8 +106,9 @@ def read_raw(reader, wanted, progress=None):
 
 
 def _read_raw_mcap(reader, out):
-    """The same as read_raw through fastmcap for a one-file rosbag2 MCAP bag, else None."""
-    from .fastmcap import McapFormatError, read_payloads
+    """The same as read_raw through fastmcap for a one-file rosbag2 MCAP bag, else None. A
+    topic whose messages are all as long comes as one (N, L) uint8 array instead of a list."""
+    from .fastmcap import McapFormatError, read_topics
     paths = getattr(reader, 'paths', None)
     if not paths or len(paths) != 1:
         return None
@@ -115,17 +116,18 @@ def _read_raw_mcap(reader, out):
     if len(files) != 1:
         return None
     try:
-        got = read_payloads(files[0], set(out))
+        got = read_topics(files[0], set(out))
     except (McapFormatError, OSError, struct.error, ValueError):
         return None
     res = {}
     for t, (msgtype, _) in out.items():
-        msgs = got[t]
-        if not msgs:
+        lt, msgs = got[t]
+        if not len(msgs):
             return None
-        if any(msgs[i][0] > msgs[i + 1][0] for i in range(len(msgs) - 1)):
-            msgs.sort(key=lambda m: m[0])
-        res[t] = (msgtype, [m[1] for m in msgs])
+        if (np.diff(lt) < 0).any():
+            order = np.argsort(lt, kind='stable')
+            msgs = msgs[order] if isinstance(msgs, np.ndarray) else [msgs[i] for i in order]
+        res[t] = (msgtype, msgs)
     return res
 
 
@@ -138,7 +140,7 @@ def read_imu(reader, topic, progress=None, raws=None):
         stamps, dbl, frame = fixed
         return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0,
                          np.full(len(raws), frame, dtype=object), dbl)
-    return _read_imu_slow(reader, IMU, raws)
+    return _read_imu_slow(reader, IMU, _messages(raws))
 
 
 def _read_imu_slow(reader, msgtype, raws):
@@ -164,20 +166,30 @@ def _read_imu_slow(reader, msgtype, raws):
 
 
 def _fixed_layout(raws, n_doubles):
-    """(stamps, doubles (N, n_doubles), frame_id) when every message has one CDR layout, else None."""
-    sizes = {len(r) for r in raws}
-    first = raws[0]
-    if len(sizes) != 1 or first[:4] != b'\x00\x01\x00\x00':
+    """(stamps, doubles (N, n_doubles), frame_id) when every message has one CDR layout, else None.
+    ``raws``: a list of bytes or an (N, L) uint8 array (fastmcap's block of equal lengths)."""
+    if isinstance(raws, np.ndarray):
+        buf = raws
+    else:
+        if len({len(r) for r in raws}) != 1:
+            return None
+        buf = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(len(raws), len(raws[0]))
+    first = buf[0].tobytes()
+    if len(first) < 16 or first[:4] != b'\x00\x01\x00\x00':
         return None
     n = struct.unpack_from('<I', first, 12)[0]
     off = 4 + ((12 + n + 7) // 8) * 8
-    if off + n_doubles * 8 != len(first) or not all(r[12:16 + n] == first[12:16 + n] for r in raws):
+    if off + n_doubles * 8 != len(first) or not (buf[:, 12:16 + n] == buf[0, 12:16 + n]).all():
         return None
-    buf = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(len(raws), len(first))
     head = buf[:, 4:12].copy().view('<i4').reshape(-1, 2)
     dbl = buf[:, off:off + 8 * n_doubles].copy().view('<f8').reshape(-1, n_doubles)
     stamps = head[:, 0].astype(np.int64) * 1_000_000_000 + head[:, 1].view('<u4').astype(np.int64)
     return stamps, dbl, first[16:16 + n - 1].decode()
+
+
+def _messages(raws):
+    """Each message as bytes (the deserializer's input) from a list or a uint8 block."""
+    return [r.tobytes() for r in raws] if isinstance(raws, np.ndarray) else raws
 
 
 class MagArrays:
@@ -198,7 +210,7 @@ def read_mag(reader, topic, raws=None):
         return MagArrays(stamps, dbl[:, 0:3].copy(), np.full(len(raws), frame, dtype=object))
     n = len(raws)
     stamps, fields, frames = np.empty(n, dtype=np.int64), np.empty((n, 3)), np.empty(n, dtype=object)
-    for k, raw in enumerate(raws):
+    for k, raw in enumerate(_messages(raws)):
         try:
             m = reader.deserialize(raw, MAG)
         except Exception as exc:
@@ -220,7 +232,7 @@ def read_orientations(reader, topic, raws=None, msgtype=None):
         xyzw = dbl[:, -4:]
         return stamps, np.ascontiguousarray(xyzw[:, [3, 0, 1, 2]]), frame
     stamps, qs, frame = [], [], ''
-    for raw in raws:
+    for raw in _messages(raws):
         try:
             m = reader.deserialize(raw, msgtype)
         except Exception as exc:

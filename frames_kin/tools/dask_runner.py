@@ -45,15 +45,19 @@ def run_on_cluster(cases, address, progress=None, timeout=30.0):
                 for k, c in enumerate(cases)]
         index = {f.key: k for k, f in enumerate(futs)}
         out = [None] * len(cases)
-        for f in as_completed(futs, loop=client.loop):
-            try:
-                out[index[f.key]] = f.result()
-            except Exception as exc:         # the case failed on every worker that tried it
-                c = cases[index[f.key]]
-                out[index[f.key]] = {'name': c['name'], 'status': 'error', 'figures': {},
-                                     'message': f'on the cluster: {type(exc).__name__}: {exc}'}
+        # with_results: each result comes with its future (fetched in the background), not by
+        # a round trip per case after it is done
+        done = as_completed(futs, with_results=True, raise_errors=False, loop=client.loop)
+        for f, res in done:
+            k = index[f.key]
+            if isinstance(res, BaseException) or f.status != 'finished':   # failed on every worker that tried it
+                c = cases[k]
+                exc = res if isinstance(res, BaseException) else f.exception()
+                res = {'name': c['name'], 'status': 'error', 'figures': {},
+                       'message': f'on the cluster: {type(exc).__name__}: {exc}'}
+            out[k] = res
             if progress is not None:
-                progress(out[index[f.key]])
+                progress(res)
         return out
     finally:
         client.close()

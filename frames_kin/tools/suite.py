@@ -77,9 +77,10 @@ def _argv(name, values, base, opts):
 def load_suite(path):
     """The cases of a suite file, in file order (``SuiteError`` naming the case and the key)."""
     import yaml
+    from ..core.yamlio import safe_load
     path = pathlib.Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+        data = safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
         raise SuiteError(f'suite {path}: {exc.strerror}') from None
     except yaml.YAMLError as exc:
