@@ -211,3 +211,22 @@ def test_the_same_suite_on_a_dask_cluster_gives_the_same_json_even_when_a_worker
     finally:
         cl.close()
     capsys.readouterr()
+
+
+def test_case_processes_start_with_the_allocators_default(tmp_path):
+    # a Dask worker's MALLOC_TRIM_THRESHOLD_=65536 (its nanny's default) is not handed to the
+    # case processes, and the worker's own environment keeps it
+    code = ('import os, sys\n'
+            'os.environ["MALLOC_TRIM_THRESHOLD_"] = "65536"\n'
+            'from frames_kin.tools import case\n'
+            'if __name__ == "__main__":\n'
+            '    w = case._Worker()\n'
+            '    env = open(f"/proc/{w.proc.pid}/environ", "rb").read().split(b"\\0")\n'
+            '    inherited = any(e.startswith(b"MALLOC_TRIM_THRESHOLD_=") for e in env)\n'
+            '    print(inherited, os.environ["MALLOC_TRIM_THRESHOLD_"])\n'
+            '    w.stop()\n')
+    script = tmp_path / 'probe.py'
+    script.write_text(code)
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ['False', '65536'], r.stdout + r.stderr

@@ -12,6 +12,7 @@ A result is a dict: ``name``, ``status`` (``passed``, ``failed`` outside the tol
 import contextlib
 import io
 import multiprocessing
+import os
 import threading
 import time
 import traceback
@@ -27,7 +28,23 @@ def _context():
         _CTX = multiprocessing.get_context('forkserver')
         _CTX.set_forkserver_preload(['frames_kin.tools.case', 'frames_kin.tools.replay',
                                      'frames_kin.tools.pipeline', 'numpy', 'rosbags.highlevel'])
+        _start_forkserver()
     return _CTX
+
+
+def _start_forkserver():
+    # Dask's nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536 so that they hand memory
+    # back; a case allocates and frees its bag buffers throughout, and with that setting it
+    # faults them in again each time (a case took 0.24 s instead of 0.175 s). The case
+    # processes, children of the forkserver, get glibc's default; the caller's environment is
+    # left as it was.
+    from multiprocessing import forkserver
+    saved = os.environ.pop('MALLOC_TRIM_THRESHOLD_', None)
+    try:
+        forkserver.ensure_running()
+    finally:
+        if saved is not None:
+            os.environ['MALLOC_TRIM_THRESHOLD_'] = saved
 
 
 def run_case(case):
