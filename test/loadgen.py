@@ -164,9 +164,12 @@ class ServiceHammer:
         self.lock = threading.Lock()
         self.stop_flag = False
         self.threads = []
+        # the response history of FrameClient: with the default 10, rmw_fastrtps's delivery of
+        # every response to every client drops a client's own answer now and then under load
+        from frames_kin.ros.client import RESPONSE_QOS
         for i in range(n_threads):
             node = rclpy.create_node(f'frames_kin_hammer_{i}')
-            cli = node.create_client(srv_type, name)
+            cli = node.create_client(srv_type, name, qos_profile=RESPONSE_QOS)
             ex = SingleThreadedExecutor()
             ex.add_node(node)
             self.threads.append((threading.Thread(target=self._run, args=(i, node, cli, ex), daemon=True), node))

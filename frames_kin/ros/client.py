@@ -26,7 +26,17 @@ from . import cdr
 from ..core import errors
 from ..core.frame_tree import FrameTree
 
-__all__ = ['FrameClient', 'FrameListener', 'ServiceUnavailable', 'ServiceTimeout', 'TransformFailed']
+__all__ = ['FrameClient', 'FrameListener', 'RESPONSE_QOS', 'ServiceUnavailable', 'ServiceTimeout',
+           'TransformFailed']
+
+#: The clients' QoS: the services default with a response history of 100 instead of 10.
+#: rmw_fastrtps sends every response of a service to every client of it, and each client's
+#: reader keeps the last ``depth`` of them until its own is picked out. With several clients
+#: calling at once on a loaded machine, 10 is not enough: 8 clients with one core busy lost
+#: 28 of about 2150 calls with depth 10, none of about 910 with 100 (docs/node.md).
+RESPONSE_QOS = QoSProfile(history=qos_profile_services_default.history, depth=100,
+                          reliability=qos_profile_services_default.reliability,
+                          durability=qos_profile_services_default.durability)
 
 
 class TransformFailed(errors.TransformError):
@@ -74,7 +84,7 @@ class _RawClient:
         self._type = srv_type
         self._context = node.context
         with node.handle:
-            self._cli = _rclpy.Client(node.handle, srv_type, name, qos_profile_services_default.get_c_qos_profile())
+            self._cli = _rclpy.Client(node.handle, srv_type, name, RESPONSE_QOS.get_c_qos_profile())
         self._ws = _rclpy.WaitSet(0, 0, 0, 1, 0, 0, self._context.handle)
         self._lock = threading.Lock()
         self.name = name
