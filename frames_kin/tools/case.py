@@ -26,8 +26,13 @@ def _context():
     global _CTX
     if _CTX is None:
         _CTX = multiprocessing.get_context('forkserver')
+        # everything a case imports, once in the forkserver: each case process (a new one per
+        # pool thread and run) starts warm instead of importing 0.18 s of it on its first case
         _CTX.set_forkserver_preload(['frames_kin.tools.case', 'frames_kin.tools.replay',
-                                     'frames_kin.tools.pipeline', 'numpy', 'rosbags.highlevel'])
+                                     'frames_kin.tools.pipeline', 'frames_kin.tools.compare',
+                                     'frames_kin.tools.fastmcap', 'frames_kin.core.yamlio', 'numpy',
+                                     'rosbags.highlevel', 'rosbags.typesys.stores.ros2_jazzy',
+                                     'ament_index_python.packages'])
         _start_forkserver()
     return _CTX
 
