@@ -288,3 +288,40 @@ def test_build_without_a_compiler_falls_back_to_python(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ['None', '1.0', '(4,', '3,', '3)']
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_frame_lookup_fast_path_is_bit_identical_to_python(need_kernels, seed):
+    # L o D o R through one moving edge, as FrameTree plans it: every kind, inverted or not,
+    # with random rotations, offsets and rates; the sample's parts as tuples or lists
+    from frames_kin.core.frame_tree import _frame_apply, _matrix
+    rng = np.random.default_rng(seed)
+
+    def unit():
+        return tuple(float(x) for x in Rotation.random(random_state=rng).as_quat(scalar_first=True))
+
+    for _ in range(200):
+        L, R = unit(), unit()
+        lp, rp = tuple(rng.normal(size=3) * 10), tuple(rng.normal(size=3) * 10)
+        consts = tuple(float(x) for x in L + R + lp + rp + sum(_matrix(L), ()) + sum(_matrix(R), ()))
+        sample = (123, unit(), tuple(rng.normal(size=3)), tuple(rng.normal(size=3)), tuple(rng.normal(size=3)))
+        vec, pt = tuple(rng.normal(size=3) * 100), tuple(rng.normal(size=3) * 100)
+        for inv in (False, True):
+            for kind in (0, 1, 2, 3):
+                want = _frame_apply(consts, sample, inv, kind, vec, pt)
+                got = kernels.frame_apply(consts, sample, inv, kind, vec, pt)
+                assert got == want, (kind, inv, got, want)
+        as_lists = (sample[0],) + tuple(list(x) for x in sample[1:])
+        assert kernels.frame_apply(consts, as_lists, True, 2, list(vec), list(pt)) == \
+            _frame_apply(consts, sample, True, 2, vec, pt)
+    with pytest.raises(ValueError):
+        kernels.frame_apply(consts[:-1], sample, False, 0, vec, pt)
+    with pytest.raises(ValueError):
+        kernels.frame_apply(consts, (1, (1.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 3), False, 0, vec, pt)
+    with pytest.raises(TypeError):
+        kernels.frame_apply(consts, sample, False, 0, ('x', 0.0, 0.0), pt)
+
+
+def test_frame_tree_uses_the_compiled_lookup(need_kernels):
+    from frames_kin.core import frame_tree
+    assert frame_tree._APPLY is kernels.frame_apply

@@ -1016,6 +1016,179 @@ static PyType_Spec Base_spec = {
     Py_TPFLAGS_DEFAULT | Py_TPFLAGS_BASETYPE | Py_TPFLAGS_HAVE_GC, Base_slots
 };
 
+
+/* ------------------------------------------------------------ frame tree ---- */
+
+/* n doubles of a sequence into out; -1 with an exception set */
+static int
+get_doubles(PyObject *seq, double *out, Py_ssize_t n)
+{
+    PyObject *f = PySequence_Fast(seq, "a sequence of numbers is needed");
+    if (f == NULL)
+        return -1;
+    if (PySequence_Fast_GET_SIZE(f) != n) {
+        Py_DECREF(f);
+        PyErr_Format(PyExc_ValueError, "%zd numbers are needed", n);
+        return -1;
+    }
+    PyObject **it = PySequence_Fast_ITEMS(f);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        out[i] = PyFloat_AsDouble(it[i]);
+        if (out[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(f);
+            return -1;
+        }
+    }
+    Py_DECREF(f);
+    return 0;
+}
+
+static PyObject *
+tuple3(double x, double y, double z)
+{
+    return Py_BuildValue("(ddd)", x, y, z);
+}
+
+/* frame_tree._frame_apply, the same operations in the same order (bit for bit) */
+static PyObject *
+frame_apply(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "frame_apply(consts, sample, inv, kind, vec, pt)");
+        return NULL;
+    }
+    double c[32], dq[4], dp[3], dwc[3], dv[3], vec[3] = {0, 0, 0}, pt[3] = {0, 0, 0};
+    if (get_doubles(args[0], c, 32) < 0)
+        return NULL;
+    PyObject *sf = PySequence_Fast(args[1], "the sample is (stamp, q, p, w, v)");
+    if (sf == NULL)
+        return NULL;
+    if (PySequence_Fast_GET_SIZE(sf) != 5) {
+        Py_DECREF(sf);
+        PyErr_SetString(PyExc_ValueError, "the sample is (stamp, q, p, w, v)");
+        return NULL;
+    }
+    PyObject **si = PySequence_Fast_ITEMS(sf);
+    int bad = get_doubles(si[1], dq, 4) < 0 || get_doubles(si[2], dp, 3) < 0 ||
+              get_doubles(si[3], dwc, 3) < 0 || get_doubles(si[4], dv, 3) < 0;
+    Py_DECREF(sf);
+    if (bad)
+        return NULL;
+    int inv = PyObject_IsTrue(args[2]);
+    long kind = PyLong_AsLong(args[3]);
+    if (inv < 0 || (kind == -1 && PyErr_Occurred()))
+        return NULL;
+    if (kind != 3 && get_doubles(args[4], vec, 3) < 0)
+        return NULL;
+    if (kind == 2 && get_doubles(args[5], pt, 3) < 0)
+        return NULL;
+    double w0 = dq[0], x0 = dq[1], y0 = dq[2], z0 = dq[3];
+    double tx, ty, tz;
+    if (inv) {
+        double wx = dwc[0], wy = dwc[1], wz = dwc[2];
+        tx = 2.0 * (y0 * wz - z0 * wy);
+        ty = 2.0 * (z0 * wx - x0 * wz);
+        tz = 2.0 * (x0 * wy - y0 * wx);
+        double wpx = wx + w0 * tx + y0 * tz - z0 * ty;
+        double wpy = wy + w0 * ty + z0 * tx - x0 * tz;
+        double wpz = wz + w0 * tz + x0 * ty - y0 * tx;
+        double px = dp[0], py = dp[1], pz = dp[2];
+        double ux = dv[0] - (wpy * pz - wpz * py), uy = dv[1] - (wpz * px - wpx * pz),
+               uz = dv[2] - (wpx * py - wpy * px);
+        x0 = -x0;
+        y0 = -y0;
+        z0 = -z0;
+        tx = 2.0 * (y0 * pz - z0 * py);
+        ty = 2.0 * (z0 * px - x0 * pz);
+        tz = 2.0 * (x0 * py - y0 * px);
+        dp[0] = -(px + w0 * tx + y0 * tz - z0 * ty);
+        dp[1] = -(py + w0 * ty + z0 * tx - x0 * tz);
+        dp[2] = -(pz + w0 * tz + x0 * ty - y0 * tx);
+        tx = 2.0 * (y0 * uz - z0 * uy);
+        ty = 2.0 * (z0 * ux - x0 * uz);
+        tz = 2.0 * (x0 * uy - y0 * ux);
+        dv[0] = -(ux + w0 * tx + y0 * tz - z0 * ty);
+        dv[1] = -(uy + w0 * ty + z0 * tx - x0 * tz);
+        dv[2] = -(uz + w0 * tz + x0 * ty - y0 * tx);
+        dwc[0] = -wpx;
+        dwc[1] = -wpy;
+        dwc[2] = -wpz;
+    }
+    double l0 = c[0], l1 = c[1], l2 = c[2], l3 = c[3], r0 = c[4], r1 = c[5], r2 = c[6], r3 = c[7];
+    double lpx = c[8], lpy = c[9], lpz = c[10], rpx = c[11], rpy = c[12], rpz = c[13];
+    double a = c[14], b = c[15], c_ = c[16], d = c[17], e = c[18], f = c[19], g = c[20], h = c[21],
+           k = c[22];
+    double ra = c[23], rb = c[24], rc = c[25], rd = c[26], re = c[27], rf = c[28], rg = c[29],
+           rh = c[30], rk = c[31];
+    double q[4] = {0, 0, 0, 0}, yx, yy, yz;
+    if (kind == 3) {
+        double m0 = l0 * w0 - l1 * x0 - l2 * y0 - l3 * z0;
+        double m1 = l0 * x0 + l1 * w0 + l2 * z0 - l3 * y0;
+        double m2 = l0 * y0 - l1 * z0 + l2 * w0 + l3 * x0;
+        double m3 = l0 * z0 + l1 * y0 - l2 * x0 + l3 * w0;
+        q[0] = m0 * r0 - m1 * r1 - m2 * r2 - m3 * r3;
+        q[1] = m0 * r1 + m1 * r0 + m2 * r3 - m3 * r2;
+        q[2] = m0 * r2 - m1 * r3 + m2 * r0 + m3 * r1;
+        q[3] = m0 * r3 + m1 * r2 - m2 * r1 + m3 * r0;
+        yx = rpx;
+        yy = rpy;
+        yz = rpz;
+    } else if (kind == 1) {
+        yx = ra * vec[0] + rb * vec[1] + rc * vec[2] + rpx;
+        yy = rd * vec[0] + re * vec[1] + rf * vec[2] + rpy;
+        yz = rg * vec[0] + rh * vec[1] + rk * vec[2] + rpz;
+    } else {
+        yx = ra * vec[0] + rb * vec[1] + rc * vec[2];
+        yy = rd * vec[0] + re * vec[1] + rf * vec[2];
+        yz = rg * vec[0] + rh * vec[1] + rk * vec[2];
+    }
+    tx = 2.0 * (y0 * yz - z0 * yy);
+    ty = 2.0 * (z0 * yx - x0 * yz);
+    tz = 2.0 * (x0 * yy - y0 * yx);
+    double zx = yx + w0 * tx + y0 * tz - z0 * ty, zy = yy + w0 * ty + z0 * tx - x0 * tz,
+           zz = yz + w0 * tz + x0 * ty - y0 * tx;
+    if (kind == 0)
+        return tuple3(a * zx + b * zy + c_ * zz, d * zx + e * zy + f * zz, g * zx + h * zy + k * zz);
+    if (kind == 1) {
+        zx = zx + dp[0];
+        zy = zy + dp[1];
+        zz = zz + dp[2];
+        return tuple3(a * zx + b * zy + c_ * zz + lpx, d * zx + e * zy + f * zz + lpy,
+                      g * zx + h * zy + k * zz + lpz);
+    }
+    double wx = dwc[0], wy = dwc[1], wz = dwc[2];
+    tx = 2.0 * (y0 * wz - z0 * wy);
+    ty = 2.0 * (z0 * wx - x0 * wz);
+    tz = 2.0 * (x0 * wy - y0 * wx);
+    double wpx = wx + w0 * tx + y0 * tz - z0 * ty;
+    double wpy = wy + w0 * ty + z0 * tx - x0 * tz;
+    double wpz = wz + w0 * tz + x0 * ty - y0 * tx;
+    if (kind == 3) {
+        double px = zx + dp[0], py = zy + dp[1], pz = zz + dp[2];
+        double ux = dv[0] + wpy * zz - wpz * zy;
+        double uy = dv[1] + wpz * zx - wpx * zz;
+        double uz = dv[2] + wpx * zy - wpy * zx;
+        return Py_BuildValue("((dddd)(ddd)(ddd)(ddd))", q[0], q[1], q[2], q[3],
+                             a * px + b * py + c_ * pz + lpx, d * px + e * py + f * pz + lpy,
+                             g * px + h * py + k * pz + lpz,
+                             a * wpx + b * wpy + c_ * wpz, d * wpx + e * wpy + f * wpz,
+                             g * wpx + h * wpy + k * wpz,
+                             a * ux + b * uy + c_ * uz, d * ux + e * uy + f * uz, g * ux + h * uy + k * uz);
+    }
+    yx = ra * pt[0] + rb * pt[1] + rc * pt[2] + rpx;
+    yy = rd * pt[0] + re * pt[1] + rf * pt[2] + rpy;
+    yz = rg * pt[0] + rh * pt[1] + rk * pt[2] + rpz;
+    tx = 2.0 * (y0 * yz - z0 * yy);
+    ty = 2.0 * (z0 * yx - x0 * yz);
+    tz = 2.0 * (x0 * yy - y0 * yx);
+    double sx = yx + w0 * tx + y0 * tz - z0 * ty, sy = yy + w0 * ty + z0 * tx - x0 * tz,
+           sz = yz + w0 * tz + x0 * ty - y0 * tx;
+    double ux = dv[0] + wpy * sz - wpz * sy + zx;
+    double uy = dv[1] + wpz * sx - wpx * sz + zy;
+    double uz = dv[2] + wpx * sy - wpy * sx + zz;
+    return tuple3(a * ux + b * uy + c_ * uz, d * ux + e * uy + f * uz, g * ux + h * uy + k * uz);
+}
+
 /* ---------------------------------------------------------------- module ---- */
 
 static PyMethodDef module_methods[] = {
@@ -1023,6 +1196,8 @@ static PyMethodDef module_methods[] = {
      "quat_to_matrix(q, out, tol) -> -1 or the first bad row"},
     {"rotate_vectors", (PyCFunction)(void (*)(void))rotate_vectors, METH_FASTCALL,
      "rotate_vectors(q, v, out, tol) -> -1 or the first bad row"},
+    {"frame_apply", (PyCFunction)(void (*)(void))frame_apply, METH_FASTCALL,
+     "frame_apply(consts, sample, inv, kind, vec, pt): frame_tree._frame_apply compiled"},
     {"set_threads", (PyCFunction)set_threads, METH_O,
      "set_threads(n) -> n: threads a large batch is split across (1..8)"},
     {NULL}

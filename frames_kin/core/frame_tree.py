@@ -20,6 +20,7 @@ from collections import deque
 import math
 import threading
 
+from ._native import kernels
 from .checks import QUATERNION_NORM_TOLERANCE
 from .errors import (ConnectivityError, ExtrapolationError, FrameLookupError, FrameTreeError)
 from .quaternion import _mul_tuple as _qmul, _rotate_tuple as _rot, slerp
@@ -234,6 +235,11 @@ def _frame_apply(c, s, inv, kind, vec, pt):
     uy = dv[1] + wpz * sx - wpx * sz + zy
     uz = dv[2] + wpx * sy - wpy * sx + zz
     return (a * ux + b * uy + c_ * uz, d * ux + e * uy + f * uz, g * ux + h * uy + k * uz)
+
+
+#: The lookup's fast path: the compiled twin of ``_frame_apply`` where the kernels are built
+#: (the same operations in the same order; test_kernels.py holds them equal bit for bit).
+_APPLY = kernels.frame_apply if kernels is not None else _frame_apply
 
 
 def _matrix(q):
@@ -525,7 +531,7 @@ class FrameTree:
                     name, inv, consts = plan
                     e = self._edges[name]
                     s = e.sample_at(stamp_ns, name)
-                    r = _frame_apply(consts, s, inv, kind, vec, pt)
+                    r = _APPLY(consts, s, inv, kind, vec, pt)
                     return Motion(r[0], r[1], r[2], r[3], s[0]) if kind == 3 else r
                 m = self._general(target, source, stamp_ns)
         if kind == 0:
