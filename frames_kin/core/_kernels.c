@@ -1049,6 +1049,17 @@ tuple3(double x, double y, double z)
     return Py_BuildValue("(ddd)", x, y, z);
 }
 
+/* v rotated by the unit quaternion (w, x, y, z): v + w t + (x, y, z) x t with t = 2 (x, y, z) x v,
+   in the order of operations of frame_tree._frame_apply */
+static inline void
+qrot(double w, double x, double y, double z, double vx, double vy, double vz, double *o)
+{
+    double tx = 2.0 * (y * vz - z * vy), ty = 2.0 * (z * vx - x * vz), tz = 2.0 * (x * vy - y * vx);
+    o[0] = vx + w * tx + y * tz - z * ty;
+    o[1] = vy + w * ty + z * tx - x * tz;
+    o[2] = vz + w * tz + x * ty - y * tx;
+}
+
 /* frame_tree._frame_apply, the same operations in the same order (bit for bit) */
 static PyObject *
 frame_apply(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -1083,36 +1094,27 @@ frame_apply(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     if (kind == 2 && get_doubles(args[5], pt, 3) < 0)
         return NULL;
     double w0 = dq[0], x0 = dq[1], y0 = dq[2], z0 = dq[3];
-    double tx, ty, tz;
+    double o[3];
     if (inv) {
-        double wx = dwc[0], wy = dwc[1], wz = dwc[2];
-        tx = 2.0 * (y0 * wz - z0 * wy);
-        ty = 2.0 * (z0 * wx - x0 * wz);
-        tz = 2.0 * (x0 * wy - y0 * wx);
-        double wpx = wx + w0 * tx + y0 * tz - z0 * ty;
-        double wpy = wy + w0 * ty + z0 * tx - x0 * tz;
-        double wpz = wz + w0 * tz + x0 * ty - y0 * tx;
+        double wp[3];
+        qrot(w0, x0, y0, z0, dwc[0], dwc[1], dwc[2], wp);       /* w of D in its parent's axes */
         double px = dp[0], py = dp[1], pz = dp[2];
-        double ux = dv[0] - (wpy * pz - wpz * py), uy = dv[1] - (wpz * px - wpx * pz),
-               uz = dv[2] - (wpx * py - wpy * px);
+        double ux = dv[0] - (wp[1] * pz - wp[2] * py), uy = dv[1] - (wp[2] * px - wp[0] * pz),
+               uz = dv[2] - (wp[0] * py - wp[1] * px);
         x0 = -x0;
         y0 = -y0;
         z0 = -z0;
-        tx = 2.0 * (y0 * pz - z0 * py);
-        ty = 2.0 * (z0 * px - x0 * pz);
-        tz = 2.0 * (x0 * py - y0 * px);
-        dp[0] = -(px + w0 * tx + y0 * tz - z0 * ty);
-        dp[1] = -(py + w0 * ty + z0 * tx - x0 * tz);
-        dp[2] = -(pz + w0 * tz + x0 * ty - y0 * tx);
-        tx = 2.0 * (y0 * uz - z0 * uy);
-        ty = 2.0 * (z0 * ux - x0 * uz);
-        tz = 2.0 * (x0 * uy - y0 * ux);
-        dv[0] = -(ux + w0 * tx + y0 * tz - z0 * ty);
-        dv[1] = -(uy + w0 * ty + z0 * tx - x0 * tz);
-        dv[2] = -(uz + w0 * tz + x0 * ty - y0 * tx);
-        dwc[0] = -wpx;
-        dwc[1] = -wpy;
-        dwc[2] = -wpz;
+        qrot(w0, x0, y0, z0, px, py, pz, o);
+        dp[0] = -o[0];
+        dp[1] = -o[1];
+        dp[2] = -o[2];
+        qrot(w0, x0, y0, z0, ux, uy, uz, o);
+        dv[0] = -o[0];
+        dv[1] = -o[1];
+        dv[2] = -o[2];
+        dwc[0] = -wp[0];
+        dwc[1] = -wp[1];
+        dwc[2] = -wp[2];
     }
     double l0 = c[0], l1 = c[1], l2 = c[2], l3 = c[3], r0 = c[4], r1 = c[5], r2 = c[6], r3 = c[7];
     double lpx = c[8], lpy = c[9], lpz = c[10], rpx = c[11], rpy = c[12], rpz = c[13];
@@ -1142,11 +1144,8 @@ frame_apply(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         yy = rd * vec[0] + re * vec[1] + rf * vec[2];
         yz = rg * vec[0] + rh * vec[1] + rk * vec[2];
     }
-    tx = 2.0 * (y0 * yz - z0 * yy);
-    ty = 2.0 * (z0 * yx - x0 * yz);
-    tz = 2.0 * (x0 * yy - y0 * yx);
-    double zx = yx + w0 * tx + y0 * tz - z0 * ty, zy = yy + w0 * ty + z0 * tx - x0 * tz,
-           zz = yz + w0 * tz + x0 * ty - y0 * tx;
+    qrot(w0, x0, y0, z0, yx, yy, yz, o);
+    double zx = o[0], zy = o[1], zz = o[2];
     if (kind == 0)
         return tuple3(a * zx + b * zy + c_ * zz, d * zx + e * zy + f * zz, g * zx + h * zy + k * zz);
     if (kind == 1) {
@@ -1156,13 +1155,8 @@ frame_apply(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         return tuple3(a * zx + b * zy + c_ * zz + lpx, d * zx + e * zy + f * zz + lpy,
                       g * zx + h * zy + k * zz + lpz);
     }
-    double wx = dwc[0], wy = dwc[1], wz = dwc[2];
-    tx = 2.0 * (y0 * wz - z0 * wy);
-    ty = 2.0 * (z0 * wx - x0 * wz);
-    tz = 2.0 * (x0 * wy - y0 * wx);
-    double wpx = wx + w0 * tx + y0 * tz - z0 * ty;
-    double wpy = wy + w0 * ty + z0 * tx - x0 * tz;
-    double wpz = wz + w0 * tz + x0 * ty - y0 * tx;
+    qrot(w0, x0, y0, z0, dwc[0], dwc[1], dwc[2], o);          /* w of D in its parent's axes */
+    double wpx = o[0], wpy = o[1], wpz = o[2];
     if (kind == 3) {
         double px = zx + dp[0], py = zy + dp[1], pz = zz + dp[2];
         double ux = dv[0] + wpy * zz - wpz * zy;
@@ -1178,11 +1172,8 @@ frame_apply(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     yx = ra * pt[0] + rb * pt[1] + rc * pt[2] + rpx;
     yy = rd * pt[0] + re * pt[1] + rf * pt[2] + rpy;
     yz = rg * pt[0] + rh * pt[1] + rk * pt[2] + rpz;
-    tx = 2.0 * (y0 * yz - z0 * yy);
-    ty = 2.0 * (z0 * yx - x0 * yz);
-    tz = 2.0 * (x0 * yy - y0 * yx);
-    double sx = yx + w0 * tx + y0 * tz - z0 * ty, sy = yy + w0 * ty + z0 * tx - x0 * tz,
-           sz = yz + w0 * tz + x0 * ty - y0 * tx;
+    qrot(w0, x0, y0, z0, yx, yy, yz, o);
+    double sx = o[0], sy = o[1], sz = o[2];
     double ux = dv[0] + wpy * sz - wpz * sy + zx;
     double uy = dv[1] + wpz * sx - wpx * sz + zy;
     double uz = dv[2] + wpx * sy - wpy * sx + zz;
