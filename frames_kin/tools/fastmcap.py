@@ -72,14 +72,7 @@ def _walk(buf, off, end, topics, want, out, top):
             if topic in topics:
                 want[cid] = topic
         elif op == 0x06 and top:
-            p = body + 8 + 8
-            size = _U64(buf, p)[0]
-            p += 8 + 4
-            comp, p = _string(buf, p)
-            rlen = _U64(buf, p)[0]
-            p += 8
-            chunk = _decompress(comp, buf[p:p + rlen], size)
-            cbuf = memoryview(chunk)
+            cbuf = memoryview(_chunk_body(buf, body, nxt))
             _walk(cbuf, 0, len(cbuf), topics, want, out, top=False)
         elif op == 0x0F and top:      # DataEnd: the summary section follows
             return
@@ -209,14 +202,18 @@ def _chunk_records(buf, start):
     op, ln = _REC(buf, start)
     if op != 0x06:
         raise McapFormatError('chunk index does not point at a chunk')
-    body = start + 9
-    p = body + 16
+    return _chunk_body(buf, start + 9, start + 9 + ln)
+
+
+def _chunk_body(buf, body, end):
+    # the (decompressed) records of a chunk whose body spans [body, end)
+    p = body + 16                   # message start and end times
     size = _U64(buf, p)[0]
-    p += 12
+    p += 12                         # uncompressed size and CRC
     comp, p = _string(buf, p)
     rlen = _U64(buf, p)[0]
     p += 8
-    if p + rlen > body + ln:
+    if p + rlen > end:
         raise McapFormatError('chunk runs past its record')
     records = _decompress(comp, buf[p:p + rlen], size)
     if len(records) != size:
