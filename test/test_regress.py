@@ -230,3 +230,22 @@ def test_case_processes_start_with_the_allocators_default(tmp_path):
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ['False', '65536'], r.stdout + r.stderr
+
+
+def test_a_case_that_fails_on_every_worker_is_its_own_error(monkeypatch):
+    # Dask hands back (type, exception, traceback) for a task that raised everywhere: the case
+    # becomes an error naming the exception, and the other cases are still reported
+    from distributed import LocalCluster
+
+    from frames_kin.tools import dask_runner
+
+    def task(case):
+        if case['name'] == 'bad':
+            raise ValueError('no such bag here')
+        return {'name': case['name'], 'status': 'passed', 'figures': {}, 'message': 'done'}
+    monkeypatch.setattr(dask_runner, '_task', task)
+    # in one process (Dask's inproc transport: nothing listens on a port)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
+        out = dask_runner.run_on_cluster([{'name': 'good'}, {'name': 'bad'}], cl.scheduler_address)
+    assert [r['status'] for r in out] == ['passed', 'error']
+    assert out[1]['message'] == 'on the cluster: ValueError: no such bag here'

@@ -50,10 +50,11 @@ def run_on_cluster(cases, address, progress=None, timeout=30.0):
         done = as_completed(futs, with_results=True, raise_errors=False, loop=client.loop)
         for f, res in done:
             k = index[f.key]
-            if isinstance(res, BaseException) or f.status != 'finished':   # failed on every worker that tried it
-                c = cases[k]
-                exc = res if isinstance(res, BaseException) else f.exception()
-                res = {'name': c['name'], 'status': 'error', 'figures': {},
+            if f.status != 'finished':
+                # failed on every worker that tried it (Dask then gives (type, exception,
+                # traceback)) or cancelled (the exception itself)
+                exc = res[1] if isinstance(res, tuple) else res
+                res = {'name': cases[k]['name'], 'status': 'error', 'figures': {},
                        'message': f'on the cluster: {type(exc).__name__}: {exc}'}
             out[k] = res
             if progress is not None:
