@@ -17,10 +17,12 @@ setup(
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
     ],
-    # Optional compiled kernels (frames_kin/core/_kernels.c): without a C compiler the build
+    # Optional compiled kernels (frames_kin/core/_kernels.c, _filter.c): without a C compiler the build
     # goes on and the package runs its pure-Python paths (see docs/kernels.md).
-    ext_modules=[Extension('frames_kin.core._kernels', ['frames_kin/core/_kernels.c'],
-                           extra_compile_args=['-O3', '-ffp-contract=off', '-pthread'],
+    ext_modules=[Extension('frames_kin.core._kernels',
+                           ['frames_kin/core/_kernels.c', 'frames_kin/core/_filter.c'],
+                           depends=['frames_kin/core/_kernels.h'],
+                           extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno', '-pthread'],
                            extra_link_args=['-pthread'], optional=True)],
     install_requires=['setuptools', 'numpy', 'pyyaml', 'rosbags'],
     zip_safe=False,

@@ -88,8 +88,9 @@ def run():
                   'only setting, through the replay pipeline; every peer with its defaults, in the same run. Ratios '
                   'are ours / peer. The imu_tools node equals ahrs Madgwick at beta 0.1 within 0.1 deg.')
     cost_t = Table('Aiding cost per sample (issue 15)',
-                   'Seconds per IMU sample over a whole BROAD trial (53 240 samples), best of 3: the batch path of the '
-                   'replay (core.batch), compiled propagation. Target: correction on <= 2x correction none.')
+                   'Seconds per IMU sample over a whole BROAD trial (53 240 samples), best of 3, measured in turn: the '
+                   'batch path of the replay (core.batch.filter_run, whose loop is compiled: core/_filter.c) against '
+                   "correction none's (core.batch.propagate). Target: correction on <= 2x correction none.")
     frames = share_file('config', 'frames.yaml')
     for name in TRIALS:
         imu, mag, truth, meta = _broad(name)
@@ -122,12 +123,20 @@ def run():
         body = Rotation.from_rotvec([math.pi, 0.0, 0.0])
         rates, acc = body.apply(imu.rates), body.apply(imu.accel)
         cfg = integrator_config({'correction': 'gravity'})
-        none_t = per_run(lambda: propagate(imu.stamps, rates, integrator_config({}), accel=acc), repeat=3)
-        grav_t = per_run(lambda: filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity'), accel=acc),
-                         repeat=3)
         mag_b = body.apply(mag.fields)
-        gm_t = per_run(lambda: filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity_mag'), accel=acc,
-                                          mag_stamps=mag.stamps, mag_fields=mag_b), repeat=3)
+        runs = {'none': lambda: propagate(imu.stamps, rates, integrator_config({}), accel=acc),
+                'gravity': lambda: filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity'), accel=acc),
+                'gravity_mag': lambda: filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity_mag'),
+                                                  accel=acc, mag_stamps=mag.stamps, mag_fields=mag_b)}
+        best = {k: math.inf for k in runs}
+        for _ in range(5):              # in turn, so a slow phase of the machine hits all three
+            for k, f in runs.items():
+                best[k] = min(best[k], per_run(f, repeat=1)[0])
+        none_t, grav_t, gm_t = ((best[k],) for k in runs)
+        t0 = time.perf_counter()
+        filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity_mag'), accel=acc,
+                   mag_stamps=mag.stamps, mag_fields=mag_b, pure_python=True)
+        py_s = time.perf_counter() - t0
         n = len(imu.stamps)
         import vqf
         t0 = time.perf_counter()
@@ -135,8 +144,11 @@ def run():
             np.ascontiguousarray(imu.rates), np.ascontiguousarray(imu.accel), np.ascontiguousarray(mag.fields * 1e6))
         vqf_s = (time.perf_counter() - t0) / n
         for label, t in (('gravity', grav_t), ('gravity_mag', gm_t)):
-            cost_t.add(f'correction {label}', f'{t[0] / n * 1e6:.1f} us', f'none {none_t[0] / n * 1e6:.2f} us',
-                       f'{t[0] / none_t[0]:.1f}x', '<= 2x', t[0] <= 2 * none_t[0])
-        cost_t.add('correction gravity_mag against vqf (C++ batch)', f'{gm_t[0] / n * 1e6:.1f} us',
-                   f'vqf {vqf_s * 1e6:.2f} us', f'{gm_t[0] / n / vqf_s:.0f}x', '-', None)
+            cost_t.add(f'correction {label}', f'{t[0] / n * 1e6:.2f} us', f'none {none_t[0] / n * 1e6:.2f} us',
+                       f'{t[0] / none_t[0]:.2f}x', '<= 2x', t[0] <= 2 * none_t[0])
+        cost_t.add('correction gravity_mag against vqf (C++ batch)', f'{gm_t[0] / n * 1e6:.2f} us',
+                   f'vqf {vqf_s * 1e6:.2f} us', f'{gm_t[0] / n / vqf_s:.1f}x', '-', None)
+        cost_t.add('correction gravity_mag, compiled loop against the Python loop (one run)',
+                   f'{gm_t[0] / n * 1e6:.2f} us', f'Python {py_s / n * 1e6:.1f} us', f'{py_s / gm_t[0]:.0f}x faster',
+                   '-', None)
     return [acc_t, cost_t]

@@ -45,7 +45,7 @@
     bias_sigma_init: 0.008726646259971648     # rad/s, prior 1-sigma of the bias
     bias_forgetting_time: 100.0               # s for the bias to be allowed to drift by 0.1 deg/s
     bias_clip: 0.03490658503988659            # rad/s, the largest bias and innovation taken
-    bias_sigma_motion: 0.0017453292519943296  # rad/s, steady-state 1-sigma of the bias in motion
+    bias_sigma_motion: 0.0008726646259971648  # rad/s (0.05 deg/s), steady-state 1-sigma of the bias in motion (docs/aiding.md)
     bias_vertical_factor: 0.0001              # weight of the vertical bias axis in motion
     bias_sigma_rest: 0.0005235987755982988    # rad/s, steady-state 1-sigma of the bias at rest
     rest_time_constant: 0.5                   # s, low-pass of the rest detector

@@ -3,8 +3,9 @@
 """Gravity and magnetometer aiding (core/aiding.py).
 
 Oracles: exact truth of simulated motions (scipy rotations, the rates held over each interval
-so the propagation is exact), the `vqf` library on the same real samples, and the shared
-BROAD trials scored with BROAD's own metrics, written here with scipy."""
+so the propagation is exact), the `vqf` library on the same real samples, `ahrs`' Madgwick for
+imu_tools' filter, and the shared BROAD trials scored with BROAD's own metrics, written here
+with scipy."""
 import math
 
 import numpy as np
@@ -152,7 +153,7 @@ def test_a_bias_step_is_tracked_in_motion_and_at_rest():
         return np.array(flt.gyro_bias)
     b = run_case(lambda t: (0.0, 0.0, 0.0))                 # at rest: every axis
     assert np.abs(b - step).max() < 0.01 * D2R, np.degrees(b - step)
-    b = run_case(wobble)                  # moving: slower (bias_sigma_motion 0.1 deg/s), horizontal axes
+    b = run_case(wobble)                  # moving: slower (bias_sigma_motion), horizontal axes
     assert np.abs(b[:2] - step[:2]).max() < 0.1 * D2R, np.degrees(b - step)
 
 
@@ -312,16 +313,21 @@ def broad_runs(broad):
     return out
 
 
+#: gravity with VQF's own bias_sigma_motion (0.1 deg/s; ours is 0.05)
+VQF_GRAVITY = AidingConfig(correction='gravity', bias_sigma_motion=0.1 * D2R)
+
+
 def test_gravity_reproduces_vqf_with_its_integration():
-    # with VQF's own propagation (exp, each sample the rate over the interval before it) the
-    # gravity filter is VQF's 6D filter: the same inclination at every sample, the same bias
+    # with VQF's own propagation (exp, each sample the rate over the interval before it) and
+    # its parameters, the gravity filter is VQF's 6D filter: the same inclination at every
+    # sample, the same bias
     imu, mag, truth, meta = _broad(BROAD[0])
     q6, _, v = vqf_online(imu, mag, meta)
     cfg = IntegratorConfig(integrator='exp', rate_model='average')
     R_mount = R_FRD_IMU.as_quat()
     rates = R_FRD_IMU.apply(imu.rates)
     acc = R_FRD_IMU.apply(imu.accel)
-    q, _, _, _, _ = filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity'), accel=acc)
+    q, _, _, _, _ = filter_run(imu.stamps, rates, cfg, VQF_GRAVITY, accel=acc)
     R = R_ENU_NED * Rotation.from_quat(q[:, [1, 2, 3, 0]]) * Rotation.from_quat(R_mount)
     e = (R * q6.inv()).as_quat()                      # a constant heading offset, no tilt
     w, z = np.abs(e[:, 3]), e[:, 2]
@@ -330,20 +336,35 @@ def test_gravity_reproduces_vqf_with_its_integration():
     ours = broad_score(imu.stamps, R, truth, meta)[0][2]
     theirs = broad_score(imu.stamps, q6, truth, meta)[0][2]
     assert ours == pytest.approx(theirs, abs=1e-4)
-    flt_b = AttitudeFilter(cfg, AidingConfig(correction='gravity'))
+    flt_b = AttitudeFilter(cfg, VQF_GRAVITY)
     for k in range(len(imu.stamps)):
         flt_b.update(int(imu.stamps[k]), rates[k], acc[k])
     bias_imu = R_FRD_IMU.inv().apply(flt_b.gyro_bias)
     assert np.abs(bias_imu - v.getBiasEstimate()[0]).max() < 1e-3 * D2R
 
 
-def test_gravity_inclination_against_vqf_on_broad(broad, broad_runs):
-    # target: inclination RMS <= vqf online's. On these two trials the two are a tie to 1e-4
-    # deg (docs/aiding.md); a filter that misses the rest bias or the motion bias is 0.1 deg off
+def test_gravity_inclination_against_vqf_and_imu_tools_on_broad(broad, broad_runs):
+    # targets: inclination RMS <= vqf online's (its defaults) and <= half of imu_tools' (ahrs
+    # Madgwick at beta 0.1, imu_filter_madgwick's default gain, in its own NWU world)
+    from ahrs.filters import Madgwick
+    name, imu, _, truth, meta = broad
     incl = broad_runs['gravity'][1][0][2]
     vqf_incl = broad_runs['vqf'][0][2]
-    assert incl <= vqf_incl + 1e-3, (broad[0], incl, vqf_incl)
-    assert incl < 0.45                                        # the gyro alone: 3.6-4.5 deg
+    assert incl <= vqf_incl, (name, incl, vqf_incl)
+    q = Madgwick(gyr=imu.rates, acc=imu.accel, frequency=meta['timing']['sample_rate_hz'], gain=0.1).Q
+    madgwick = broad_score(imu.stamps, Rotation.from_quat(q[:, [1, 2, 3, 0]]), truth, meta)[0][2]
+    assert incl <= 0.5 * madgwick, (name, incl, madgwick)
+
+
+def test_gravity_inclination_equals_vqf_at_the_same_bias_sigma_motion(broad, broad_runs):
+    # the margin over vqf is the parameter, not a different filter (docs/aiding.md): vqf given
+    # our bias_sigma_motion has our inclination to 1e-3 deg
+    import vqf
+    name, imu, mag, truth, meta = broad
+    v = vqf.VQF(1.0 / meta['timing']['sample_rate_hz'], biasSigmaMotion=AidingConfig().bias_sigma_motion / D2R)
+    q6 = v.updateBatch(np.ascontiguousarray(imu.rates), np.ascontiguousarray(imu.accel))['quat6D']
+    theirs = broad_score(imu.stamps, Rotation.from_quat(q6[:, [1, 2, 3, 0]]), truth, meta)[0][2]
+    assert broad_runs['gravity'][1][0][2] == pytest.approx(theirs, abs=1e-3), name
 
 
 def test_gravity_mag_total_and_heading_beat_vqf_on_broad(broad, broad_runs):

@@ -18,6 +18,8 @@
  *   sample in order (exp, magnus4, magnus6; both rate models; magnus.py repeated step for
  *   step), and _run_batch, the loop of AttitudeIntegrator.run. Everything else goes to the
  *   subclass's _update_slow.
+ * - frame_apply: frame_tree._frame_apply, one lookup through a tree's edge.
+ * - filter_batch (in _filter.c): the loop of core.batch.filter_run over aiding.AttitudeFilter.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -25,6 +27,8 @@
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+
+#include "_kernels.h"
 
 /* ---------------------------------------------------------------- batch conversions ---- */
 
@@ -302,29 +306,9 @@ rotate_vectors(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
 
 /* ---------------------------------------------------------------- integrator step ---- */
 
-enum { M_EXP = 0, M_MAGNUS4 = 1, M_MAGNUS6 = 2, M_OTHER = 3 };
-#define MAX_NODES 8
+/* enum M_*, MAX_NODES and the Base struct are in _kernels.h (the filter kernel uses them) */
 
-typedef struct {
-    PyObject_HEAD
-    double q[4];
-    double bias[3];
-    double last_dt;
-    double max_rate;
-    double max_dt_ns;
-    long long stamp_ns;
-    long long epoch_ns;      /* node times are (stamp - epoch) * 1e-9 s */
-    long long offset_ns;     /* gyro_time_offset */
-    int has_stamp;
-    int initialized;
-    int fast;
-    int method;
-    char average;            /* rate_model 'average' */
-    PyObject *method_name;
-    PyObject *hist;          /* list of (t_s, wx, wy, wz) */
-    PyObject *counts;        /* dict reason -> int */
-} Base;
-
+PyObject *fk_base_type = NULL;
 static PyObject *s_accepted, *s_update_slow, *s_step, *s_exp, *s_magnus4, *s_magnus6, *s_rates_valid,
     *s_accel;
 /* magnus.GAUSS_POINTS and the step constants, computed as the Python module does */
@@ -525,8 +509,8 @@ bump_accepted(Base *self)
 
 /* The hot path for a sample given as C values. 1: accepted on the hot path; 0: not a
  * hot-path sample (nothing changed); -1: error. stamp_obj may be NULL (made when needed). */
-static int
-hot_values(Base *self, long long stamp, const double *w, PyObject *stamp_obj)
+int
+fk_hot_values(Base *self, long long stamp, const double *w, PyObject *stamp_obj)
 {
     if (!self->has_stamp || !self->fast || !self->initialized || self->method == M_OTHER)
         return 0;
@@ -602,7 +586,7 @@ hot_values(Base *self, long long stamp, const double *w, PyObject *stamp_obj)
     return 1;
 }
 
-/* hot_values for Python arguments (an exact int stamp and a 3-tuple/list of floats) */
+/* fk_hot_values for Python arguments (an exact int stamp and a 3-tuple/list of floats) */
 static int
 hot_step(Base *self, PyObject *stamp_obj, PyObject *rate)
 {
@@ -629,7 +613,7 @@ hot_step(Base *self, PyObject *stamp_obj, PyObject *rate)
             return 0;
         w[i] = PyFloat_AS_DOUBLE(items[i]);
     }
-    return hot_values(self, stamp, w, stamp_obj);
+    return fk_hot_values(self, stamp, w, stamp_obj);
 }
 
 static PyObject *
@@ -673,8 +657,8 @@ Base_update(Base *self, PyObject *const *args, size_t nargsf, PyObject *kwnames)
 }
 
 /* integrator.q_at_stamp into out */
-static int
-q_at_stamp(Base *self, double *out)
+int
+fk_q_at_stamp(Base *self, double *out)
 {
     memcpy(out, self->q, sizeof(self->q));
     if (self->offset_ns == 0 || self->hist == NULL || !PyList_CheckExact(self->hist)
@@ -691,8 +675,8 @@ q_at_stamp(Base *self, double *out)
 }
 
 /* angular_velocity (the last node's rates) into out */
-static int
-last_rate(Base *self, double *out)
+int
+fk_last_rate(Base *self, double *out)
 {
     out[0] = out[1] = out[2] = 0.0;
     if (self->hist == NULL || !PyList_CheckExact(self->hist) || PyList_GET_SIZE(self->hist) < 1)
@@ -756,7 +740,7 @@ Base_run_batch(Base *self, PyObject *const *args, Py_ssize_t nargs)
     if (code_accepted == -1 && PyErr_Occurred())
         goto done;
     for (Py_ssize_t i = 0; i < n; i++) {
-        int r = (ok == NULL || ok[i]) ? hot_values(self, st[i], rt + 3 * i, NULL) : 0;
+        int r = (ok == NULL || ok[i]) ? fk_hot_values(self, st[i], rt + 3 * i, NULL) : 0;
         if (r < 0)
             goto done;
         if (r > 0) {
@@ -787,7 +771,7 @@ Base_run_batch(Base *self, PyObject *const *args, Py_ssize_t nargs)
                 goto done;
             co[i] = (signed char)cv;
         }
-        if (q_at_stamp(self, qo + 4 * i) < 0 || last_rate(self, wo + 3 * i) < 0)
+        if (fk_q_at_stamp(self, qo + 4 * i) < 0 || fk_last_rate(self, wo + 3 * i) < 0)
             goto done;
     }
     Py_INCREF(Py_None);
@@ -1189,6 +1173,9 @@ static PyMethodDef module_methods[] = {
      "rotate_vectors(q, v, out, tol) -> -1 or the first bad row"},
     {"frame_apply", (PyCFunction)(void (*)(void))frame_apply, METH_FASTCALL,
      "frame_apply(consts, sample, inv, kind, vec, pt): frame_tree._frame_apply compiled"},
+    {"filter_batch", (PyCFunction)(void (*)(void))fk_filter_batch, METH_FASTCALL,
+     "filter_batch(it, params, flags, stamps, rates, accel, valid, mag_stamps, mag_fields, q_out, "
+     "w_out, sd_out, code_out, codes) -> filter counts: aiding.AttitudeFilter over arrays"},
     {"set_threads", (PyCFunction)set_threads, METH_O,
      "set_threads(n) -> n: threads a large batch is split across (1..8)"},
     {NULL}
@@ -1225,7 +1212,8 @@ PyInit__kernels(void)
     K3A = s15 / 3.0;
     K3B = 10.0 / 3.0;
     PyObject *base = PyType_FromSpec(&Base_spec);
-    if (base == NULL || PyModule_AddObject(m, "IntegratorBase", base) < 0) {
+    fk_base_type = base;
+    if (base == NULL || fk_filter_init() < 0 || PyModule_AddObject(m, "IntegratorBase", base) < 0) {
         Py_XDECREF(base);
         Py_DECREF(m);
         return NULL;

@@ -41,8 +41,9 @@ from collections import deque
 from dataclasses import dataclass, fields
 import math
 
+from ._native import kernels
 from .errors import ConfigError
-from .gyro_bias import BiasEstimator
+from .gyro_bias import BiasEstimator, SIGMA_FORGET
 from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, IntegratorConfig
 from .lowpass import LowPass
 from .mag_heading import MagHeading
@@ -61,7 +62,8 @@ class AidingConfig:
     """The aiding options; names are the ROS parameter names (config/params.yaml).
 
     SI units and radians, degrees only where the name says ``_deg``. Every default serves
-    every recording (they are VQF's published defaults where VQF has the same quantity).
+    every recording: VQF's published defaults where VQF has the same quantity, except
+    ``bias_sigma_motion`` (half of VQF's; docs/aiding.md gives the sweep behind it).
     """
 
     correction: str = 'none'                   # none | gravity | gravity_mag
@@ -75,7 +77,7 @@ class AidingConfig:
     bias_sigma_init: float = 0.5 * _D2R        # rad/s, prior uncertainty of the bias
     bias_forgetting_time: float = 100.0        # s for the bias to drift by 0.1 deg/s
     bias_clip: float = 2.0 * _D2R              # rad/s, the largest bias (and disagreement) taken
-    bias_sigma_motion: float = 0.1 * _D2R      # rad/s, steady-state sigma from motion
+    bias_sigma_motion: float = 0.05 * _D2R     # rad/s, steady-state sigma from motion (VQF: 0.1)
     bias_vertical_factor: float = 1e-4         # weight of the vertical row in motion
     bias_sigma_rest: float = 0.03 * _D2R       # rad/s, steady-state sigma from rest
     rest_time_constant: float = 0.5            # s, low-pass of the rest detector
@@ -251,6 +253,28 @@ class AttitudeFilter:
         self._exc = None
         self._known = True
         self.q = self._compose()
+
+    def _kernel_params(self):
+        # the numbers of the compiled twin (_filter.c, in its P_* order), from the built parts
+        a, k, r, m = self.aiding, self.bias_kf, self.rest, self.mag
+        return (float(a.online_bias), float(self.use_mag), a.accel_time_constant,
+                a.mag_time_constant, (a.accel_stddev_floor_deg * _D2R) ** 2,
+                (a.mag_stddev_floor_deg * _D2R) ** 2, a.mag_max_age,
+                (a.bias_sigma_init * 10.0) ** 2, math.pi ** 2 / 3.0,
+                k.sigma_init, k.forgetting_time, k.clip, k.sigma_motion, k.vertical_factor,
+                k.sigma_rest, SIGMA_FORGET, r._lp_w.tau, r._lp_f.tau, r.gyro_threshold,
+                r.accel_threshold, r.min_duration, r.max_rate,
+                m.tau, m.declination, m.current_tau, m.ref_tau, m.norm_threshold, m.dip_threshold,
+                m.new_time, m.new_first_time, m.new_min_rate, m.min_undisturbed_time,
+                m.max_rejection_time, m.rejection_factor, float(m.reject),
+                self._acc_lp.tau, self._R_lp.tau, self._Rb_lp.tau)
+
+    @property
+    def compiled_batch(self):
+        """Whether ``core.batch.filter_run`` can run this filter in C: the kernels are built,
+        the correction is on and the excursion gate is off (the default)."""
+        return (self.on and self._cos_reject < -1.0 and kernels is not None
+                and isinstance(self.it, kernels.IntegratorBase))
 
     # -- per sample -------------------------------------------------------------------------
 

@@ -8,11 +8,13 @@ attitudes the node computes sample by sample.
 """
 import numpy as np
 
-from .integrator import AttitudeIntegrator, STATUSES
+from ._native import kernels
+from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, STATUSES
 
 __all__ = ['filter_run', 'propagate']
 
 _STATUS_NAMES = np.array(STATUSES, dtype=object)
+_STATUS_CODE = {s: i for i, s in enumerate(STATUSES)}
 
 
 def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=None, with_rates=False):
@@ -42,7 +44,7 @@ def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=
 
 
 def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, mag_stamps=None,
-               mag_fields=None, explicit_initial=False, initial_q=None):
+               mag_fields=None, explicit_initial=False, initial_q=None, pure_python=False):
     """``AttitudeFilter`` over a recording, the node's per-sample path (the batch twin of
     ``aiding.AttitudeFilter.update``/``add_mag``).
 
@@ -50,15 +52,34 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
     are queued before the first IMU sample whose stamp is later than theirs, as a node
     receives them when they are not late.
 
+    With the kernels built and the excursion gate off (the default), the loop runs in C
+    (``_filter.c``, the same numbers bit for bit); ``pure_python=True`` forces the Python loop.
+
     Returns ``(q, status, w, stddev, counts)``: (N, 4) ``q_frd_ned``, (N,) status strings,
     (N, 3) bias-corrected ``w_frd_ned`` rad/s, (N, 2) inclination and heading 1-sigma (rad),
     and the filter's counts.
     """
-    from .aiding import AttitudeFilter
+    from .aiding import AttitudeFilter, FILTER_COUNTS
     f = AttitudeFilter(config, aiding, explicit_initial or initial_q is not None)
     if initial_q is not None:
         f.reset(tuple(initial_q))
     n = len(stamps_ns)
+    if f.compiled_batch and not pure_python:
+        q, w, sd = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 2))
+        codes = np.empty(n, dtype=np.int8)
+        empty = np.empty((0, 3))
+        counts = kernels.filter_batch(
+            f.it, f._kernel_params(),
+            (f._known, f.explicit_initial, len(ACCEPTED_STATUSES), _STATUS_CODE['time_jump_reset']),
+            np.ascontiguousarray(stamps_ns, dtype=np.int64), np.ascontiguousarray(rates, dtype=float),
+            None if accel is None else np.ascontiguousarray(accel, dtype=float),
+            None if rates_valid is None else np.ascontiguousarray(rates_valid, dtype=np.uint8),
+            np.ascontiguousarray([] if mag_stamps is None else mag_stamps, dtype=np.int64),
+            empty if mag_fields is None else np.ascontiguousarray(mag_fields, dtype=float).reshape(-1, 3),
+            q, w, sd, codes, _STATUS_CODE)
+        for k, v in zip(FILTER_COUNTS, counts):
+            f.counts[k] += v
+        return q, _STATUS_NAMES[codes].astype(str), w, sd, dict(f.counts)
     q, w, sd = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 2))
     status = np.empty(n, dtype=object)
     st = np.asarray(stamps_ns, dtype=np.int64).tolist()

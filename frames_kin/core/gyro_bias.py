@@ -65,20 +65,25 @@ class BiasEstimator:
             W = (w, w, w / max(self.vertical_factor, 1e-10))
         c = self.clip
         e = [min(max(x, -c), c) for x in e]
-        # S = H P H^T + W;  K = P H^T S^-1
-        PHt = [[sum(P[i][k] * H[j][k] for k in range(3)) for j in range(3)] for i in range(3)]
-        S = [[sum(H[i][k] * PHt[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+        # S = H P H^T + W;  K = P H^T S^-1 (sums written out: the compiled twin adds in this
+        # order, and sum() compensates from Python 3.12 on)
+        PHt = [[P[i][0] * H[j][0] + P[i][1] * H[j][1] + P[i][2] * H[j][2] for j in range(3)]
+               for i in range(3)]
+        S = [[H[i][0] * PHt[0][j] + H[i][1] * PHt[1][j] + H[i][2] * PHt[2][j] for j in range(3)]
+             for i in range(3)]
         for i in range(3):
             S[i][i] += W[i]
         Si = _inverse3(S)
-        K = [[sum(PHt[i][k] * Si[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+        K = [[PHt[i][0] * Si[0][j] + PHt[i][1] * Si[1][j] + PHt[i][2] * Si[2][j] for j in range(3)]
+             for i in range(3)]
         b = self.b
         for i in range(3):
             b[i] = min(max(b[i] + K[i][0] * e[0] + K[i][1] * e[1] + K[i][2] * e[2], -c), c)
         # P -= K H P
-        KH = [[sum(K[i][k] * H[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-        self.P = [[P[i][j] - sum(KH[i][k] * P[k][j] for k in range(3)) for j in range(3)]
-                  for i in range(3)]
+        KH = [[K[i][0] * H[0][j] + K[i][1] * H[1][j] + K[i][2] * H[2][j] for j in range(3)]
+              for i in range(3)]
+        self.P = [[P[i][j] - (KH[i][0] * P[0][j] + KH[i][1] * P[1][j] + KH[i][2] * P[2][j])
+                   for j in range(3)] for i in range(3)]
 
 
 def _inverse3(A):

@@ -1,0 +1,967 @@
+/* Copyright 2026 frames_kin developers
+ * SPDX-License-Identifier: Apache-2.0
+ *
+ * filter_batch: the compiled twin of core.batch.filter_run, i.e. aiding.AttitudeFilter's
+ * update/add_mag over whole arrays, with the excursion gate off (accel_rejection_deg 0, the
+ * default; with the gate on the Python loop runs). The integrator is stepped through its own
+ * hot path (fk_hot_values), every other sample through its Python _update_slow, as
+ * AttitudeIntegrator.update does.
+ *
+ * Each function repeats its Python twin operation for operation and in the same order
+ * (lowpass.py, rest.py, gyro_bias.py, mag_heading.py, aiding.py; built with
+ * -ffp-contract=off, the same libm), so the numbers are the Python ones bit for bit
+ * (test/test_kernels.py). Python's min/max of two numbers return the first unless the second
+ * is strictly smaller/larger: PMIN/PMAX below do the same, NaN included.
+ */
+#include "_kernels.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#if defined(__GNUC__)
+#define HOT static inline __attribute__((always_inline))
+#else
+#define HOT static inline
+#endif
+#define PMIN(a, b) ((b) < (a) ? (b) : (a))
+#define PMAX(a, b) ((b) > (a) ? (b) : (a))
+
+static PyObject *s_update_slow_f;
+
+/* ---------------------------------------------------------------- lowpass.LowPass ---- */
+
+/* A pure function of dt, remembered for the last two dt values: stamps rounded to the
+ * nanosecond alternate between two periods, and tan/exp are most of a step's cost. */
+typedef struct {
+    double dt[2], v[5][2];
+    int n, next;
+} Memo;
+
+typedef struct {
+    int n;
+    double tau, dt, coef[5];
+    int has_coef, has_s, seeded;    /* has_s: s0 is not None */
+    long long count;
+    double s0[9], s1[9], sum[9], y[9];
+    Memo memo;
+} LP;
+
+HOT int
+memo_get(const Memo *m, double dt, double *out, int k)
+{
+    for (int i = 0; i < m->n; i++)
+        if (m->dt[i] == dt) {
+            for (int j = 0; j < k; j++)
+                out[j] = m->v[j][i];
+            return 1;
+        }
+    return 0;
+}
+
+static void
+memo_put(Memo *m, double dt, const double *v, int k)
+{
+    int i = m->next;
+    m->dt[i] = dt;
+    for (int j = 0; j < k; j++)
+        m->v[j][i] = v[j];
+    m->next = 1 - i;
+    if (m->n < 2)
+        m->n++;
+}
+
+static void
+lp_reset(LP *f)
+{
+    f->dt = 0.0;
+    f->has_coef = f->has_s = f->seeded = 0;
+    f->count = 0;
+    for (int i = 0; i < 9; i++)
+        f->s0[i] = f->s1[i] = f->sum[i] = f->y[i] = 0.0;
+}
+
+static void
+lp_init(LP *f, int n, double tau)
+{
+    f->n = n;
+    f->tau = tau;
+    f->memo.n = f->memo.next = 0;
+    lp_reset(f);
+}
+
+static void
+butterworth2(double tau, double dt, double *c5)
+{
+    if (tau < 0.5 * dt) {
+        c5[0] = 1.0;
+        c5[1] = c5[2] = c5[3] = c5[4] = 0.0;
+        return;
+    }
+    double c = tan(M_PI * (sqrt(2.0) / (2.0 * M_PI * tau)) * dt);
+    double d = c * c + sqrt(2.0) * c + 1.0;
+    double b0 = c * c / d;
+    c5[0] = b0;
+    c5[1] = 2.0 * b0;
+    c5[2] = b0;
+    c5[3] = 2.0 * (c * c - 1.0) / d;
+    c5[4] = (1.0 - sqrt(2.0) * c + c * c) / d;
+}
+
+static void
+lp_coefficients(LP *f, double dt)
+{
+    double old[5];
+    int had = f->has_coef;
+    memcpy(old, f->coef, sizeof(old));
+    if (!memo_get(&f->memo, dt, f->coef, 5)) {
+        butterworth2(f->tau, dt, f->coef);
+        memo_put(&f->memo, dt, f->coef, 5);
+    }
+    f->has_coef = 1;
+    f->dt = dt;
+    if (had && f->has_s) {
+        for (int i = 0; i < f->n; i++) {
+            f->s0[i] = f->s0[i] + (old[0] - f->coef[0]) * f->y[i];
+            f->s1[i] = f->s1[i] + (old[1] - f->coef[1] - old[3] + f->coef[3]) * f->y[i];
+        }
+    }
+}
+
+static void
+lp_start_at(LP *f, const double *x_in, double dt)
+{
+    double x[9];
+    memcpy(x, x_in, f->n * sizeof(double));
+    lp_coefficients(f, dt);
+    const double *c = f->coef;
+    for (int i = 0; i < f->n; i++) {
+        f->s0[i] = x[i] * (1.0 - c[0]);
+        f->s1[i] = x[i] * (c[2] - c[4]);
+        f->y[i] = x[i];
+    }
+    f->has_s = 1;
+}
+
+static void
+lp_seed(LP *f, const double *x)
+{
+    lp_reset(f);
+    memcpy(f->y, x, f->n * sizeof(double));
+    f->seeded = 1;
+}
+
+/* LowPass.step; the output is f->y */
+HOT const double *
+lp_step(LP *f, const double *x, double dt)
+{
+    int n = f->n;
+    if (!f->has_s && f->seeded) {
+        if (dt <= 0.0)
+            return f->y;
+        lp_start_at(f, f->y, dt);
+    }
+    if (!f->has_s) {
+        f->count += 1;
+        for (int i = 0; i < n; i++)
+            f->sum[i] = f->sum[i] + x[i];
+        for (int i = 0; i < n; i++)
+            f->y[i] = f->sum[i] / (double)f->count;
+        if (dt > 0.0 && (double)f->count * dt >= f->tau)
+            lp_start_at(f, f->y, dt);
+        return f->y;
+    }
+    if (dt <= 0.0)
+        return f->y;
+    if (dt != f->dt)
+        lp_coefficients(f, dt);
+    const double *c = f->coef;
+    for (int i = 0; i < n; i++) {
+        double y = c[0] * x[i] + f->s0[i];
+        f->s0[i] = c[1] * x[i] - c[3] * y + f->s1[i];
+        f->s1[i] = c[2] * x[i] - c[4] * y;
+        f->y[i] = y;
+    }
+    return f->y;
+}
+
+/* ------------------------------------------------------------- rest.RestDetector ---- */
+
+typedef struct {
+    double gyro_threshold, accel_threshold, min_duration, max_rate;
+    LP lp_w, lp_f;
+    double gyro_lp[3], steady_t;
+    int at_rest;
+} Rest;
+
+static void
+rest_reset(Rest *r)
+{
+    lp_reset(&r->lp_w);
+    lp_reset(&r->lp_f);
+    r->gyro_lp[0] = r->gyro_lp[1] = r->gyro_lp[2] = 0.0;
+    r->steady_t = 0.0;
+    r->at_rest = 0;
+}
+
+HOT void
+rest_gyro(Rest *r, const double *w, double dt)
+{
+    const double *lp = lp_step(&r->lp_w, w, dt);
+    double d0 = w[0] - lp[0], d1 = w[1] - lp[1], d2 = w[2] - lp[2];
+    double m = r->max_rate;
+    if (d0 * d0 + d1 * d1 + d2 * d2 >= r->gyro_threshold * r->gyro_threshold
+        || !(-m <= lp[0] && lp[0] <= m && -m <= lp[1] && lp[1] <= m && -m <= lp[2] && lp[2] <= m)) {
+        r->steady_t = 0.0;
+        r->at_rest = 0;
+    }
+    memcpy(r->gyro_lp, lp, 3 * sizeof(double));
+}
+
+HOT void
+rest_accel(Rest *r, const double *f, double dt)
+{
+    const double *lp = lp_step(&r->lp_f, f, dt);
+    double d0 = f[0] - lp[0], d1 = f[1] - lp[1], d2 = f[2] - lp[2];
+    if (d0 * d0 + d1 * d1 + d2 * d2 >= r->accel_threshold * r->accel_threshold) {
+        r->steady_t = 0.0;
+        r->at_rest = 0;
+    } else {
+        r->steady_t += dt;
+        if (r->steady_t >= r->min_duration)
+            r->at_rest = 1;
+    }
+}
+
+/* ------------------------------------------------------- gyro_bias.BiasEstimator ---- */
+
+typedef struct {
+    double sigma_init, forgetting_time, clip, sigma_motion, vertical_factor, sigma_rest, sigma_forget;
+    double b[3], P[3][3];
+} Bias;
+
+static void
+bias_reset(Bias *k, const double *b0)
+{
+    memcpy(k->b, b0, 3 * sizeof(double));
+    double p0 = k->sigma_init * k->sigma_init;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            k->P[i][j] = i == j ? p0 : 0.0;
+}
+
+static void
+inverse3(double A[3][3], double out[3][3])
+{
+    double a = A[0][0], b = A[0][1], c = A[0][2], d = A[1][0], e = A[1][1], f = A[1][2];
+    double g = A[2][0], h = A[2][1], i = A[2][2];
+    double A0 = e * i - f * h, B0 = -(d * i - f * g), C0 = d * h - e * g;
+    double det = a * A0 + b * B0 + c * C0;
+    double r = 1.0 / det;
+    out[0][0] = A0 * r;
+    out[0][1] = -(b * i - c * h) * r;
+    out[0][2] = (b * f - c * e) * r;
+    out[1][0] = B0 * r;
+    out[1][1] = (a * i - c * g) * r;
+    out[1][2] = -(a * f - c * d) * r;
+    out[2][0] = C0 * r;
+    out[2][1] = -(a * h - b * g) * r;
+    out[2][2] = (a * e - b * d) * r;
+}
+
+/* BiasEstimator.update; H NULL skips the measurement */
+static void
+bias_update(Bias *k, double dt, double H[3][3], const double *e_in, int at_rest)
+{
+    double (*P)[3] = k->P;
+    double v = k->sigma_forget * k->sigma_forget * dt / k->forgetting_time;
+    double p0 = k->sigma_init * k->sigma_init;
+    for (int i = 0; i < 3; i++)
+        if (P[i][i] < p0)
+            P[i][i] += v;
+    if (H == NULL || v <= 0.0)
+        return;
+    double W[3];
+    if (at_rest) {
+        double s = k->sigma_rest * k->sigma_rest;
+        double w = s * s / v + s;
+        W[0] = W[1] = W[2] = w;
+    } else {
+        double s = k->sigma_motion * k->sigma_motion;
+        double w = s * s / v + s;
+        W[0] = W[1] = w;
+        W[2] = w / PMAX(k->vertical_factor, 1e-10);
+    }
+    double c = k->clip, e[3];
+    for (int i = 0; i < 3; i++)
+        e[i] = PMIN(PMAX(e_in[i], -c), c);
+    double PHt[3][3], S[3][3], Si[3][3], K[3][3], KH[3][3], Pn[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            PHt[i][j] = P[i][0] * H[j][0] + P[i][1] * H[j][1] + P[i][2] * H[j][2];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            S[i][j] = H[i][0] * PHt[0][j] + H[i][1] * PHt[1][j] + H[i][2] * PHt[2][j];
+    for (int i = 0; i < 3; i++)
+        S[i][i] += W[i];
+    inverse3(S, Si);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            K[i][j] = PHt[i][0] * Si[0][j] + PHt[i][1] * Si[1][j] + PHt[i][2] * Si[2][j];
+    for (int i = 0; i < 3; i++)
+        k->b[i] = PMIN(PMAX(k->b[i] + K[i][0] * e[0] + K[i][1] * e[1] + K[i][2] * e[2], -c), c);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            KH[i][j] = K[i][0] * H[0][j] + K[i][1] * H[1][j] + K[i][2] * H[2][j];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            Pn[i][j] = P[i][j] - (KH[i][0] * P[0][j] + KH[i][1] * P[1][j] + KH[i][2] * P[2][j]);
+    memcpy(k->P, Pn, sizeof(Pn));
+}
+
+/* ---------------------------------------------------------- mag_heading.MagHeading ---- */
+
+typedef struct {
+    double tau, declination, current_tau, ref_tau, norm_threshold, dip_threshold, new_time,
+        new_first_time, new_min_rate, min_undisturbed_time, max_rejection_time, rejection_factor;
+    int reject;
+    LP lp;
+    double delta, k_init;
+    int disturbed, rejected;
+    double ref_norm, ref_dip, undisturbed_t, reject_t, cand_norm, cand_dip, cand_t;
+    Memo k_memo, kref_memo;
+} Mag;
+
+static void
+mag_reset(Mag *g, double delta, int known)
+{
+    lp_reset(&g->lp);
+    g->delta = delta;
+    g->k_init = known ? 0.0 : 1.0;
+    g->disturbed = 1;
+    g->ref_norm = g->ref_dip = g->undisturbed_t = 0.0;
+    g->reject_t = -1.0;
+    g->cand_norm = -1.0;
+    g->cand_dip = g->cand_t = 0.0;
+    g->rejected = 0;
+}
+
+/* mag_heading.gain; memo (NULL or one per tau) remembers the exp */
+static double
+gain(double tau, double dt, Memo *memo)
+{
+    if (tau < 0.0)
+        return 0.0;
+    if (tau == 0.0)
+        return 1.0;
+    double k;
+    if (memo && memo_get(memo, dt, &k, 1))
+        return k;
+    k = 1.0 - exp(-dt / tau);
+    if (memo)
+        memo_put(memo, dt, &k, 1);
+    return k;
+}
+
+static double
+wrap(double a)
+{
+    if (a > M_PI)
+        return a - 2.0 * M_PI;
+    if (a < -M_PI)
+        return a + 2.0 * M_PI;
+    return a;
+}
+
+static void
+mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
+{
+    double n = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+    double k = gain(g->tau, dt, &g->k_memo);
+    if (g->reject) {
+        double nd[2] = {n, asin(PMAX(-1.0, PMIN(1.0, m[2] / n)))};
+        if (g->current_tau > 0.0) {
+            const double *y = lp_step(&g->lp, nd, dt);
+            nd[0] = y[0];
+            nd[1] = y[1];
+        }
+        double norm = nd[0], dip = nd[1];
+        double nth = g->norm_threshold, dth = g->dip_threshold;
+        double kref = gain(g->ref_tau, dt, &g->kref_memo);
+        if (fabs(norm - g->ref_norm) < nth * g->ref_norm && fabs(dip - g->ref_dip) < dth) {
+            g->undisturbed_t += dt;
+            if (g->undisturbed_t >= g->min_undisturbed_time) {
+                g->disturbed = 0;
+                g->ref_norm += kref * (norm - g->ref_norm);
+                g->ref_dip += kref * (dip - g->ref_dip);
+            }
+        } else {
+            g->undisturbed_t = 0.0;
+            g->disturbed = 1;
+        }
+        if (fabs(norm - g->cand_norm) < nth * g->cand_norm && fabs(dip - g->cand_dip) < dth) {
+            if (gyro_lp_norm >= g->new_min_rate)
+                g->cand_t += dt;
+            g->cand_norm += kref * (norm - g->cand_norm);
+            g->cand_dip += kref * (dip - g->cand_dip);
+            if (g->disturbed && (g->cand_t >= g->new_time
+                                 || (g->ref_norm == 0.0 && g->cand_t >= g->new_first_time))) {
+                g->ref_norm = g->cand_norm;
+                g->ref_dip = g->cand_dip;
+                g->disturbed = 0;
+                g->undisturbed_t = g->min_undisturbed_time;
+            }
+        } else {
+            g->cand_t = 0.0;
+            g->cand_norm = norm;
+            g->cand_dip = dip;
+        }
+        g->rejected = 0;
+        if (g->disturbed) {
+            if (g->reject_t <= g->max_rejection_time) {
+                g->reject_t += dt;
+                k = 0.0;
+                g->rejected = 1;
+            } else {
+                k /= g->rejection_factor;
+            }
+        } else {
+            g->reject_t = PMAX(g->reject_t - g->rejection_factor * dt, 0.0);
+        }
+    }
+    double dis = wrap(g->declination - atan2(m[1], m[0]) - g->delta);
+    if (g->k_init != 0.0) {
+        if (k < g->k_init)
+            k = g->k_init;
+        g->k_init = g->k_init / (g->k_init + 1.0);
+        if (g->k_init * g->tau < dt)
+            g->k_init = 0.0;
+    }
+    g->delta = wrap(g->delta + k * dis);
+}
+
+/* -------------------------------------------------------- aiding.AttitudeFilter ---- */
+
+enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_INVALID,
+       C_MAG_OUT_OF_ORDER, C_MAG_STALE, N_COUNTS };
+
+/* the order of AttitudeFilter._kernel_params */
+enum { P_ONLINE_BIAS, P_USE_MAG, P_ACC_TAU, P_MAG_TAU, P_ACC_FLOOR, P_MAG_FLOOR, P_MAG_MAX_AGE,
+       P_P_INCL0, P_P_HEAD0, P_B_SIGMA_INIT, P_B_FORGET, P_B_CLIP, P_B_SIGMA_MOTION, P_B_VERTICAL,
+       P_B_SIGMA_REST, P_B_SIGMA_FORGET, P_R_TAU_W, P_R_TAU_F, P_R_GYRO, P_R_ACCEL, P_R_MIN, P_R_MAX,
+       P_M_TAU, P_M_DECL, P_M_CUR_TAU, P_M_REF_TAU, P_M_NORM, P_M_DIP, P_M_NEW, P_M_NEW_FIRST,
+       P_M_NEW_RATE, P_M_MIN_UNDIST, P_M_MAX_REJ, P_M_REJ_FACTOR, P_M_REJECT, P_LP_ACC, P_LP_R,
+       P_LP_RB, N_PARAMS };
+
+typedef struct {
+    Base *it;
+    int online_bias, use_mag, known;
+    double acc_tau, mag_tau, acc_floor, mag_floor, mag_max_age, p_incl0, p_head0;
+    LP acc_lp, R_lp, Rb_lp;
+    Rest rest;
+    Bias kf;
+    Mag mag;
+    double q_incl[4], q[4], P_incl, P_head;
+    int aided_once, has_mag_stamp;
+    long long mag_stamp;
+    Py_ssize_t *queue, qhead, qtail;    /* indices into the magnetometer arrays */
+    long long counts[N_COUNTS];
+    int pending;                /* a magnetometer step composed q (done lazily: see filter_update) */
+    Memo acc_memo, mag_memo;    /* the gains of the two variance corrections */
+} Filt;
+
+HOT void
+qmul(const double *p, const double *q, double *out)
+{
+    double pw = p[0], px = p[1], py = p[2], pz = p[3], qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+    out[0] = pw * qw - px * qx - py * qy - pz * qz;
+    out[1] = pw * qx + px * qw + py * qz - pz * qy;
+    out[2] = pw * qy - px * qz + py * qw + pz * qx;
+    out[3] = pw * qz + px * qy - py * qx + pz * qw;
+}
+
+HOT void
+qrotate(const double *q, const double *v, double *out)
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3], vx = v[0], vy = v[1], vz = v[2];
+    double tx = 2.0 * (y * vz - z * vy), ty = 2.0 * (z * vx - x * vz), tz = 2.0 * (x * vy - y * vx);
+    out[0] = vx + w * tx + y * tz - z * ty;
+    out[1] = vy + w * ty + z * tx - x * tz;
+    out[2] = vz + w * tz + x * ty - y * tx;
+}
+
+HOT void
+qmatrix(const double *q, double *r)
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    r[0] = 1.0 - 2.0 * (y * y + z * z);
+    r[1] = 2.0 * (x * y - w * z);
+    r[2] = 2.0 * (x * z + w * y);
+    r[3] = 2.0 * (x * y + w * z);
+    r[4] = 1.0 - 2.0 * (x * x + z * z);
+    r[5] = 2.0 * (y * z - w * x);
+    r[6] = 2.0 * (x * z - w * y);
+    r[7] = 2.0 * (y * z + w * x);
+    r[8] = 1.0 - 2.0 * (x * x + y * y);
+}
+
+/* AttitudeFilter._compose with the integrator's q_at_stamp given */
+HOT void
+compose_from(Filt *F, const double *qa)
+{
+    double q[4];
+    qmul(F->q_incl, qa, q);
+    double d = F->mag.delta;
+    if (d != 0.0) {
+        double h[4] = {cos(0.5 * d), 0.0, 0.0, sin(0.5 * d)};
+        qmul(h, q, F->q);
+    } else {
+        memcpy(F->q, q, sizeof(q));
+    }
+}
+
+static int
+compose(Filt *F)
+{
+    double qa[4];
+    if (fk_q_at_stamp(F->it, qa) < 0)
+        return -1;
+    compose_from(F, qa);
+    return 0;
+}
+
+static int
+reset_filters(Filt *F, int known)
+{
+    F->q_incl[0] = 1.0;
+    F->q_incl[1] = F->q_incl[2] = F->q_incl[3] = 0.0;
+    bias_reset(&F->kf, F->it->bias);
+    rest_reset(&F->rest);
+    lp_reset(&F->acc_lp);
+    lp_reset(&F->R_lp);
+    lp_reset(&F->Rb_lp);
+    F->known = known;
+    mag_reset(&F->mag, 0.0, known);
+    F->qhead = F->qtail = 0;
+    F->has_mag_stamp = 0;
+    F->aided_once = 0;
+    F->P_incl = !known ? F->p_incl0 : 0.0;
+    F->P_head = known ? 0.0 : F->p_head0;
+    return compose(F);
+}
+
+static void
+bias_step(Filt *F, double dt, double ax, double ay, const double *q_g, int at_rest, const double *gyro_lp)
+{
+    const double *b = F->kf.b;
+    double q6[4], r[9], rb[2], R[9], rbf[2];
+    qmul(F->q_incl, q_g, q6);
+    qmatrix(q6, r);
+    rb[0] = r[0] * b[0] + r[1] * b[1] + r[2] * b[2];
+    rb[1] = r[3] * b[0] + r[4] * b[1] + r[5] * b[2];
+    memcpy(R, lp_step(&F->R_lp, r, dt), sizeof(R));
+    memcpy(rbf, lp_step(&F->Rb_lp, rb, dt), sizeof(rbf));
+    if (dt <= 0.0) {
+        bias_update(&F->kf, dt, NULL, NULL, 0);
+        return;
+    }
+    if (at_rest) {
+        double I[3][3] = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}};
+        double e[3] = {gyro_lp[0] - b[0], gyro_lp[1] - b[1], gyro_lp[2] - b[2]};
+        bias_update(&F->kf, dt, I, e, 1);
+        return;
+    }
+    double H[3][3] = {{R[0], R[1], R[2]}, {R[3], R[4], R[5]}, {R[6], R[7], R[8]}};
+    double e[3] = {ay / dt + rbf[0] - (R[0] * b[0] + R[1] * b[1] + R[2] * b[2]),
+                   -ax / dt + rbf[1] - (R[3] * b[0] + R[4] * b[1] + R[5] * b[2]),
+                   -(R[6] * b[0] + R[7] * b[1] + R[8] * b[2])};
+    bias_update(&F->kf, dt, H, e, 0);
+}
+
+static void
+feed(Filt *F, const double *f_g, double dt, const double *q_g, int at_rest, const double *gyro_lp)
+{
+    LP *acc = &F->acc_lp;
+    if (F->known && !acc->has_s && acc->count == 0) {
+        double n = sqrt(f_g[0] * f_g[0] + f_g[1] * f_g[1] + f_g[2] * f_g[2]);
+        double cj[4] = {F->q_incl[0], -F->q_incl[1], -F->q_incl[2], -F->q_incl[3]};
+        double down[3] = {0.0, 0.0, -n}, s[3];
+        qrotate(cj, down, s);
+        lp_seed(acc, s);
+    }
+    double lp[3], u[3];
+    memcpy(lp, lp_step(acc, f_g, dt), sizeof(lp));
+    qrotate(F->q_incl, lp, u);
+    double n = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (n == 0.0)
+        return;
+    double ax = u[0] / n, ay = u[1] / n, az = u[2] / n;
+    double cw = sqrt(PMAX(0.5 * (1.0 - az), 0.0));
+    double c[4], q[4];
+    if (cw > 1e-6) {
+        c[0] = cw;
+        c[1] = -0.5 * ay / cw;
+        c[2] = 0.5 * ax / cw;
+        c[3] = 0.0;
+    } else {
+        c[0] = 0.0;
+        c[1] = 1.0;
+        c[2] = c[3] = 0.0;
+    }
+    qmul(c, F->q_incl, q);
+    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (int i = 0; i < 4; i++)
+        F->q_incl[i] = q[i] / qn;
+    /* _correct_variance */
+    double k = dt > 0.0 ? gain(F->acc_tau, dt, &F->acc_memo) : 0.0;
+    if (!acc->has_s)
+        k = 1.0 / (double)(1 > acc->count ? 1 : acc->count);
+    F->P_incl += k * (F->acc_floor - F->P_incl);
+    if (F->online_bias)
+        bias_step(F, dt, ax, ay, q_g, at_rest, gyro_lp);
+}
+
+HOT void
+grow(Filt *F, double dt)
+{
+    double (*P)[3] = F->kf.P;
+    double sh = P[0][0] + P[1][1];
+    F->P_incl += 0.5 * sh * dt * dt + 2.0 * sqrt(0.5 * sh * F->P_incl) * dt;
+    F->P_head += P[2][2] * dt * dt + 2.0 * sqrt(P[2][2] * F->P_head) * dt;
+}
+
+static int
+mag_step(Filt *F, const double *m, double dt)
+{
+    double qa[4], q6[4], m_l[3];
+    if (fk_q_at_stamp(F->it, qa) < 0)
+        return -1;
+    qmul(F->q_incl, qa, q6);
+    qrotate(q6, m, m_l);
+    const double *g = F->rest.gyro_lp;
+    mag_update(&F->mag, m_l, dt, sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]));
+    if (F->mag.rejected) {
+        F->counts[C_MAG_REJECTED] += 1;
+    } else {
+        F->counts[C_MAG_APPLIED] += 1;
+        /* _correct_heading */
+        double k = dt > 0.0 ? gain(F->mag_tau, dt, &F->mag_memo) : 1.0;
+        if (F->mag.k_init != 0.0)
+            k = PMAX(k, F->mag.k_init);
+        F->P_head += k * (F->mag_floor - F->P_head);
+    }
+    F->pending = 1;
+    return 0;
+}
+
+/* t_at - s > mag_max_age * 1e9, compared exactly as Python compares an int with a float */
+static int
+older_than(long long d, double limit)
+{
+    if (!(limit < 9.2e18))
+        return 0;
+    return d > (long long)floor(limit);
+}
+
+static int
+apply_mags(Filt *F, long long t_at, long long t_new, int before, const long long *ms, const double *mf)
+{
+    long long limit = before ? t_at : t_new - 1;
+    while (F->qhead < F->qtail && ms[F->queue[F->qhead]] <= limit) {
+        Py_ssize_t j = F->queue[F->qhead++];
+        long long s = ms[j];
+        if (older_than(t_at - s, F->mag_max_age * 1e9)) {
+            F->counts[C_MAG_STALE] += 1;
+            F->mag_stamp = s;
+            F->has_mag_stamp = 1;
+            continue;
+        }
+        double dt = !F->has_mag_stamp ? 0.0 : (double)(s - F->mag_stamp) * 1e-9;
+        F->mag_stamp = s;
+        F->has_mag_stamp = 1;
+        if (mag_step(F, mf + 3 * j, dt) < 0)
+            return -1;
+    }
+    return 0;
+}
+
+static void
+add_mag(Filt *F, Py_ssize_t j, const long long *ms, const double *mf)
+{
+    if (!F->use_mag)
+        return;
+    const double *m = mf + 3 * j;
+    double n = fabs(m[0]) + fabs(m[1]) + fabs(m[2]);
+    if (!(0.0 < n && n < INFINITY)) {
+        F->counts[C_MAG_INVALID] += 1;
+        return;
+    }
+    int has_last = F->qhead < F->qtail || F->has_mag_stamp;
+    long long last = F->qhead < F->qtail ? ms[F->queue[F->qtail - 1]] : F->mag_stamp;
+    if (has_last && ms[j] <= last) {
+        F->counts[C_MAG_OUT_OF_ORDER] += 1;
+        return;
+    }
+    F->queue[F->qtail++] = j;
+}
+
+/* the integrator's update for row i: the status code, or -1 with an exception set */
+static long
+integrator_update(Base *it, long long stamp, const double *w, const double *a, int ok, PyObject *codes,
+                  long code_accepted)
+{
+    int r = ok ? fk_hot_values(it, stamp, w, NULL) : 0;
+    if (r < 0)
+        return -1;
+    if (r > 0)
+        return code_accepted;
+    PyObject *so = PyLong_FromLongLong(stamp);
+    PyObject *ro = Py_BuildValue("(ddd)", w[0], w[1], w[2]);
+    PyObject *ao = a ? Py_BuildValue("(ddd)", a[0], a[1], a[2]) : (Py_INCREF(Py_None), Py_None);
+    PyObject *status = NULL;
+    if (so && ro && ao)
+        status = PyObject_CallMethodObjArgs((PyObject *)it, s_update_slow_f, so, ro, ao,
+                                            ok ? Py_True : Py_False, NULL);
+    Py_XDECREF(so);
+    Py_XDECREF(ro);
+    Py_XDECREF(ao);
+    if (status == NULL)
+        return -1;
+    PyObject *c = PyDict_GetItemWithError(codes, status);
+    Py_DECREF(status);
+    if (c == NULL) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_KeyError, "_update_slow returned an unknown status");
+        return -1;
+    }
+    return PyLong_AsLong(c);
+}
+
+/* AttitudeFilter.update for row i (correction on, gate off); -1 with an exception set */
+static int
+filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok, PyObject *codes,
+              long code_accepted, long n_accepted, long code_jump, int explicit_initial,
+              const long long *ms, const double *mf, signed char *code_out)
+{
+    Base *it = F->it;
+    /* Python composes q after each magnetometer step; when the IMU sample then goes on to the
+     * final compose that is overwritten, so it is only done when the sample ends early, from
+     * the integrator's attitude as it was then */
+    double snap[4];
+    F->pending = 0;
+    if (F->qhead < F->qtail && it->has_stamp && apply_mags(F, it->stamp_ns, stamp, 1, ms, mf) < 0)
+        return -1;
+    if (F->pending && fk_q_at_stamp(it, snap) < 0)
+        return -1;
+    if (F->online_bias && it->initialized)
+        memcpy(it->bias, F->kf.b, sizeof(it->bias));
+    long code = integrator_update(it, stamp, w, a, ok, codes, code_accepted);
+    if (code == -1 && PyErr_Occurred())
+        return -1;
+    *code_out = (signed char)code;
+    if (code < 0 || code >= n_accepted || (code != code_jump && !it->initialized)) {
+        if (F->pending)
+            compose_from(F, snap);
+        return 0;
+    }
+    if (code == code_jump && reset_filters(F, explicit_initial) < 0)
+        return -1;
+    if (!it->initialized)
+        return 0;
+    if (!F->aided_once) {
+        memcpy(F->kf.b, it->bias, sizeof(F->kf.b));
+        F->aided_once = 1;
+    }
+    double dt = it->last_dt;
+    rest_gyro(&F->rest, w, dt);
+    int have = a != NULL && 0.0 < fabs(a[0]) + fabs(a[1]) + fabs(a[2])
+               && fabs(a[0]) + fabs(a[1]) + fabs(a[2]) < INFINITY;
+    if (have) {
+        double q_g[4], f_g[3];
+        rest_accel(&F->rest, a, dt);
+        if (fk_q_at_stamp(it, q_g) < 0)
+            return -1;
+        qrotate(q_g, a, f_g);
+        feed(F, f_g, dt, q_g, F->rest.at_rest, F->rest.gyro_lp);
+    } else {
+        F->counts[C_ACCEL_MISSING] += 1;
+        bias_update(&F->kf, dt, NULL, NULL, 0);
+    }
+    grow(F, dt);
+    if (F->qhead < F->qtail && apply_mags(F, stamp, stamp, 0, ms, mf) < 0)
+        return -1;
+    return compose(F);
+}
+
+static int
+get_params(PyObject *seq, double *p)
+{
+    PyObject *f = PySequence_Fast(seq, "params must be a sequence of numbers");
+    if (f == NULL)
+        return -1;
+    if (PySequence_Fast_GET_SIZE(f) != N_PARAMS) {
+        Py_DECREF(f);
+        PyErr_Format(PyExc_ValueError, "params: %d numbers are needed", N_PARAMS);
+        return -1;
+    }
+    for (int i = 0; i < N_PARAMS; i++) {
+        p[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(f, i));
+        if (p[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(f);
+            return -1;
+        }
+    }
+    Py_DECREF(f);
+    return 0;
+}
+
+static void
+setup(Filt *F, const double *p)
+{
+    F->online_bias = p[P_ONLINE_BIAS] != 0.0;
+    F->use_mag = p[P_USE_MAG] != 0.0;
+    F->acc_tau = p[P_ACC_TAU];
+    F->mag_tau = p[P_MAG_TAU];
+    F->acc_floor = p[P_ACC_FLOOR];
+    F->mag_floor = p[P_MAG_FLOOR];
+    F->mag_max_age = p[P_MAG_MAX_AGE];
+    F->p_incl0 = p[P_P_INCL0];
+    F->p_head0 = p[P_P_HEAD0];
+    Bias *k = &F->kf;
+    k->sigma_init = p[P_B_SIGMA_INIT];
+    k->forgetting_time = p[P_B_FORGET];
+    k->clip = p[P_B_CLIP];
+    k->sigma_motion = p[P_B_SIGMA_MOTION];
+    k->vertical_factor = p[P_B_VERTICAL];
+    k->sigma_rest = p[P_B_SIGMA_REST];
+    k->sigma_forget = p[P_B_SIGMA_FORGET];
+    Rest *r = &F->rest;
+    lp_init(&r->lp_w, 3, p[P_R_TAU_W]);
+    lp_init(&r->lp_f, 3, p[P_R_TAU_F]);
+    r->gyro_threshold = p[P_R_GYRO];
+    r->accel_threshold = p[P_R_ACCEL];
+    r->min_duration = p[P_R_MIN];
+    r->max_rate = p[P_R_MAX];
+    Mag *g = &F->mag;
+    g->tau = p[P_M_TAU];
+    g->declination = p[P_M_DECL];
+    g->current_tau = p[P_M_CUR_TAU];
+    g->ref_tau = p[P_M_REF_TAU];
+    g->norm_threshold = p[P_M_NORM];
+    g->dip_threshold = p[P_M_DIP];
+    g->new_time = p[P_M_NEW];
+    g->new_first_time = p[P_M_NEW_FIRST];
+    g->new_min_rate = p[P_M_NEW_RATE];
+    g->min_undisturbed_time = p[P_M_MIN_UNDIST];
+    g->max_rejection_time = p[P_M_MAX_REJ];
+    g->rejection_factor = p[P_M_REJ_FACTOR];
+    g->reject = p[P_M_REJECT] != 0.0;
+    lp_init(&g->lp, 2, p[P_M_CUR_TAU]);
+    lp_init(&F->acc_lp, 3, p[P_LP_ACC]);
+    lp_init(&F->R_lp, 9, p[P_LP_R]);
+    lp_init(&F->Rb_lp, 2, p[P_LP_RB]);
+}
+
+enum { A_IT, A_PARAMS, A_FLAGS, A_STAMPS, A_RATES, A_ACCEL, A_VALID, A_MS, A_MF, A_Q, A_W, A_SD, A_CODE,
+       A_CODES, N_ARGS };
+
+PyObject *
+fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != N_ARGS) {
+        PyErr_SetString(PyExc_TypeError, "filter_batch(it, params, flags, stamps, rates, accel, valid, "
+                        "mag_stamps, mag_fields, q_out, w_out, sd_out, code_out, codes)");
+        return NULL;
+    }
+    if (fk_base_type == NULL || !PyObject_TypeCheck(args[A_IT], (PyTypeObject *)fk_base_type)) {
+        PyErr_SetString(PyExc_TypeError, "filter_batch: it must be an IntegratorBase");
+        return NULL;
+    }
+    double p[N_PARAMS];
+    int known, explicit_initial;
+    long n_accepted, code_jump;
+    if (get_params(args[A_PARAMS], p) < 0
+        || !PyArg_ParseTuple(args[A_FLAGS], "ppll", &known, &explicit_initial, &n_accepted, &code_jump))
+        return NULL;
+    PyObject *codes = args[A_CODES];
+    if (!PyDict_Check(codes)) {
+        PyErr_SetString(PyExc_TypeError, "filter_batch: codes must be a dict");
+        return NULL;
+    }
+    static const int writable[N_ARGS] = {[A_Q] = 1, [A_W] = 1, [A_SD] = 1, [A_CODE] = 1};
+    Py_buffer v[N_ARGS];
+    memset(v, 0, sizeof(v));
+    PyObject *res = NULL;
+    Filt F;
+    memset(&F, 0, sizeof(F));
+    for (int i = A_STAMPS; i <= A_CODE; i++) {
+        if (args[i] == Py_None && (i == A_ACCEL || i == A_VALID))
+            continue;
+        int fl = PyBUF_C_CONTIGUOUS | (writable[i] ? PyBUF_WRITABLE : 0);
+        if (PyObject_GetBuffer(args[i], &v[i], fl) < 0)
+            goto done;
+    }
+    Py_ssize_t n = v[A_STAMPS].len / 8, nm = v[A_MS].len / 8;
+    int have_a = v[A_ACCEL].obj != NULL, have_v = v[A_VALID].obj != NULL;
+    if (v[A_STAMPS].len != n * 8 || v[A_RATES].len != n * 24 || (have_a && v[A_ACCEL].len != n * 24)
+        || (have_v && v[A_VALID].len != n) || v[A_MS].len != nm * 8 || v[A_MF].len != nm * 24
+        || v[A_Q].len != n * 32 || v[A_W].len != n * 24 || v[A_SD].len != n * 16 || v[A_CODE].len != n) {
+        PyErr_SetString(PyExc_ValueError, "filter_batch: need stamps (N,) int64, rates (N, 3), accel (N, 3) "
+                        "or None, valid (N,) uint8 or None, mag_stamps (M,) int64, mag_fields (M, 3), q_out "
+                        "(N, 4), w_out (N, 3), sd_out (N, 2), code_out (N,) int8");
+        goto done;
+    }
+    PyObject *key = PyUnicode_FromString("accepted");
+    PyObject *ca = key ? PyDict_GetItemWithError(codes, key) : NULL;
+    Py_XDECREF(key);
+    if (ca == NULL) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_KeyError, "codes has no 'accepted'");
+        goto done;
+    }
+    long code_accepted = PyLong_AsLong(ca);
+    if (code_accepted == -1 && PyErr_Occurred())
+        goto done;
+    F.it = (Base *)args[A_IT];
+    setup(&F, p);
+    F.queue = PyMem_Malloc((nm > 0 ? nm : 1) * sizeof(Py_ssize_t));
+    if (F.queue == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    if (reset_filters(&F, known) < 0)
+        goto done;
+    const long long *st = v[A_STAMPS].buf, *ms = v[A_MS].buf;
+    const double *rt = v[A_RATES].buf, *ac = have_a ? v[A_ACCEL].buf : NULL, *mf = v[A_MF].buf;
+    const unsigned char *ok = have_v ? v[A_VALID].buf : NULL;
+    double *qo = v[A_Q].buf, *wo = v[A_W].buf, *so = v[A_SD].buf;
+    signed char *co = v[A_CODE].buf;
+    Py_ssize_t j = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        while (j < nm && ms[j] < st[i])
+            add_mag(&F, j++, ms, mf);
+        if (filter_update(&F, st[i], rt + 3 * i, ac ? ac + 3 * i : NULL, ok == NULL || ok[i], codes,
+                          code_accepted, n_accepted, code_jump, explicit_initial, ms, mf, co + i) < 0)
+            goto done;
+        memcpy(qo + 4 * i, F.q, sizeof(F.q));
+        if (fk_last_rate(F.it, wo + 3 * i) < 0)
+            goto done;
+        so[2 * i] = sqrt(F.P_incl);
+        so[2 * i + 1] = sqrt(F.P_head);
+    }
+    res = Py_BuildValue("(LLLLLLL)", F.counts[0], F.counts[1], F.counts[2], F.counts[3], F.counts[4],
+                        F.counts[5], F.counts[6]);
+done:
+    PyMem_Free(F.queue);
+    for (int i = 0; i < N_ARGS; i++)
+        if (v[i].obj)
+            PyBuffer_Release(&v[i]);
+    return res;
+}
+
+int
+fk_filter_init(void)
+{
+    s_update_slow_f = PyUnicode_InternFromString("_update_slow");
+    return s_update_slow_f == NULL ? -1 : 0;
+}
