@@ -82,10 +82,10 @@ def _motion(kind, rng):
         return _sines(rng, 60 * D2R, 0.05, 0.3), None
     if kind == 'fast rotation':
         return _sines(rng, 300 * D2R, 0.2, 1.5), None
-    if kind == 'translation':
-        p = _sines(rng, 0.4, 0.2, 0.8)                            # m
+    if kind == 'translation':             # zero-mean accelerations up to 0.4 pi^2 = 3.9 m/s^2, 0.2-0.8 Hz
+        p = _sines(rng, 0.4, 0.2, 0.8)
         return _sines(rng, 20 * D2R, 0.05, 0.3), lambda t: tuple(-(math.pi ** 2) * x for x in p(t))
-    if kind == 'tapping':                                         # 30 and 15 m/s^2 for 10 ms
+    if kind == 'tapping':                 # one-sided pulses: 30 m/s^2 (x, every 1 s), 15 m/s^2 (z, 1.3 s), 10 ms
         return _sines(rng, 30 * D2R, 0.05, 0.3), lambda t: (30.0 * (t % 1.0 < 0.01), 0.0,
                                                             15.0 * ((t + 0.5) % 1.3 < 0.01))
     w0 = _sines(rng, 40 * D2R, 0.05, 0.3)                         # vibration at 9-17 Hz

@@ -18,16 +18,18 @@ from test_aiding import _broad, BROAD, simulate, wobble  # noqa: I100,I201
 from test_kernels import need_kernels  # noqa: F401  (a fixture)
 
 
-def messy_aided_stream(seed, seconds=40.0, hz=200.0, jitter=False):
+def messy_aided_stream(seed, seconds=40.0, hz=200.0, jitter=False, mag_offset_ns=-1_000_000, R0=None):
     """Stamps, rates, specific force, validity and magnetometer samples with every class of
-    trouble the filter handles, at known places."""
+    trouble the filter handles, at known places. ``mag_offset_ns``: the fields' stamps against
+    the IMU sample they go with (0: the same stamp, as BROAD has them)."""
     rng = np.random.default_rng(seed)
     stamps, gyro, f, m, _ = simulate(seconds, hz, omega=lambda t: wobble(t) if t > 4.0 else (0.0, 0.0, 0.0),
-                                     bias=(0.002, -0.001, 0.0015))
+                                     bias=(0.002, -0.001, 0.0015), R0=R0)
     n = stamps.size
     if jitter:                               # stamps that wander by up to 0.2 ms
         stamps = stamps + rng.integers(-200_000, 200_000, n)
     gyro, f, valid = gyro.copy(), f.copy(), np.ones(n, dtype=bool)
+    zero = []
     for k in rng.choice(np.arange(20, n), 120, replace=False):
         kind = rng.integers(8)
         if kind == 0:
@@ -45,20 +47,31 @@ def messy_aided_stream(seed, seconds=40.0, hz=200.0, jitter=False):
         elif kind == 6:
             f[k] *= 3.0                                          # a shake
         else:
-            stamps[k] = 0
+            zero.append(k)
     stamps[n // 2:] += 2_000_000_000                             # a gap past max_dt
-    stamps[3 * n // 4:] -= 30_000_000_000                        # a bag loop: time jumps back
-    # magnetometer: every other IMU sample, 1 ms before it, with a disturbance and bad samples
+    jump = 3 * n // 4
+    stamps[jump:] -= 5_000_000_000         # a bag loop: time jumps back, and passes its old stamps
+    gyro[jump - 10: jump, 1] = math.nan   # their fields are still queued when the filters reset
+    stamps[zero] = 0
+    # magnetometer: every other IMU sample, with a disturbance and bad samples
     idx = np.arange(0, n, 2)
-    ms, mf = stamps[idx] - 1_000_000, m[idx].copy()
+    ms, mf = stamps[idx] + mag_offset_ns, m[idx].copy()
     mf[len(idx) // 5: len(idx) // 4] *= 1.8                      # iron nearby
     mf[7] = math.nan
     mf[9] = 0.0
+    mf[13] = 1e-160                                              # a norm that underflows
     ms[11] = ms[10]                                              # out of order
-    # one second without IMU samples: the fields of it are stale when the next one comes
+    # one second without IMU samples: the fields of it are stale when the next one comes,
+    # one of them exactly mag_max_age (0.5 s) old, which is not stale yet
+    gap = slice(n // 3, n // 3 + int(hz))
+    after = stamps[gap.stop]
+    j = np.searchsorted(ms, after - 500_000_000)
+    ms[j] = after - 500_000_000
     keep = np.ones(n, dtype=bool)
-    keep[n // 3: n // 3 + int(hz)] = False
+    keep[gap] = False
     stamps, gyro, f, valid = stamps[keep], gyro[keep], f[keep], valid[keep]
+    # a field from 10 s before the first IMU sample: stale when the first step comes
+    ms, mf = np.concatenate(([stamps[0] - 10_000_000_000], ms)), np.concatenate((m[:1], mf))
     return stamps, gyro, f, valid, ms, mf
 
 
@@ -74,6 +87,14 @@ CASES = {
                                               'mag_rejection': False}, {}),
     'rest bias and a declination': ({'bias_estimation_duration': 2.0},
                                     {'correction': 'gravity_mag', 'magnetic_declination_deg': -12.5}, {}),
+    'fields at the IMU stamps': ({}, {'correction': 'gravity_mag'}, {'mag_offset_ns': 0}),
+    'declination near 180 deg (heading wraps)': ({}, {'correction': 'gravity_mag',
+                                                      'magnetic_declination_deg': 175.0}, {}),
+    'upside down at the start': ({}, {'correction': 'gravity_mag'},
+                                 {'R0': Rotation.from_rotvec([math.pi, 0.0, 0.0])}),
+    'levelled from the accelerometer, constant_dt': ({'initial_attitude_source': 'accelerometer',
+                                                      'constant_dt': 0.005}, {'correction': 'gravity'}, {}),
+    'earth rate': ({'earth_rate': True, 'latitude_deg': 45.0}, {'correction': 'gravity_mag'}, {}),
 }
 
 
@@ -87,24 +108,57 @@ def assert_identical(c, p):
     for name, a, b in zip(('q', 'status', 'w', 'stddev'), c[:4], p[:4]):
         if name == 'status':
             bad = np.nonzero(a != b)[0]
-        else:
-            bad = np.nonzero(~(a == b).all(axis=1))[0]
+        else:                                # the bits: a -0.0 for a 0.0 counts, NaN equals NaN
+            bad = np.nonzero(~(a.view(np.uint64) == b.view(np.uint64)).all(axis=1))[0]
         assert bad.size == 0, f'{name} differs first at sample {bad[0]}: compiled {a[bad[0]]}, python {b[bad[0]]}'
     assert c[4] == p[4]
 
 
+class BranchCount:
+    """Counts, in the Python twin, the samples that reach the branches a stream is made for."""
+
+    def __init__(self, monkeypatch):
+        from frames_kin.core import aiding, mag_heading
+        self.hits = {'wrap': 0, 'upside_down': 0, 'stale_before': 0}
+        wrap, mul, apply = mag_heading._wrap, aiding._mul_tuple, aiding.AttitudeFilter._apply_mags
+
+        def counted_wrap(a):
+            self.hits['wrap'] += abs(a) > math.pi
+            return wrap(a)
+
+        def counted_mul(p, q):
+            self.hits['upside_down'] += tuple(p) == (0.0, 1.0, 0.0, 0.0)
+            return mul(p, q)
+
+        def counted_apply(flt, t_at, t_new, before):
+            stale = flt.counts['mag_stale']
+            apply(flt, t_at, t_new, before)
+            self.hits['stale_before'] += before and flt.counts['mag_stale'] > stale
+        monkeypatch.setattr(mag_heading, '_wrap', counted_wrap)
+        monkeypatch.setattr(aiding, '_mul_tuple', counted_mul)
+        monkeypatch.setattr(aiding.AttitudeFilter, '_apply_mags', counted_apply)
+
+
 @pytest.mark.parametrize('case', list(CASES))
 @pytest.mark.parametrize('seed', [1, 2])
-def test_compiled_filter_is_bit_identical_to_python(need_kernels, case, seed):  # noqa: F811
+def test_compiled_filter_is_bit_identical_to_python(need_kernels, monkeypatch, case, seed):  # noqa: F811
     icfg, acfg, skw = CASES[case]
     stamps, gyro, f, valid, ms, mf = messy_aided_stream(seed, **skw)
     cfg, aid = IntegratorConfig(**icfg), AidingConfig(**acfg)
     assert AttitudeFilter(cfg, aid).compiled_batch
+    branches = BranchCount(monkeypatch)
     c, p = both(stamps, gyro, cfg, aid, accel=f, rates_valid=valid, mag_stamps=ms, mag_fields=mf)
     assert_identical(c, p)
+    if 'wraps' in case:
+        assert branches.hits['wrap'] > 0
+    if 'upside down' in case:
+        assert branches.hits['upside_down'] > 0
+    if 'bias_estimation_duration' in icfg:     # the old field waits out the rest period
+        assert branches.hits['stale_before'] > 0
     counts = c[4]
     # the stream reached what it was made for
-    assert counts['time_jump_reset'] >= 1 and counts['gap_restart'] >= 1 and counts['accel_missing'] >= 10
+    assert counts['time_jump_reset'] >= 1 and counts['accel_missing'] >= 10
+    assert counts['gap_restart'] >= (0 if 'constant_dt' in icfg else 1)    # constant_dt has no gaps
     assert min(counts[k] for k in ('non_finite', 'saturated', 'duplicate_stamp', 'no_rates', 'zero_stamp')) >= 1
     if acfg['correction'] == 'gravity_mag':
         assert min(counts[k] for k in ('mag_applied', 'mag_invalid', 'mag_out_of_order', 'mag_stale')) >= 1
@@ -167,3 +221,35 @@ def test_bad_arguments_raise(need_kernels):  # noqa: F811
             np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 2)), np.zeros(n - 1, np.int8), {'accepted': 0}]
     with pytest.raises(ValueError, match='code_out'):
         kernels.filter_batch(f.it, f._kernel_params(), (0, 0, 4, 2), *args)
+
+
+def test_a_run_that_raises_raises_the_same_in_both(need_kernels):  # noqa: F811
+    from frames_kin.core.errors import StationarityError
+    stamps, gyro, f, m, _ = simulate(6.0, omega=wobble)            # moving during the rest period
+    cfg = IntegratorConfig(bias_estimation_duration=2.0, moving_start='raise')
+    msgs = []
+    for pure in (False, True):
+        with pytest.raises(StationarityError) as e:
+            filter_run(stamps, gyro, cfg, AidingConfig(correction='gravity'), accel=f, pure_python=pure)
+        msgs.append(str(e.value))
+    assert msgs[0] == msgs[1]
+
+
+@pytest.mark.parametrize('pure', [False, True])
+def test_bad_inputs_raise_the_same_typed_error(pure):
+    from frames_kin.core.errors import InvalidInputError
+    stamps, gyro, f, m, _ = simulate(1.0)
+    aid = AidingConfig(correction='gravity_mag')
+
+    def run(**kw):
+        args = {'stamps_ns': stamps, 'rates': gyro, 'accel': f, 'mag_stamps': stamps, 'mag_fields': m}
+        args.update(kw)
+        return filter_run(config=IntegratorConfig(), aiding=aid, pure_python=pure, **args)
+    for kw, match in (({'rates': gyro.T}, 'rates must have shape'), ({'accel': f[:-1]}, 'accel must have shape'),
+                      ({'mag_fields': m.ravel()}, 'mag_fields must have shape'),
+                      ({'stamps_ns': stamps.astype(float)}, 'integer nanoseconds'),
+                      ({'mag_fields': None}, 'together'), ({'rates_valid': np.ones(3)}, 'rates_valid')):
+        with pytest.raises(InvalidInputError, match=match):
+            run(**kw)
+    # rates_valid is a truth value per sample in both loops (0.5 counts as valid)
+    assert run(rates_valid=np.full(stamps.size, 0.5))[4]['no_rates'] == 0

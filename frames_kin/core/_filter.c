@@ -10,7 +10,8 @@
  * Each function repeats its Python twin operation for operation and in the same order
  * (lowpass.py, rest.py, gyro_bias.py, mag_heading.py, aiding.py; built with
  * -ffp-contract=off, the same libm), so the numbers are the Python ones bit for bit
- * (test/test_kernels.py). Python's min/max of two numbers return the first unless the second
+ * (test/test_filter_kernel.py). gcc merges the cos and sin of the heading into glibc's sincos,
+ * which computes each with the code of cos and sin. Python's min/max of two numbers return the first unless the second
  * is strictly smaller/larger: PMIN/PMAX below do the same, NaN included.
  */
 #include "_kernels.h"
@@ -691,8 +692,8 @@ add_mag(Filt *F, Py_ssize_t j, const long long *ms, const double *mf)
     if (!F->use_mag)
         return;
     const double *m = mf + 3 * j;
-    double n = fabs(m[0]) + fabs(m[1]) + fabs(m[2]);
-    if (!(0.0 < n && n < INFINITY)) {
+    double n2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
+    if (!(1e-300 < n2 && n2 < INFINITY)) {
         F->counts[C_MAG_INVALID] += 1;
         return;
     }

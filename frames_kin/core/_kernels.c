@@ -1212,11 +1212,11 @@ PyInit__kernels(void)
     K3A = s15 / 3.0;
     K3B = 10.0 / 3.0;
     PyObject *base = PyType_FromSpec(&Base_spec);
-    fk_base_type = base;
     if (base == NULL || fk_filter_init() < 0 || PyModule_AddObject(m, "IntegratorBase", base) < 0) {
         Py_XDECREF(base);
         Py_DECREF(m);
         return NULL;
     }
+    fk_base_type = base;    /* borrowed: the module holds the type */
     return m;
 }

@@ -274,7 +274,8 @@ class AttitudeFilter:
         """Whether ``core.batch.filter_run`` can run this filter in C: the kernels are built,
         the correction is on and the excursion gate is off (the default)."""
         return (self.on and self._cos_reject < -1.0 and kernels is not None
-                and isinstance(self.it, kernels.IntegratorBase))
+                and type(self.it) is AttitudeIntegrator
+                and issubclass(AttitudeIntegrator, kernels.IntegratorBase))
 
     # -- per sample -------------------------------------------------------------------------
 
@@ -283,8 +284,8 @@ class AttitudeFilter:
         if not self.use_mag:
             return 'ignored'
         mx, my, mz = (float(v) for v in m)
-        n = abs(mx) + abs(my) + abs(mz)
-        if not (0.0 < n < math.inf):
+        n2 = mx * mx + my * my + mz * mz
+        if not (1e-300 < n2 < math.inf):     # NaN, inf, zero, or a norm that underflows
             self.counts['mag_invalid'] += 1
             return 'mag_invalid'
         last = self._mags[-1][0] if self._mags else self._mag_stamp

@@ -9,6 +9,7 @@ attitudes the node computes sample by sample.
 import numpy as np
 
 from ._native import kernels
+from .errors import InvalidInputError
 from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, STATUSES
 
 __all__ = ['filter_run', 'propagate']
@@ -60,34 +61,26 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
     and the filter's counts.
     """
     from .aiding import AttitudeFilter, FILTER_COUNTS
+    st, r, a, ok, ms, mf = _filter_inputs(stamps_ns, rates, accel, rates_valid, mag_stamps, mag_fields)
     f = AttitudeFilter(config, aiding, explicit_initial or initial_q is not None)
     if initial_q is not None:
         f.reset(tuple(initial_q))
-    n = len(stamps_ns)
+    n = len(st)
     if f.compiled_batch and not pure_python:
         q, w, sd = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 2))
         codes = np.empty(n, dtype=np.int8)
-        empty = np.empty((0, 3))
         counts = kernels.filter_batch(
             f.it, f._kernel_params(),
             (f._known, f.explicit_initial, len(ACCEPTED_STATUSES), _STATUS_CODE['time_jump_reset']),
-            np.ascontiguousarray(stamps_ns, dtype=np.int64), np.ascontiguousarray(rates, dtype=float),
-            None if accel is None else np.ascontiguousarray(accel, dtype=float),
-            None if rates_valid is None else np.ascontiguousarray(rates_valid, dtype=np.uint8),
-            np.ascontiguousarray([] if mag_stamps is None else mag_stamps, dtype=np.int64),
-            empty if mag_fields is None else np.ascontiguousarray(mag_fields, dtype=float).reshape(-1, 3),
-            q, w, sd, codes, _STATUS_CODE)
+            st, r, a, None if ok is None else ok.view(np.uint8), ms, mf, q, w, sd, codes, _STATUS_CODE)
         for k, v in zip(FILTER_COUNTS, counts):
             f.counts[k] += v
         return q, _STATUS_NAMES[codes].astype(str), w, sd, dict(f.counts)
     q, w, sd = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 2))
     status = np.empty(n, dtype=object)
-    st = np.asarray(stamps_ns, dtype=np.int64).tolist()
-    r = np.asarray(rates, dtype=float).tolist()
-    a = None if accel is None else np.asarray(accel, dtype=float).tolist()
-    ok = [True] * n if rates_valid is None else np.asarray(rates_valid, dtype=bool).tolist()
-    ms = [] if mag_stamps is None else np.asarray(mag_stamps, dtype=np.int64).tolist()
-    mf = [] if mag_fields is None else np.asarray(mag_fields, dtype=float).tolist()
+    ok = [True] * n if ok is None else ok.tolist()
+    st, r, ms, mf = st.tolist(), r.tolist(), ms.tolist(), mf.tolist()
+    a = None if a is None else a.tolist()
     j = 0
     for k in range(n):
         while j < len(ms) and ms[j] < st[k]:
@@ -98,3 +91,34 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
         w[k] = f.angular_velocity
         sd[k] = (f.inclination_stddev, f.heading_stddev)
     return q, status.astype(str), w, sd, dict(f.counts)
+
+
+def _filter_inputs(stamps_ns, rates, accel, rates_valid, mag_stamps, mag_fields):
+    # one set of checks and conversions for both loops, so they see the same numbers
+    def ints(x, name):
+        x = np.ascontiguousarray(x)
+        if x.size and x.dtype.kind not in 'iu':
+            raise InvalidInputError(f'filter_run: {name} must be integer nanoseconds, got {x.dtype}')
+        return x.astype(np.int64)
+
+    def rows(x, name, m):
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.shape != (m, 3):
+            raise InvalidInputError(f'filter_run: {name} must have shape ({m}, 3), got {x.shape}')
+        return x
+    st = ints(stamps_ns, 'stamps_ns')
+    if st.ndim != 1:
+        raise InvalidInputError(f'filter_run: stamps_ns must have shape (N,), got {st.shape}')
+    n = len(st)
+    r = rows(rates, 'rates', n)
+    a = None if accel is None else rows(accel, 'accel', n)
+    ok = None if rates_valid is None else np.ascontiguousarray(rates_valid, dtype=bool)
+    if ok is not None and ok.shape != (n,):
+        raise InvalidInputError(f'filter_run: rates_valid must have shape ({n},), got {ok.shape}')
+    if (mag_stamps is None) != (mag_fields is None):
+        raise InvalidInputError('filter_run: give mag_stamps and mag_fields together')
+    ms = ints([] if mag_stamps is None else mag_stamps, 'mag_stamps')
+    if ms.ndim != 1:
+        raise InvalidInputError(f'filter_run: mag_stamps must have shape (M,), got {ms.shape}')
+    mf = rows(np.empty((0, 3)) if mag_fields is None else mag_fields, 'mag_fields', len(ms))
+    return st, r, a, ok, ms, mf
