@@ -34,6 +34,45 @@ def score(stamps, R_imu_enu, truth, meta):
             rms(2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1))))
 
 
+def over_time(stamps, R_imu_enu, truth):
+    """(t_s, total_deg, inclination_deg) at every sample with truth (t from the first)."""
+    _, ia, ib = np.intersect1d(stamps, truth[0], return_indices=True)
+    e = (R_imu_enu[ia] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()).as_quat()
+    w, z = np.abs(e[:, 3]), e[:, 2]
+    return ((stamps[ia] - stamps[0]) * 1e-9, np.degrees(2 * np.arccos(np.clip(w, 0, 1))),
+            np.degrees(2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1))))
+
+
+def at_times(t, err, t0, at=(10.0, 30.0, 60.0)):
+    """The error at the truth sample nearest to t0 + each of ``at`` (s)."""
+    return [float(err[int(np.argmin(np.abs(t - (t0 + a))))]) for a in at]
+
+
+def plot_over_time(path, name, curves, t0):
+    """Inclination (6D) and total (9D) error of every estimator against time, one PNG."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    for label, (t, tot, inc), ax in curves:
+        e = tot if ax else inc
+        k = max(int(round(1.0 / np.median(np.diff(t)))), 1)           # about 1 s of samples
+        mean = np.convolve(e, np.ones(k) / k, mode='valid')[::k // 10 or 1]
+        ours = label.startswith('frames_kin')
+        axes[ax].plot(t[k - 1:][::k // 10 or 1], mean, lw=2.0 if ours else 0.9, zorder=3 if ours else 2,
+                      color='black' if ours else None, label=label)
+    for ax, what in zip(axes, ('inclination error, 6D (gravity) [deg]', 'total error, 9D (gravity_mag) [deg]')):
+        ax.axvline(t0, color='0.5', ls=':')
+        ax.set_ylabel(what)
+        ax.grid(alpha=0.3)
+        ax.legend(loc='upper left', fontsize=8)
+    axes[1].set_xlabel('time [s] (dotted: motion starts); each curve is the error averaged over 1 s')
+    axes[0].set_title(f'{name}: every estimator, defaults')
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def _wxyz(q):
     return Rotation.from_quat(np.asarray(q)[:, [1, 2, 3, 0]])
 
@@ -91,16 +130,48 @@ def run():
                    'Seconds per IMU sample over a whole BROAD trial (53 240 samples), best of 3, measured in turn: the '
                    'batch path of the replay (core.batch.filter_run, whose loop is compiled: core/_filter.c) against '
                    "correction none's (core.batch.propagate). Target: correction on <= 2x correction none.")
+    time_t = Table('Aiding error over time (issue 15)',
+                   'Error (deg) at 10, 30 and 60 s after the motion starts, and RMS over the whole trial (every '
+                   'sample with truth): inclination for the 6D estimators (frames_kin gravity), total for the 9D ones '
+                   '(frames_kin gravity_mag); the same runs as above. Plotted for every estimator: '
+                   '[broad_02](figures/aiding_broad_02.png), [broad_11](figures/aiding_broad_11.png).')
+    figures = HERE.parent / 'docs' / 'figures'
+    figures.mkdir(exist_ok=True)
     frames = share_file('config', 'frames.yaml')
     for name in TRIALS:
         imu, mag, truth, meta = _broad(name)
         short = name[:8]
         ours = {}
+        curves = []
         for corr in ('gravity', 'gravity_mag'):
             res = pipeline.run(imu, {'correction': corr}, frames, mag=mag)
-            ours[corr] = score(imu.stamps, R_ENU_NED * _wxyz(res.q_imu_world), truth, meta)
+            R = R_ENU_NED * _wxyz(res.q_imu_world)
+            ours[corr] = score(imu.stamps, R, truth, meta)
+            curves.append((f'frames_kin {corr}', over_time(imu.stamps, R, truth), int(corr == 'gravity_mag')))
+        rotations = peers(imu, mag, meta)
         figs = {k: (score(imu.stamps, r9, truth, meta), score(imu.stamps, r6, truth, meta))
-                for k, (r9, r6) in peers(imu, mag, meta).items()}
+                for k, (r9, r6) in rotations.items()}
+        t_move = (imu.stamps[meta['movement_segments_index'][0][0]] - imu.stamps[0]) * 1e-9
+        for k, (r9, r6) in rotations.items():
+            curves.append((k, over_time(imu.stamps, r6, truth), 0))
+            curves.append((k, over_time(imu.stamps, r9, truth), 1))
+        plot_over_time(figures / f'aiding_{short}.png', name, curves, t_move)
+        mine = {ax: c for label, c, ax in curves if label.startswith('frames_kin')}
+        for ax, kind in ((0, 'inclination'), (1, 'total')):
+            t, tot, inc = mine[ax]
+            e = tot if ax else inc
+            a = at_times(t, e, t_move)
+            rms = math.sqrt(np.mean(e ** 2))
+            for label, (tp, totp, incp), axp in curves:
+                if axp != ax or label.startswith('frames_kin'):
+                    continue
+                ep = totp if ax else incp
+                b = at_times(tp, ep, t_move)
+                rp = math.sqrt(np.mean(ep ** 2))
+                ours_txt = ' / '.join(f'{x:.2f}' for x in a) + f'; {rms:.3f}'
+                time_t.add(f'{short} {kind}: +10 / +30 / +60 s; RMS', ours_txt,
+                           f'{label}: ' + ' / '.join(f'{x:.2f}' for x in b) + f'; {rp:.3f}', f'{rms / rp:.2f}x RMS',
+                           '-', None)
         vqf9, vqf6 = figs['vqf 2.1.2 online']
         it6 = figs['imu_tools (ahrs Madgwick beta 0.1)'][1]
         g, gm = ours['gravity'][2], ours['gravity_mag']
@@ -151,4 +222,4 @@ def run():
         cost_t.add('correction gravity_mag, compiled loop against the Python loop (one run)',
                    f'{gm_t[0] / n * 1e6:.2f} us', f'Python {py_s / n * 1e6:.1f} us', f'{py_s / gm_t[0]:.0f}x faster',
                    '-', None)
-    return [acc_t, cost_t]
+    return [acc_t, time_t, cost_t]

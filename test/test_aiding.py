@@ -403,6 +403,10 @@ def test_replay_applies_the_correction_from_the_yaml(tmp_path, capsys):
     assert '(magnus6, average rates, correction gravity_mag)' in text.out and 'mag_applied' in text.out
     line = next(ln for ln in text.out.splitlines() if 'RMS inclination' in ln)
     assert float(line.split('RMS inclination ')[1].split()[0]) < 0.6, line
+    # the gyro alone, with the same parameters and started from the truth, beside it
+    rms = float(next(ln for ln in text.out.splitlines() if 'samples against truth' in ln).split('RMS ')[1].split()[0])
+    line = next(ln for ln in text.out.splitlines() if 'gyro only (correction none' in ln)
+    assert float(line.split('RMS ')[1].split()[0]) > 5.0 * rms, line
     # imu/data carries the filter's covariance: the same as the core's batch path
     imu, mag, truth, meta = _broad(BROAD[1])
     from frames_kin.paths import share_file

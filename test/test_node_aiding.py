@@ -29,7 +29,7 @@ def _send(c, pub_mag, stamps, gyro, f, m):
     # IMU sample later than its stamp, so it has AHEAD + 1 sample periods to arrive (DDS does not
     # order two topics; on a busy machine one message may lag the other by milliseconds)
     from sensor_msgs.msg import MagneticField
-    n0 = len(c.pose)
+    n0, i0 = len(c.pose), len(c.imu)
 
     def field(k):
         msg = MagneticField()
@@ -45,7 +45,8 @@ def _send(c, pub_mag, stamps, gyro, f, m):
             field(k + AHEAD)
         c.send(int(stamps[k]), gyro[k] * FLIP, accel=tuple(f[k] * FLIP))
         c.spin(0.004)
-    return c.spin(10.0, lambda: len(c.pose) >= n0 + len(stamps))
+    # every topic the tests read: the last imu/data may come a moment after the last pose
+    return c.spin(10.0, lambda: len(c.pose) >= n0 + len(stamps) and len(c.imu) >= i0 + len(stamps))
 
 
 @pytest.mark.parametrize('with_mag', [True, False], ids=['mag', 'no_mag'])

@@ -130,6 +130,15 @@ def test_plot_holds_the_plotted_data_and_breaks_at_wraps():
     finally:
         import matplotlib.pyplot as plt
         plt.close(fig)
+    # estimators run beside it: their errors in the error panel, with their labels
+    fig = compare.figure(t, q_est, q_ref, err, 'truth', [('gyro only', t[::2], 3.0 * err[::2])])
+    try:
+        other = fig.axes[3].lines[1]
+        assert other.get_label() == 'gyro only'
+        np.testing.assert_allclose(other.get_xdata(), t[::2])
+        np.testing.assert_allclose(other.get_ydata(), 3.0 * err[::2])
+    finally:
+        plt.close(fig)
 
 
 # --- faults: exit 2, clear message, nothing left behind --------------------------------------------

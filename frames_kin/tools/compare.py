@@ -57,9 +57,10 @@ def broken_at_wraps(t, a_deg):
     return np.insert(t, jumps, np.nan), np.insert(a, jumps, np.nan)
 
 
-def figure(t_s, q_est, q_ref, err_deg, ref_label):
+def figure(t_s, q_est, q_ref, err_deg, ref_label, others=()):
     """The matplotlib figure of ``plot``: Euler 3-2-1 angles of estimate and reference, and the
-    error, against time (the caller closes it)."""
+    error against time, with the errors of ``others`` ((label, t_s, err_deg) of estimators run
+    beside it) in the same panel (the caller closes it)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -72,7 +73,11 @@ def figure(t_s, q_est, q_ref, err_deg, ref_label):
         axes[i].set_ylabel(f'{name} [deg]')
         axes[i].grid(alpha=0.3)
     axes[0].legend(loc='upper right')
-    axes[3].plot(t_s, err_deg, color='tab:red')
+    axes[3].plot(t_s, err_deg, color='tab:red', label='frames_kin')
+    for (name, t_o, e_o), color in zip(others, ('tab:gray', 'tab:green', 'tab:purple', 'tab:orange')):
+        axes[3].plot(t_o, e_o, color=color, lw=1.0, label=name)
+    if others:
+        axes[3].legend(loc='upper left')
     axes[3].set_ylabel('error [deg]')
     axes[3].set_xlabel('time [s]')
     axes[3].grid(alpha=0.3)
@@ -82,10 +87,10 @@ def figure(t_s, q_est, q_ref, err_deg, ref_label):
     return fig
 
 
-def plot(path, t_s, q_est, q_ref, err_deg, ref_label):
+def plot(path, t_s, q_est, q_ref, err_deg, ref_label, others=()):
     """Write ``figure`` to ``path`` (PNG)."""
     import matplotlib.pyplot as plt
-    fig = figure(t_s, q_est, q_ref, err_deg, ref_label)
+    fig = figure(t_s, q_est, q_ref, err_deg, ref_label, others)
     try:
         fig.savefig(path, dpi=100, format='png')
     finally:

@@ -93,7 +93,8 @@ def parser():
                     help='largest attitude error accepted (deg, with --compare or --truth-topic); exit 1 beyond it')
     ap.add_argument('--at', type=_times, default=[], help='comma-separated times (s after the first '
                     'compared sample) to report the error at')
-    ap.add_argument('--plot', metavar='FILE.png', help='write Euler angles and error against time')
+    ap.add_argument('--plot', metavar='FILE.png', help='write Euler angles and error against time (with '
+                    'correction on and a truth topic, the gyro-only run beside it)')
     ap.add_argument('--overwrite', action='store_true', help='replace an existing --output')
     ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap', help='output storage (%(default)s)')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
@@ -220,7 +221,10 @@ def replay(args):
     rc = 0
     report = None
     if args.compare or truth is not None:
-        report = compare_outputs(args, res, truth)
+        others = []
+        if truth is not None and not args.compare and corr != 'none':
+            others.append(gyro_only(args, imu, params, frames, truth, tf_static))
+        report = compare_outputs(args, res, truth, others)
         rc = report['rc']
     if writer is not None:
         write_outputs(writer, imu, res, args.quiet)
@@ -238,8 +242,20 @@ def replay(args):
     return rc
 
 
-def compare_outputs(args, res, truth):
-    """Errors against the reference or the truth; ToolError for a figure that cannot be had."""
+def gyro_only(args, imu, params, frames, truth, tf_static):
+    """(label, result): the same run with ``correction: none``, started from the truth, so the
+    report and the plot show what the aiding adds (the data README's gyro-only set-up)."""
+    from . import pipeline
+    q0, first = init_from_truth(imu, truth, params, frames)
+    if args.bias_from_rest is None:
+        imu = imu.tail(first)
+    res = pipeline.run(imu, {**params, 'correction': 'none'}, frames, initial_q=q0, tf_static=tf_static)
+    return 'gyro only (correction none, same parameters, from the truth)', res
+
+
+def compare_outputs(args, res, truth, others=()):
+    """Errors against the reference or the truth (and those of ``others``, (label, result)
+    pairs run beside it); ToolError for a figure that cannot be had."""
     from . import compare
     if args.compare:
         with bagio.open_reader(args.compare) as r:
@@ -266,13 +282,24 @@ def compare_outputs(args, res, truth):
                      f'{math.sqrt(np.mean(head ** 2)):.6g} deg (world z vertical)')
     for a, (tt, e) in s['at'].items():
         lines.append(f'compare: at {a:g} s (sample at {tt:.3f} s): {e:.6g} deg')
+    curves = []
+    for name, other in others:
+        ja, jb = compare.match(other.stamps, ref_t)
+        if len(ja) == 0:
+            continue
+        e = compare.errors_deg(other.q_imu_world[ja], ref_q[jb])
+        t_o = (other.stamps[ja] - res.stamps[ia][0]) * 1e-9
+        so = compare.summary(t_o, e, args.at)
+        lines.append(f'compare: {name}: max {so["max_deg"]:.6g} deg, RMS {so["rms_deg"]:.6g} deg'
+                     + ''.join(f'; at {a:g} s {v:.6g} deg' for a, (_, v) in so['at'].items()))
+        curves.append((name, t_o, e))
     rc = 0
     if args.tolerance_deg is not None:
         ok = s['max_deg'] <= args.tolerance_deg
         lines.append(f'compare: {"within" if ok else "OUTSIDE"} tolerance {args.tolerance_deg:g} deg')
         rc = 0 if ok else 1
     return {'rc': rc, 'lines': lines, 'summary': s, 't_s': t_s, 'est': est_q[ia], 'ref': ref_q[ib],
-            'err': err, 'label': label}
+            'err': err, 'label': label, 'others': curves}
 
 
 def write_plot(path, report):
@@ -283,7 +310,8 @@ def write_plot(path, report):
     fd, tmp = tempfile.mkstemp(prefix='.' + target.name + '.', suffix='.png', dir=target.resolve().parent)
     os.close(fd)
     try:
-        compare.plot(tmp, report['t_s'], report['est'], report['ref'], report['err'], report['label'])
+        compare.plot(tmp, report['t_s'], report['est'], report['ref'], report['err'], report['label'],
+                     report['others'])
         os.replace(tmp, target)
     except OSError as exc:
         raise ToolError(f'--plot {path}: {exc.strerror or exc}') from None
