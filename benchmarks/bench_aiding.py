@@ -21,26 +21,27 @@ R_ENU_NED = Rotation.from_rotvec(math.pi * np.array([1.0, 1.0, 0.0]) / math.sqrt
 R_ENU_NWU = Rotation.from_euler('z', 90.0, degrees=True)      # ahrs' Madgwick works in NWU
 
 
+def error_split(stamps, R_imu_enu, truth):
+    """The samples of ``stamps`` with truth, and BROAD's total, heading and inclination error
+    (rad) at each: e = est * truth^-1, heading about the world's vertical."""
+    _, ia, ib = np.intersect1d(stamps, truth[0], return_indices=True)
+    e = (R_imu_enu[ia] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()).as_quat()
+    w, z = np.abs(e[:, 3]), e[:, 2]
+    return (ia, 2 * np.arccos(np.clip(w, 0, 1)), 2 * np.arctan2(np.abs(z), w),
+            2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1)))
+
+
 def score(stamps, R_imu_enu, truth, meta):
     """BROAD's RMS (deg) over the movement samples with truth: total, heading, inclination."""
     idx = np.concatenate([np.arange(a, b) for a, b in meta['movement_segments_index']])
-    _, ia, ib = np.intersect1d(stamps[idx], truth[0], return_indices=True)
-    e = (R_imu_enu[idx[ia]] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()).as_quat()
-    w, z = np.abs(e[:, 3]), e[:, 2]
-
-    def rms(x):
-        return float(np.degrees(np.sqrt(np.mean(x ** 2))))
-    return (rms(2 * np.arccos(np.clip(w, 0, 1))), rms(2 * np.arctan2(np.abs(z), w)),
-            rms(2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1))))
+    _, *errs = error_split(stamps[idx], R_imu_enu[idx], truth)
+    return tuple(float(np.degrees(np.sqrt(np.mean(x ** 2)))) for x in errs)
 
 
 def over_time(stamps, R_imu_enu, truth):
     """(t_s, total_deg, inclination_deg) at every sample with truth (t from the first)."""
-    _, ia, ib = np.intersect1d(stamps, truth[0], return_indices=True)
-    e = (R_imu_enu[ia] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()).as_quat()
-    w, z = np.abs(e[:, 3]), e[:, 2]
-    return ((stamps[ia] - stamps[0]) * 1e-9, np.degrees(2 * np.arccos(np.clip(w, 0, 1))),
-            np.degrees(2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1))))
+    ia, tot, _, inc = error_split(stamps, R_imu_enu, truth)
+    return (stamps[ia] - stamps[0]) * 1e-9, np.degrees(tot), np.degrees(inc)
 
 
 def at_times(t, err, t0, at=(10.0, 30.0, 60.0)):
@@ -57,9 +58,10 @@ def plot_over_time(path, name, curves, t0):
     for label, (t, tot, inc), ax in curves:
         e = tot if ax else inc
         k = max(int(round(1.0 / np.median(np.diff(t)))), 1)           # about 1 s of samples
-        mean = np.convolve(e, np.ones(k) / k, mode='valid')[::k // 10 or 1]
+        step = k // 10 or 1                                            # 10 points a second
+        mean = np.convolve(e, np.ones(k) / k, mode='valid')[::step]
         ours = label.startswith('frames_kin')
-        axes[ax].plot(t[k - 1:][::k // 10 or 1], mean, lw=2.0 if ours else 0.9, zorder=3 if ours else 2,
+        axes[ax].plot(t[k - 1:][::step], mean, lw=2.0 if ours else 0.9, zorder=3 if ours else 2,
                       color='black' if ours else None, label=label)
     for ax, what in zip(axes, ('inclination error, 6D (gravity) [deg]', 'total error, 9D (gravity_mag) [deg]')):
         ax.axvline(t0, color='0.5', ls=':')

@@ -10,12 +10,11 @@ import numpy as np
 
 from ._native import kernels
 from .errors import InvalidInputError
-from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, STATUSES
+from .integrator import _STATUS_CODE, ACCEPTED_STATUSES, AttitudeIntegrator, STATUSES
 
 __all__ = ['filter_run', 'propagate']
 
 _STATUS_NAMES = np.array(STATUSES, dtype=object)
-_STATUS_CODE = {s: i for i, s in enumerate(STATUSES)}
 
 
 def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=None, with_rates=False):

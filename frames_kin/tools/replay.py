@@ -205,9 +205,7 @@ def replay(args):
             return 0                   # the estimate was all that was asked for
     q0 = None
     if args.init_from_truth:
-        q0, first = init_from_truth(imu, truth, params, frames)
-        if args.bias_from_rest is None:
-            imu = imu.tail(first)      # with a rest period the bag's start is the rest
+        q0, imu = start_from_truth(args, imu, truth, params, frames)
     res = pipeline.run(imu, params, frames, initial_q=q0, mag=mag, tf_static=tf_static)
     corr = res.params['correction']
     print(f'frames-kin-replay: {len(imu.stamps)} IMU messages, {len(res.stamps)} attitudes '
@@ -246,9 +244,7 @@ def gyro_only(args, imu, params, frames, truth, tf_static):
     """(label, result): the same run with ``correction: none``, started from the truth, so the
     report and the plot show what the aiding adds (the data README's gyro-only set-up)."""
     from . import pipeline
-    q0, first = init_from_truth(imu, truth, params, frames)
-    if args.bias_from_rest is None:
-        imu = imu.tail(first)
+    q0, imu = start_from_truth(args, imu, truth, params, frames)
     res = pipeline.run(imu, {**params, 'correction': 'none'}, frames, initial_q=q0, tf_static=tf_static)
     return 'gyro only (correction none, same parameters, from the truth)', res
 
@@ -264,10 +260,13 @@ def compare_outputs(args, res, truth, others=()):
     else:
         ref_t, ref_q, _ = truth
         est_q, label = res.q_imu_world, f'truth {args.truth_topic}'
-    ia, ib = compare.match(res.stamps, ref_t)
+
+    def against_ref(stamps, q):
+        ia, ib = compare.match(stamps, ref_t)
+        return ia, ib, compare.errors_deg(q[ia], ref_q[ib])
+    ia, ib, err = against_ref(res.stamps, est_q)
     if len(ia) == 0:
         raise ToolError('no stamps in common between the output and the reference')
-    err = compare.errors_deg(est_q[ia], ref_q[ib])
     t_s = (res.stamps[ia] - res.stamps[ia][0]) * 1e-9
     s = compare.summary(t_s, err, args.at)
     missing = [a for a in args.at if a not in s['at']]
@@ -284,10 +283,9 @@ def compare_outputs(args, res, truth, others=()):
         lines.append(f'compare: at {a:g} s (sample at {tt:.3f} s): {e:.6g} deg')
     curves = []
     for name, other in others:
-        ja, jb = compare.match(other.stamps, ref_t)
+        ja, _, e = against_ref(other.stamps, other.q_imu_world)
         if len(ja) == 0:
             continue
-        e = compare.errors_deg(other.q_imu_world[ja], ref_q[jb])
         t_o = (other.stamps[ja] - res.stamps[ia][0]) * 1e-9
         so = compare.summary(t_o, e, args.at)
         lines.append(f'compare: {name}: max {so["max_deg"]:.6g} deg, RMS {so["rms_deg"]:.6g} deg'
@@ -352,6 +350,13 @@ def truth_in_world(truth, frame, params, frames):
     if src == world:
         return truth
     return t_t, _mul_np(q_w[None, :], q_t), world
+
+
+def start_from_truth(args, imu, truth, params, frames):
+    """(q_frd_ned, imu): the truth's first orientation, and the IMU data from there on (all of
+    it with ``--bias-from-rest``: then the bag's start is the rest period)."""
+    q0, first = init_from_truth(imu, truth, params, frames)
+    return q0, (imu if args.bias_from_rest is not None else imu.tail(first))
 
 
 def init_from_truth(imu, truth, params, frames):
