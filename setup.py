@@ -17,13 +17,17 @@ setup(
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
     ],
-    # Optional compiled kernels (frames_kin/core/_kernels.c, _filter.c): without a C compiler the build
-    # goes on and the package runs its pure-Python paths (see docs/kernels.md).
+    # Optional compiled kernels (frames_kin/core/_kernels.c, _filter.c) and service conversions
+    # (frames_kin/ros/_srvconv.c): without a C compiler the build goes on and the package runs its
+    # pure-Python paths (see docs/kernels.md).
     ext_modules=[Extension('frames_kin.core._kernels',
                            ['frames_kin/core/_kernels.c', 'frames_kin/core/_filter.c'],
                            depends=['frames_kin/core/_kernels.h'],
                            extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno', '-pthread'],
-                           extra_link_args=['-pthread'], optional=True)],
+                           extra_link_args=['-pthread'], optional=True),
+                 # the transform_vector service's request and response as tuples (frames_kin/ros/srvconv.py)
+                 Extension('frames_kin.ros._srvconv', ['frames_kin/ros/_srvconv.c'],
+                           extra_compile_args=['-O2'], optional=True)],
     install_requires=['setuptools', 'numpy', 'pyyaml', 'rosbags'],
     zip_safe=False,
     maintainer='frames_kin developers',

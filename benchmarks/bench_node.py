@@ -118,9 +118,8 @@ def lossless(kind, rates=STEPS, seconds=2.0):
     """(highest lossless rate, {rate: (received, sent)}) with 3 service clients calling, while
     a busy-loop process keeps one core busy."""
     import rclpy  # noqa: F401
-    from std_srvs.srv import Trigger
 
-    from loadgen import Driver, ServiceHammer
+    from loadgen import Driver, HammerProcess
     busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
     bare = node = None
     try:
@@ -129,7 +128,7 @@ def lossless(kind, rates=STEPS, seconds=2.0):
             assert node.wait_line('echo_node up')
             bare = Proc([sys.executable, str(TEST / 'trigger_server.py')])
             assert bare.wait_line('trigger_server up')
-            ham = ServiceHammer(3, srv_type=Trigger, name='bare_trigger')
+            ham = HammerProcess(3, trigger=True)
         else:
             node = Proc(node_cmd('-p', 'diagnostics_period:=0.5'))
             assert node.wait_line('attitude_node up')
@@ -139,7 +138,7 @@ def lossless(kind, rates=STEPS, seconds=2.0):
         t0 = 1_800_000_000_000_000_000
         d.collect(d.stream(200, 0.5, t0))
         if ham is None:
-            ham = ServiceHammer(3)
+            ham = HammerProcess(3)
         ham.start()
         assert ham.wait_answers(3)
         best, seen = 0, {}
@@ -235,28 +234,34 @@ def listener_table():
 
 
 def soak_table():
-    from loadgen import Driver, rss_mb, ServiceHammer
+    from loadgen import Driver, HammerProcess, rss_mb
     from rosproc import NodeProcess
-    soak = Table('Load run (issue 8)', f'IMU at the rated {RATED_HZ} Hz plus 3 transform_vector client '
-                 "threads for 60 s; memory is the node's resident set.")
+    soak = Table('Load run (issue 8)', f'IMU at the rated {RATED_HZ} Hz for 60 s from a driver process, plus 3 '
+                 'transform_vector clients (call_async + spin_until_future_complete, each on its own thread) in '
+                 "another process; received is the node's own count, outputs are the poses the driver got "
+                 "back; memory is the node's resident set.")
     proc = NodeProcess('-p', 'diagnostics_period:=0.5')
     try:
         d = Driver('bench_soak')
         assert d.wait_matched()
         t0 = 1_900_000_000_000_000_000
         d.collect(d.stream(RATED_HZ, 0.5, t0))
-        ham = ServiceHammer(3)
+        c0 = int(d.node_counts().get('received', -1))
+        ham = HammerProcess(3)
         ham.start()
         assert ham.wait_answers(3)
         m0 = rss_mb(proc.proc.pid)
         sent = d.stream(RATED_HZ, 60.0, t0 + 1_000_000_000)
         n, _ = d.collect(sent)
+        received = int(d.node_counts().get('received', -1)) - c0
         m1 = rss_mb(proc.proc.pid)
         p50 = ham.stop()
         d.close()
     finally:
         _, rc, out, err = proc.stop()
-    soak.add('IMU samples delivered', f'{n} / {len(sent)}', '-', '-', 'no loss', n == len(sent))
+    soak.add('IMU samples received by the node', f'{received} / {len(sent)}', '-', '-', 'no loss',
+             received == len(sent))
+    soak.add('outputs back at the driver', f'{n} / {len(sent)}', '-', '-', 'no loss', n == len(sent))
     soak.add('service calls answered', f'{ham.answers} / {ham.calls}', '-', f'p50 {p50:.2f} ms', 'all',
              ham.answers == ham.calls)
     soak.add('memory growth over 60 s', f'{m1 - m0:.2f} MB', '-', '-', '< 10 MB', m1 - m0 < 10)

@@ -11,7 +11,7 @@ import sys
 import threading
 import time
 
-from common import Table
+from common import Steal, Table
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / 'test'))
@@ -22,6 +22,12 @@ PATTERNS = {
     'sync': 'client.call() while an executor spins in a thread',
     'frameclient': 'frames_kin FrameClient',
 }
+
+
+#: (blocks, calls per block) per pattern: the sub-millisecond patterns get 1000 calls per server,
+#: in short blocks, so that a stall of the machine falls on every server alike and p99 is not
+#: decided by one block; the usual pattern (about 40 ms a call) gets 400.
+BLOCKS = {'usual': (10, 40), 'busy': (50, 20), 'sync': (50, 20), 'frameclient': (50, 20)}
 
 
 def percentile(v, p):
@@ -90,7 +96,7 @@ class Caller:
         self.node.destroy_node()
 
 
-def round_trips(pairs, blocks=10, per_block=40):
+def round_trips(pairs, blocks, per_block):
     """{label: [ms]}, the callers measured in turn, block by block (so drift hits them alike)."""
     out = {label: [] for label, _ in pairs}
     for _ in range(blocks):
@@ -99,9 +105,9 @@ def round_trips(pairs, blocks=10, per_block=40):
     return out
 
 
-def measure(load_hz=0, blocks=10):
+def measure(load_hz=0, blocks=None):
     """{pattern: {server: (p50, p99)}} for node (transform_vector), tv (a bare TransformVector
-    server) and bare (a bare Trigger server)."""
+    server) and bare (a bare Trigger server); ``blocks`` overrides BLOCKS' block counts."""
     from std_srvs.srv import Trigger
 
     from frames_kin_interfaces.srv import TransformVector
@@ -128,7 +134,8 @@ def measure(load_hz=0, blocks=10):
                        ('tv', Caller(TransformVector, 'bare_transform_vector', tv, pat)),
                        ('bare', Caller(Trigger, 'bare_trigger', Trigger.Request, pat))]
             try:
-                got = round_trips(callers, blocks)
+                nb, per = BLOCKS[pat]
+                got = round_trips(callers, blocks or nb, per)
             finally:
                 for _, c in callers:
                     c.close()
@@ -147,12 +154,17 @@ def table():
     """The service section."""
     t = Table('Service round trips against a bare server (issue 13)',
               'transform_vector (imu_link -> enu, VECTOR) on attitude_node against std_srvs/Trigger on a bare rclpy '
-              'server alone in its own process, measured in turn (10 blocks of 40 calls per client), with the IMU '
-              'idle and with a 400 Hz IMU driver process streaming into the node. In brackets: a bare server of the '
-              'TransformVector type itself (constant answer), which shows what the message type costs the client '
-              'pattern. Target: <= 1.2x the bare Trigger server at p50 and p99 for the three rclpy patterns.')
+              'server alone in its own process, measured in turn, block by block (1000 calls per server in blocks '
+              'of 20; 400 in blocks of 40 for spin_until_future_complete), with the IMU idle and with a 400 Hz IMU '
+              'driver process streaming into the node. In brackets: a bare server of the TransformVector type '
+              'itself (constant answer), which shows what the message type costs the client pattern. Steal is the '
+              "share of CPU time the hypervisor gave this VM's cores to other guests meanwhile. Target: <= 1.2x the "
+              'bare Trigger server at p50 and p99 for the three rclpy patterns.')
     for load in (0, 400):
+        steal = Steal()
         res = measure(load)
+        t.add(f'CPU steal while measuring, {"idle" if not load else f"IMU {load} Hz"}',
+              f'{100 * steal.fraction():.1f} %', '-', '-', '-', None)
         for pat, r in res.items():
             for i, p in enumerate(('p50', 'p99')):
                 n, tvb, b = r['node'][i], r['tv'][i], r['bare'][i]

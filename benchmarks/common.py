@@ -63,6 +63,30 @@ def machine():
         ', '.join(f'{k} {v}' for k, v in vers.items()) + f'; {sys.executable}'
 
 
+class Steal:
+    """The share of CPU time the hypervisor gave this VM's cores to other guests (``steal`` in
+    /proc/stat) since construction: a run with much of it measures the host, not the code."""
+
+    def __init__(self):
+        self._t0 = self._read()
+
+    @staticmethod
+    def _read():
+        try:
+            with open('/proc/stat') as f:
+                v = [int(x) for x in f.readline().split()[1:]]
+        except (OSError, ValueError):
+            return None
+        return v[7] if len(v) > 7 else 0, sum(v[:8])
+
+    def fraction(self):
+        """Steal / all CPU time since construction (nan where /proc/stat is not there)."""
+        t1 = self._read()
+        if self._t0 is None or t1 is None or t1[1] == self._t0[1]:
+            return float('nan')
+        return (t1[0] - self._t0[0]) / (t1[1] - self._t0[1])
+
+
 class Table:
     """Rows of (figure, ours, peer, ratio, target, met)."""
 

@@ -43,6 +43,9 @@ def main():
             pub.publish(m)
     except KeyboardInterrupt:
         pass
+    except Exception:
+        if rclpy.ok():
+            raise                      # not the SIGTERM that shut the context down under us
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -2,9 +2,17 @@
 # SPDX-License-Identifier: Apache-2.0
 """Drive a running attitude_node (or the echo peer) over DDS: paced IMU streams, outputs and
 latencies, concurrent service clients, and the node's memory. Used by the soak tests and the
-node benchmark."""
+node benchmark.
+
+``python loadgen.py hammer N [trigger]`` runs N service clients in a process of their own (what
+``HammerProcess`` starts): the other nodes of a robot calling the service, without taking the
+GIL of the process that drives and records the IMU stream."""
+import json
 import math
+import os
 import statistics
+import subprocess
+import sys
 import threading
 import time
 
@@ -225,3 +233,104 @@ class ServiceHammer:
             t.join(timeout=10)
             node.destroy_node()
         return statistics.median(self.latencies) if self.latencies else math.nan
+
+
+class HammerProcess:
+    """``ServiceHammer`` in a child process; the same calls (start, wait_answers, stop) and, after
+    ``stop``, the same counts (calls, answers, failures, lost, latencies)."""
+
+    def __init__(self, n_threads=3, trigger=False):
+        """``trigger``: call the bare server's ``bare_trigger`` instead of transform_vector."""
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self._args = [sys.executable, os.path.abspath(__file__), 'hammer', str(n_threads)]
+        if trigger:
+            self._args.append('trigger')
+        self._env = env
+        self.proc = None
+        self.calls = self.answers = self.failures = 0
+        self.lost, self.latencies = [], []
+        self._lines = []
+        self._cv = threading.Condition()
+
+    def start(self):
+        """Start the child; its clients begin calling once their service is up."""
+        self.proc = subprocess.Popen(self._args, env=self._env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True)
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            with self._cv:
+                self._lines.append(line)
+                self._cv.notify_all()
+        with self._cv:
+            self._lines.append(None)
+            self._cv.notify_all()
+
+    def _line(self, prefix, timeout):
+        t_end = time.monotonic() + timeout
+        with self._cv:
+            while True:
+                for line in self._lines:
+                    if line is None:
+                        return None
+                    if line.startswith(prefix):
+                        return line[len(prefix):].strip()
+                left = t_end - time.monotonic()
+                if left <= 0:
+                    return None
+                self._cv.wait(left)
+
+    def wait_answers(self, n, timeout=30.0):
+        """Until every client has had an answer (``n`` is that count; True), or the timeout."""
+        got = self._line('answered ', timeout)
+        return got is not None and int(got) >= n
+
+    def stop(self, timeout=20.0):
+        """Stop the clients and read their counts; the median latency (ms)."""
+        try:
+            self.proc.stdin.write('stop\n')
+            self.proc.stdin.flush()
+        except (BrokenPipeError, ValueError):
+            pass
+        got = self._line('counts ', timeout)
+        try:
+            self.proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(timeout=5)
+        if got is None:
+            raise RuntimeError(f'the hammer process gave no counts (exit {self.proc.returncode})')
+        c = json.loads(got)
+        self.calls, self.answers, self.failures = c['calls'], c['answers'], c['failures']
+        self.lost, self.latencies = c['lost'], c['latencies']
+        return statistics.median(self.latencies) if self.latencies else math.nan
+
+
+def _hammer_main(argv):
+    import rclpy
+    n = int(argv[0])
+    trigger = argv[1:] == ['trigger']
+    rclpy.init()
+    try:
+        if trigger:
+            from std_srvs.srv import Trigger
+            ham = ServiceHammer(n, srv_type=Trigger, name='bare_trigger')
+        else:
+            ham = ServiceHammer(n)
+        ham.start()
+        if ham.wait_answers(n, timeout=60.0):
+            print(f'answered {ham.answers}', flush=True)
+        sys.stdin.readline()                  # 'stop', or the parent went away
+        ham.stop()
+        print('counts ' + json.dumps({'calls': ham.calls, 'answers': ham.answers, 'failures': ham.failures,
+                                      'lost': ham.lost, 'latencies': ham.latencies}), flush=True)
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    if sys.argv[1:2] != ['hammer']:
+        sys.exit('usage: loadgen.py hammer N [trigger]')
+    sys.exit(_hammer_main(sys.argv[2:]))

@@ -40,6 +40,7 @@ from .params import (aiding_config, check_range, coerce, config_errors, config_w
                      explicit_initial, integrator_config, NODE_NAME, PARAMETERS, resolved_rate_model,
                      unknown_keys_warning)
 from .pump import Pump
+from .srvconv import fast_transform_vector
 from ..core.aiding import AttitudeFilter, FILTER_COUNTS, orientation_variances
 from ..core.checks import QUATERNION_NORM_TOLERANCE
 from ..core.errors import ConfigError, ExtrapolationError, FramesKinError
@@ -121,7 +122,13 @@ class AttitudeNode(Node):
             self.pump.add_subscription(MagneticField, 'imu/mag', imu_qos, self._on_mag)
             self._imu_index = 1
         self.pump.add_subscription(Imu, 'imu/data_raw', imu_qos, self._on_raw)
-        self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform)
+        # the request and the response as tuples where the compiled srvconv passes its check
+        self._fast = fast_transform_vector(TransformVector)
+        if self._fast is not None:
+            self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform_tuple,
+                                  take_type=self._fast.Request)
+        else:
+            self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform)
         self.pump.add_service(SetAttitude, 'set_attitude', self._srv_set)
         self.pump.add_service(Trigger, 'reset_attitude', self._srv_reset)
         self.pump.add_service(ListFrames, 'list_frames', self._srv_list)
@@ -137,8 +144,9 @@ class AttitudeNode(Node):
     def log_up(self):
         """The start-up line (tests and users wait on it): everything is serving from here."""
         p = self._p
+        conv = 'tuples' if self._fast is not None else 'message classes'
         self.get_logger().info(f"attitude_node up: integrator {p['integrator']} ({resolved_rate_model(p)} "
-                               f"rates), frames {', '.join(self.tree.frames())}")
+                               f"rates), frames {', '.join(self.tree.frames())}, transform_vector via {conv}")
 
     # -- parameters ---------------------------------------------------------------------
 
@@ -399,42 +407,53 @@ class AttitudeNode(Node):
 
     # -- services -------------------------------------------------------------------------
 
+    def _transform(self, source, target, kind, vec, pt, stamp):
+        """(result, stamp used) of one transform_vector request (raises FramesKinError,
+        ValueError or OverflowError with the caller's message)."""
+        if kind > 2:
+            raise ValueError(f'kind {kind} is not POINT (0), VECTOR (1) or VELOCITY (2)')
+        fin = math.isfinite
+        if not (fin(vec[0]) and fin(vec[1]) and fin(vec[2])):
+            raise ValueError('vector holds a non-finite value')
+        # `point` is read for VELOCITY only, so only then must it be finite
+        if kind == 2 and not (fin(pt[0]) and fin(pt[1]) and fin(pt[2])):
+            raise ValueError('point holds a non-finite value')
+        tree = self.tree
+        if kind == 0:
+            out = tree.transform_point(target, source, vec, stamp)
+        elif kind == 1:
+            out = tree.transform_vector(target, source, vec, stamp)
+        else:
+            out = tree.transform_velocity(target, source, vec, pt, stamp)
+        if not abs(out[0]) + abs(out[1]) + abs(out[2]) < math.inf:
+            raise ValueError('the result overflowed (values too large)')
+        return out, stamp or tree.latest_stamp(target, source)
+
     def _srv_transform(self, req, res):
-        # the per-request path: each field read once, the core's kind-specific query
-        kind = req.kind
-        v, pt = req.vector, req.point
-        vec = (v.x, v.y, v.z)
+        # the message-class path (no compiled srvconv): each field read once
+        v, pt, st = req.vector, req.point, req.stamp
         try:
-            if kind > 2:
-                raise ValueError(f'kind {kind} is not POINT (0), VECTOR (1) or VELOCITY (2)')
-            fin = math.isfinite
-            if not (fin(vec[0]) and fin(vec[1]) and fin(vec[2])):
-                raise ValueError('vector holds a non-finite value')
-            if kind == 2:
-                # `point` is read for VELOCITY only, so only then must it be finite
-                pt = (pt.x, pt.y, pt.z)
-                if not (fin(pt[0]) and fin(pt[1]) and fin(pt[2])):
-                    raise ValueError('point holds a non-finite value')
-            st = req.stamp
-            stamp = st.sec * 1_000_000_000 + st.nanosec
-            tree = self.tree
-            if kind == 0:
-                out = tree.transform_point(req.target_frame, req.source_frame, vec, stamp)
-            elif kind == 1:
-                out = tree.transform_vector(req.target_frame, req.source_frame, vec, stamp)
-            else:
-                out = tree.transform_velocity(req.target_frame, req.source_frame, vec, pt, stamp)
-            if not abs(out[0]) + abs(out[1]) + abs(out[2]) < math.inf:
-                raise ValueError('the result overflowed (values too large)')
+            out, used = self._transform(req.source_frame, req.target_frame, req.kind, (v.x, v.y, v.z),
+                                        (pt.x, pt.y, pt.z) if req.kind == 2 else None,
+                                        st.sec * 1_000_000_000 + st.nanosec)
             r = res.vector
             r.x, r.y, r.z = out
-            used = stamp or tree.latest_stamp(req.target_frame, req.source_frame)
             res.stamp.sec, res.stamp.nanosec = divmod(used, 1_000_000_000)
             res.success = True
         except (FramesKinError, ValueError, OverflowError) as exc:
             res.success = False
             res.message = f'{type(exc).__name__}: {exc}'
         return res
+
+    def _srv_transform_tuple(self, req):
+        # the srvconv path: the request as a tuple in, a tuple out (a failure as a message)
+        source, target, kind, vx, vy, vz, px, py, pz, (sec, nsec) = req
+        try:
+            out, used = self._transform(source, target, kind, (vx, vy, vz), (px, py, pz),
+                                        sec * 1_000_000_000 + nsec)
+            return self._fast.Response((out[0], out[1], out[2], *divmod(used, 1_000_000_000)))
+        except (FramesKinError, ValueError, OverflowError) as exc:
+            return TransformVector.Response(success=False, message=f'{type(exc).__name__}: {exc}')
 
     def _srv_set(self, req, res):
         try:

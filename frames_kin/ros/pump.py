@@ -32,10 +32,11 @@ class _Sub:
 
 
 class _Srv:
-    __slots__ = ('handle', 'type', 'callback', 'served')
+    __slots__ = ('handle', 'type', 'callback', 'served', 'take_type')
 
-    def __init__(self, handle, srv_type, callback):
+    def __init__(self, handle, srv_type, callback, take_type):
         self.handle, self.type, self.callback, self.served = handle, srv_type, callback, 0
+        self.take_type = take_type
 
 
 class Pump:
@@ -61,12 +62,15 @@ class Pump:
         self._subs.append(_Sub(h, msg_type, callback))
         return h
 
-    def add_service(self, srv_type, name, callback, qos=qos_profile_services_default):
-        """Serve ``srv_type`` under ``name``: ``callback(request, response)`` returns the response."""
+    def add_service(self, srv_type, name, callback, qos=qos_profile_services_default, take_type=None):
+        """Serve ``srv_type`` under ``name``: ``callback(request, response)`` returns the response.
+
+        With ``take_type`` (a class with rclpy's converter attributes, see srvconv.py) requests
+        are taken as that type and ``callback(request)`` returns what to send."""
         check_for_type_support(srv_type)
         with self._node.handle:
             h = _rclpy.Service(self._node.handle, srv_type, name, qos.get_c_qos_profile())
-        self._srvs.append(_Srv(h, srv_type, callback))
+        self._srvs.append(_Srv(h, srv_type, callback, take_type))
         return h
 
     @property
@@ -149,29 +153,40 @@ class Pump:
         return False
 
     def _serve(self, s):
+        take_type = s.take_type or s.type.Request
         while not self._stop:
             try:
-                got = s.handle.service_take_request(s.type.Request)
+                got = s.handle.service_take_request(take_type)
             except Exception:
                 return False
             if got is None or got[0] is None or got[1] is None:     # nothing (left) to take
                 return True
             req, header = got
             try:
-                res = s.callback(req, s.type.Response())
+                res = s.callback(req) if s.take_type else s.callback(req, s.type.Response())
             except Exception as exc:
                 if not self._context.ok():
                     return False
                 self._error(exc)
                 res = _failed(s.type.Response(), exc)      # a caller never waits for nothing
+            if not self._send(s, res, header.request_id):
+                return False
+        return False
+
+    def _send(self, s, res, request_id):
+        """Send ``res``; where rclpy cannot convert it, a failure response instead (False once
+        the context is down)."""
+        for attempt in (0, 1):
             try:
-                s.handle.service_send_response(res, header.request_id)
+                s.handle.service_send_response(res, request_id)
                 s.served += 1
+                return True
             except Exception as exc:
                 if not self._context.ok():
                     return False
                 self._error(exc)
-        return False
+                res = _failed(s.type.Response(), exc)
+        return True
 
 
 def _failed(res, exc):
