@@ -24,10 +24,11 @@ PATTERNS = {
 }
 
 
-#: (blocks, calls per block) per pattern: the sub-millisecond patterns get 1000 calls per server,
-#: in short blocks, so that a stall of the machine falls on every server alike and p99 is not
-#: decided by one block; the usual pattern (about 40 ms a call) gets 400.
-BLOCKS = {'usual': (10, 40), 'busy': (50, 20), 'sync': (50, 20), 'frameclient': (50, 20)}
+#: (rounds, calls per round) per pattern: the servers take turns call by call, so that a stall
+#: of the machine longer than a call or two falls on every server alike rather than on the
+#: block of one (with blocks of 40, one stall decided a p99); 1000 calls per server, 400 for
+#: the usual pattern (about 40 ms a call).
+BLOCKS = {'usual': (400, 1), 'busy': (1000, 1), 'sync': (1000, 1), 'frameclient': (1000, 1)}
 
 
 def percentile(v, p):
@@ -97,7 +98,7 @@ class Caller:
 
 
 def round_trips(pairs, blocks, per_block):
-    """{label: [ms]}, the callers measured in turn, block by block (so drift hits them alike)."""
+    """{label: [ms]}, the callers measured in turn, ``per_block`` calls at a time."""
     out = {label: [] for label, _ in pairs}
     for _ in range(blocks):
         for label, c in pairs:
@@ -154,9 +155,9 @@ def table():
     """The service section."""
     t = Table('Service round trips against a bare server (issue 13)',
               'transform_vector (imu_link -> enu, VECTOR) on attitude_node against std_srvs/Trigger on a bare rclpy '
-              'server alone in its own process, measured in turn, block by block (1000 calls per server in blocks '
-              'of 20; 400 in blocks of 40 for spin_until_future_complete), with the IMU idle and with a 400 Hz IMU '
-              'driver process streaming into the node. In brackets: a bare server of the TransformVector type '
+              'server alone in its own process, the servers taking turns call by call (1000 calls per server; 400 '
+              'for spin_until_future_complete), with the IMU idle and with a 400 Hz IMU driver process streaming '
+              'into the node. In brackets: a bare server of the TransformVector type '
               'itself (constant answer), which shows what the message type costs the client pattern. Steal is the '
               "share of CPU time the hypervisor gave this VM's cores to other guests meanwhile. Target: <= 1.2x the "
               'bare Trigger server at p50 and p99 for the three rclpy patterns.')

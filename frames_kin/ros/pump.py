@@ -136,6 +136,7 @@ class Pump:
 
     def _drain(self, s):
         take, typ, cb = s.handle.take_message, s.type, s.callback
+        burst = False
         while not self._stop:
             try:
                 got = take(typ, True)
@@ -143,6 +144,12 @@ class Pump:
                 return False
             if got is None:
                 return True
+            # in a burst (the driver, or this thread, fell behind) a request that came meanwhile
+            # is answered between two samples, not after the whole burst; one sample per
+            # wake-up, the usual case, costs nothing more
+            if burst and not self._serve_all():
+                return False
+            burst = True
             s.taken += 1
             try:
                 cb(got[0])
@@ -151,6 +158,12 @@ class Pump:
                     return False
                 self._error(exc)
         return False
+
+    def _serve_all(self):
+        for s in self._srvs:
+            if not self._serve(s):
+                return False
+        return True
 
     def _serve(self, s):
         take_type = s.take_type or s.type.Request

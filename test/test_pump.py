@@ -1,0 +1,80 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The node's Pump (frames_kin/ros/pump.py) over real DDS: every ready message taken in order,
+requests answered first, and a request that arrives during a burst of samples answered between
+two of them rather than after the burst."""
+import threading
+import time
+
+import pytest
+
+from conftest import require_ros
+
+
+@pytest.fixture(scope='module')
+def ros():
+    require_ros()
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()
+
+
+def test_a_request_during_a_burst_is_answered_between_two_samples(ros):
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import UInt32
+    from std_srvs.srv import Trigger
+
+    from frames_kin.ros.pump import Pump
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100)
+    server = ros.create_node('pump_test_server')
+    caller = ros.create_node('pump_test_caller')
+    pump = Pump(server)
+    seen, answered_after = [], []
+    first, sent = threading.Event(), threading.Event()
+
+    def on_sample(raw):
+        seen.append(deserialize_message(raw, UInt32).data)
+        if len(seen) == 1:                # the caller sends now, while 29 samples wait
+            first.set()
+            assert sent.wait(10.0)
+
+    def on_request(req, res):
+        answered_after.append(len(seen))
+        res.success = True
+        return res
+    pump.add_subscription(UInt32, 'pump_test/samples', qos, on_sample)
+    pump.add_service(Trigger, 'pump_test/trigger', on_request)
+    pub = caller.create_publisher(UInt32, 'pump_test/samples', qos)
+    cli = caller.create_client(Trigger, 'pump_test/trigger')
+    try:
+        t_end = time.monotonic() + 20
+        while pub.get_subscription_count() == 0 and time.monotonic() < t_end:
+            time.sleep(0.02)
+        assert cli.wait_for_service(timeout_sec=20)
+        for k in range(30):               # the burst is queued before the pump starts
+            pub.publish(UInt32(data=k))
+        t_end = time.monotonic() + 5
+        while pump.publisher_count() == 0 and time.monotonic() < t_end:
+            time.sleep(0.02)
+        time.sleep(0.3)                   # delivered into the pump's reader
+        pump.start()
+        assert first.wait(10.0)
+        fut = cli.call_async(Trigger.Request())
+        time.sleep(0.3)                   # the request is in the server's queue
+        sent.set()
+        ros.spin_until_future_complete(caller, fut, timeout_sec=10)
+        assert fut.done() and fut.result().success
+        t_end = time.monotonic() + 10
+        while len(seen) < 30 and time.monotonic() < t_end:
+            time.sleep(0.02)
+    finally:
+        sent.set()
+        pump.stop()
+        caller.destroy_node()
+        server.destroy_node()
+    assert seen == list(range(30))        # every sample, in order
+    # answered once the sample being handled was done, before the other 29
+    assert answered_after == [1], answered_after
+    assert pump.served == 1 and pump.taken == 30
