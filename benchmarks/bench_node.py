@@ -121,7 +121,7 @@ def lossless(kind, rates=STEPS, seconds=2.0):
 
     from loadgen import Driver, HammerProcess
     busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
-    bare = node = None
+    bare = node = ham = None
     try:
         if kind == 'echo':
             node = Proc(echo_cmd())
@@ -153,6 +153,8 @@ def lossless(kind, rates=STEPS, seconds=2.0):
         d.close()
         return best, seen
     finally:
+        if ham is not None:
+            ham.close()
         busy.terminate()
         busy.wait(timeout=5)
         for p in (node, bare):
@@ -241,13 +243,13 @@ def soak_table():
                  "another process; received is the node's own count, outputs are the poses the driver got "
                  "back; memory is the node's resident set.")
     proc = NodeProcess('-p', 'diagnostics_period:=0.5')
+    ham = HammerProcess(3)
     try:
         d = Driver('bench_soak')
         assert d.wait_matched()
         t0 = 1_900_000_000_000_000_000
         d.collect(d.stream(RATED_HZ, 0.5, t0))
         c0 = int(d.node_counts().get('received', -1))
-        ham = HammerProcess(3)
         ham.start()
         assert ham.wait_answers(3)
         m0 = rss_mb(proc.proc.pid)
@@ -258,6 +260,7 @@ def soak_table():
         p50 = ham.stop()
         d.close()
     finally:
+        ham.close()
         _, rc, out, err = proc.stop()
     soak.add('IMU samples received by the node', f'{received} / {len(sent)}', '-', '-', 'no loss',
              received == len(sent))

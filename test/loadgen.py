@@ -237,29 +237,50 @@ class ServiceHammer:
 
 class HammerProcess:
     """``ServiceHammer`` in a child process; the same calls (start, wait_answers, stop) and, after
-    ``stop``, the same counts (calls, answers, failures, lost, latencies)."""
+    ``stop``, the same counts (calls, answers, failures, lost, latencies). As a context manager
+    it starts the child and always ends it."""
 
     def __init__(self, n_threads=3, trigger=False):
         """``trigger``: call the bare server's ``bare_trigger`` instead of transform_vector."""
-        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         self._args = [sys.executable, os.path.abspath(__file__), 'hammer', str(n_threads)]
         if trigger:
             self._args.append('trigger')
-        self._env = env
+        self._env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         self.proc = None
         self.calls = self.answers = self.failures = 0
         self.lost, self.latencies = [], []
         self._lines = []
         self._cv = threading.Condition()
+        self._p50 = math.nan
+
+    def __enter__(self):
+        self.start()
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.stop()
+        else:
+            self.close()
+        return False
+
+    def close(self):
+        """End the child whatever its state (for clean-up paths; never raises)."""
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                pass
 
     def start(self):
         """Start the child; its clients begin calling once their service is up."""
         self.proc = subprocess.Popen(self._args, env=self._env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      text=True)
-        threading.Thread(target=self._read, daemon=True).start()
+        threading.Thread(target=self._read, args=(self.proc.stdout,), daemon=True).start()
 
-    def _read(self):
-        for line in self.proc.stdout:
+    def _read(self, out):
+        for line in out:
             with self._cv:
                 self._lines.append(line)
                 self._cv.notify_all()
@@ -287,11 +308,14 @@ class HammerProcess:
         return got is not None and int(got) >= n
 
     def stop(self, timeout=20.0):
-        """Stop the clients and read their counts; the median latency (ms)."""
+        """Stop the clients (the child is killed if it does not end) and read their counts; the
+        median latency (ms). Safe to call twice, or without ``start``."""
+        if self.proc is None or self.proc.returncode is not None:
+            return self._p50
         try:
             self.proc.stdin.write('stop\n')
-            self.proc.stdin.flush()
-        except (BrokenPipeError, ValueError):
+            self.proc.stdin.close()
+        except (BrokenPipeError, ValueError, OSError):
             pass
         got = self._line('counts ', timeout)
         try:
@@ -299,12 +323,14 @@ class HammerProcess:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait(timeout=5)
+        self.proc.stdout.close()
         if got is None:
             raise RuntimeError(f'the hammer process gave no counts (exit {self.proc.returncode})')
         c = json.loads(got)
         self.calls, self.answers, self.failures = c['calls'], c['answers'], c['failures']
         self.lost, self.latencies = c['lost'], c['latencies']
-        return statistics.median(self.latencies) if self.latencies else math.nan
+        self._p50 = statistics.median(self.latencies) if self.latencies else math.nan
+        return self._p50
 
 
 def _hammer_main(argv):
@@ -319,7 +345,7 @@ def _hammer_main(argv):
         else:
             ham = ServiceHammer(n)
         ham.start()
-        if ham.wait_answers(n, timeout=60.0):
+        if ham.wait_answers(n, timeout=15.0):
             print(f'answered {ham.answers}', flush=True)
         sys.stdin.readline()                  # 'stop', or the parent went away
         ham.stop()

@@ -34,12 +34,12 @@ def ros():
 def load_run(seconds, rate_hz=RATED_HZ):
     from loadgen import Driver, HammerProcess, rss_mb
     proc = NodeProcess('-p', 'diagnostics_period:=0.5')
+    ham = HammerProcess(3)                # the other nodes of the robot: a process of their own
     try:
         d = Driver(f'soak_driver_{int(seconds)}')
         assert d.wait_matched()
         t0 = 1_900_000_000_000_000_000
         d.collect(d.stream(rate_hz, 0.5, t0))           # the attitude exists before the calls start
-        ham = HammerProcess(3)            # the other nodes of the robot: a process of their own
         ham.start()
         assert ham.wait_answers(3, timeout=30.0), 'the service clients got no answers'
         m0 = rss_mb(proc.proc.pid)
@@ -52,6 +52,7 @@ def load_run(seconds, rate_hz=RATED_HZ):
         d.close()
         alive = proc.proc.poll() is None
     finally:
+        ham.close()
         dt, rc, out, err = proc.stop()
     print(f'load {seconds:g} s: node received {received}/{len(sent)}, outputs {n}, '
           f'{ham.answers}/{ham.calls} calls, memory {m0:.1f} -> {m1:.1f} MB')

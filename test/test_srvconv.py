@@ -58,6 +58,8 @@ def requests(rng, frames, n=400):
         for v in (r.vector, r.point):
             v.x, v.y, v.z = (rng.choice(odd) if rng.random() < 0.05 else rng.uniform(-50, 50) for _ in range(3))
         r.stamp.sec, r.stamp.nanosec = divmod(rng.choice(stamps), 1_000_000_000)
+        if rng.random() < 0.03:           # past int32 seconds once normalised (a static pair echoes it)
+            r.stamp.sec, r.stamp.nanosec = 2 ** 31 - 1, 4_000_000_000
         out.append(r)
     return out
 
@@ -88,7 +90,7 @@ def test_tuple_conversions_equal_the_message_classes(ros, fast):
             m.orientation_covariance[0] = -1.0
             n._on_raw(serialize_message(m))
         rng = random.Random(13)
-        seen = set()
+        seen, refused = set(), []
         for req in requests(rng, n.tree.frames()):
             want = n._srv_transform(req, TransformVector.Response())
             taken = deserialize_message(serialize_message(req), fast.Request)
@@ -97,23 +99,36 @@ def test_tuple_conversions_equal_the_message_classes(ros, fast):
             got = deserialize_message(serialize_message(sent), TransformVector.Response)
             assert fields(got) == fields(want), (req, got, want)
             seen.add((want.success, req.kind if want.success else want.message.split(':')[0]))
+            if not want.success:
+                refused.append(want)
         # every kind answered, and every class of refusal met
         assert {(True, 0), (True, 1), (True, 2)} <= seen, seen
         assert {(False, 'ValueError'), (False, 'FrameLookupError'), (False, 'ExtrapolationError')} <= seen, seen
+        # the stamp echoed past builtin_interfaces/Time is refused alike on both paths
+        assert any(not r.success and 'outside builtin_interfaces/Time' in r.message for r in refused), refused
     finally:
+        n.pump.stop()                     # its services too: a server left in the graph answers no one
         n.destroy_node()
 
 
-def test_the_layout_check_refuses_what_does_not_match(fast):
+def test_the_layout_check_refuses_what_does_not_match(fast, monkeypatch):
     from std_srvs.srv import Trigger
 
     from frames_kin.ros import srvconv
     from frames_kin_interfaces.srv import TransformVector
+    # the installed interface is the one the C layouts were written from
+    assert srvconv.installed_hashes() == tuple(srvconv._srvconv.LAYOUT_HASHES)
     assert srvconv.fast_transform_vector(Trigger) is None          # another type altogether
     # converters that give the message classes back, not the tuples: refused by the comparison
     other = srvconv.FastTransformVector(TransformVector.Request, fast.Response)
     assert not srvconv._agrees(TransformVector, other)
     assert srvconv._agrees(TransformVector, fast)
+    # an interface changed since (other type hashes): refused before any message is converted
+    req_hash, res_hash = srvconv.installed_hashes()
+    monkeypatch.setattr(srvconv, 'installed_hashes', lambda: (req_hash, 'RIHS01_' + '0' * 64))
+    assert srvconv.fast_transform_vector(TransformVector) is None
+    monkeypatch.setattr(srvconv, 'installed_hashes', lambda: None)
+    assert srvconv.fast_transform_vector(TransformVector) is None
 
 
 def answers_of_a_running_node(ros, pure):
@@ -140,8 +155,9 @@ def answers_of_a_running_node(ros, pure):
 
 
 def test_a_running_node_answers_alike_with_and_without_them(ros, fast):
-    # over real DDS: the same stream and the same requests into a node serving through the
-    # tuples and one serving through the message classes (and the Python integrator twin)
+    # over real DDS: the same stream and the same requests into a node with its compiled paths
+    # (tuples, kernels) and one with none (message classes, the Python twins); the in-process
+    # test above tells the conversions apart from the integrator
     fast_answers = answers_of_a_running_node(ros, '0')
     assert answers_of_a_running_node(ros, '1') == fast_answers
     assert sum(a[0] for a in fast_answers) >= 30 and not all(a[0] for a in fast_answers)

@@ -376,8 +376,10 @@ def test_play_into_node_equals_replay(tmp_path):
         t_end = time.monotonic() + 20           # the node's publisher matched with our subscriber
         while time.monotonic() < t_end and not sub.get_publisher_count():
             rclpy.spin_once(node, timeout_sec=0.05)
+        # --settle 3: discovery is per side, and the node's reader once matched play's writer
+        # 0.7 s after play's 1 s default settle (a lost discovery message waits for its resend)
         play = subprocess.Popen([sys.executable, '-m', 'frames_kin.tools.play', str(DATA / 'coning_100hz'),
-                                 '--topics', '/imu/data_raw', '--wait-subscribers', '1'], cwd=REPO,
+                                 '--topics', '/imu/data_raw', '--wait-subscribers', '1', '--settle', '3'], cwd=REPO,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         import time
         t_end = time.monotonic() + 60

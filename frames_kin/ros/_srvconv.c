@@ -7,8 +7,8 @@
  * ``_CONVERT_TO_PY``, and sends a response through ``_CONVERT_FROM_PY``; for
  * frames_kin_interfaces/TransformVector those build and read nested Python messages (two
  * Vector3-like members and a Time, each through its Python constructor and checked setters),
- * about 35 us of the server's share of a round trip. These two functions do the same work on
- * plain tuples:
+ * most of the server's share of a round trip (docs/node.md). These two functions do the same
+ * work on plain tuples:
  *
  * - request_to_tuple(msg): the C request -> (source_frame, target_frame, kind, vx, vy, vz,
  *   px, py, pz, sec, nanosec);
@@ -16,9 +16,11 @@
  *   response (success true; message left as created: empty).
  *
  * They are handed to rclpy as capsules (``capsules()``). The struct layouts below are the
- * rosidl C mapping of TransformVector.srv, written out so that building needs only Python.h;
- * frames_kin.ros.srvconv checks them at start against the generated converters, both ways,
- * and falls back to the message classes when they differ.
+ * rosidl C mapping of TransformVector.srv, written out so that building needs only Python.h.
+ * LAYOUT_HASHES are the type hashes (RIHS01, which cover every field's name and type) of the
+ * request and response they were written from: frames_kin.ros.srvconv uses the capsules only
+ * where the installed interface has these hashes (a changed .srv falls back to the message
+ * classes before any of its messages is read here), and then checks a round trip both ways.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -121,6 +123,9 @@ capsules(PyObject *self, PyObject *args)
     return Py_BuildValue("(NN)", to_py, from_py);
 }
 
+#define REQUEST_HASH "RIHS01_fd138a4435df41caf8c8b6b8539e90b3c41862d5bc245b590ef7c56882e1103e"
+#define RESPONSE_HASH "RIHS01_61da8c5ab4d923eaa33e6f488adeda5642f7ee2ae03d4417590173b9b41b9b2e"
+
 static PyMethodDef methods[] = {
     {"capsules", capsules, METH_NOARGS,
      "(request -> tuple, tuple -> response) converters for TransformVector, as capsules for rclpy."},
@@ -135,5 +140,15 @@ static struct PyModuleDef module_def = {
 PyMODINIT_FUNC
 PyInit__srvconv(void)
 {
-    return PyModule_Create(&module_def);
+    PyObject *m = PyModule_Create(&module_def);
+    if (!m)
+        return NULL;
+    PyObject *hashes = Py_BuildValue("(ss)", REQUEST_HASH, RESPONSE_HASH);
+    int rc = hashes ? PyModule_AddObjectRef(m, "LAYOUT_HASHES", hashes) : -1;
+    Py_XDECREF(hashes);
+    if (rc < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
 }

@@ -34,6 +34,7 @@ from std_srvs.srv import Trigger
 from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
 from . import cdr
+from .client import RESPONSE_QOS
 from .convert import quat_from_msg, quat_to_msg, vec_from_msg
 from .health import EventLog, judge, Window
 from .params import (aiding_config, check_range, coerce, config_errors, config_warnings,
@@ -49,6 +50,9 @@ from ..core.frames_config import load_frames
 from ..core.integrator import ACCEPTED_STATUSES, REJECT_REASONS
 from ..core.quaternion import multiply
 from ..paths import share_file
+
+#: builtin_interfaces/Time's range (int32 seconds, nanoseconds below 1e9), ns
+_TIME_MIN_NS, _TIME_MAX_NS = -2 ** 31 * 1_000_000_000, (2 ** 31 - 1) * 1_000_000_000 + 999_999_999
 
 #: Parameters set at start only (the frames file, the tree's history, the topics' frame ids).
 READ_ONLY = tuple(n for n, v in PARAMETERS.items() if v[2])
@@ -122,16 +126,18 @@ class AttitudeNode(Node):
             self.pump.add_subscription(MagneticField, 'imu/mag', imu_qos, self._on_mag)
             self._imu_index = 1
         self.pump.add_subscription(Imu, 'imu/data_raw', imu_qos, self._on_raw)
-        # the request and the response as tuples where the compiled srvconv passes its check
+        # the request and the response as tuples where the compiled srvconv passes its check;
+        # the clients' history of 100 on our side too: every response goes to every client, and
+        # a response writer that keeps 10 drops one a slow client has not acknowledged yet
         self._fast = fast_transform_vector(TransformVector)
         if self._fast is not None:
             self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform_tuple,
-                                  take_type=self._fast.Request)
+                                  qos=RESPONSE_QOS, take_type=self._fast.Request)
         else:
-            self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform)
-        self.pump.add_service(SetAttitude, 'set_attitude', self._srv_set)
-        self.pump.add_service(Trigger, 'reset_attitude', self._srv_reset)
-        self.pump.add_service(ListFrames, 'list_frames', self._srv_list)
+            self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform, qos=RESPONSE_QOS)
+        self.pump.add_service(SetAttitude, 'set_attitude', self._srv_set, qos=RESPONSE_QOS)
+        self.pump.add_service(Trigger, 'reset_attitude', self._srv_reset, qos=RESPONSE_QOS)
+        self.pump.add_service(ListFrames, 'list_frames', self._srv_list, qos=RESPONSE_QOS)
         # wall time: with use_sim_time the status must go on when /clock stops
         self.create_timer(p['diagnostics_period'], self._diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -427,7 +433,10 @@ class AttitudeNode(Node):
             out = tree.transform_velocity(target, source, vec, pt, stamp)
         if not abs(out[0]) + abs(out[1]) + abs(out[2]) < math.inf:
             raise ValueError('the result overflowed (values too large)')
-        return out, stamp or tree.latest_stamp(target, source)
+        used = stamp or tree.latest_stamp(target, source)
+        if not _TIME_MIN_NS <= used <= _TIME_MAX_NS:      # a static pair echoes any request stamp
+            raise ValueError(f'stamp {used} ns is outside builtin_interfaces/Time (int32 seconds)')
+        return out, used
 
     def _srv_transform(self, req, res):
         # the message-class path (no compiled srvconv): each field read once

@@ -13,6 +13,7 @@ not in ``node.subscriptions`` or ``node.services``, so the executor, which serve
 parameters and the timer, never sees them.
 """
 import threading
+import time
 
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -22,6 +23,7 @@ from rclpy.type_support import check_for_type_support
 __all__ = ['Pump']
 
 _WAKE_NS = 200_000_000          # also wake every 0.2 s to notice a shut-down context
+_POLL_S = 0.0005                # during a burst of samples, look for requests this often
 
 
 class _Sub:
@@ -136,7 +138,7 @@ class Pump:
 
     def _drain(self, s):
         take, typ, cb = s.handle.take_message, s.type, s.callback
-        burst = False
+        polled = None
         while not self._stop:
             try:
                 got = take(typ, True)
@@ -145,11 +147,16 @@ class Pump:
             if got is None:
                 return True
             # in a burst (the driver, or this thread, fell behind) a request that came meanwhile
-            # is answered between two samples, not after the whole burst; one sample per
-            # wake-up, the usual case, costs nothing more
-            if burst and not self._serve_all():
-                return False
-            burst = True
+            # is answered between two samples once _POLL_S has passed, not after the whole
+            # burst (a poll of the services costs about 2 us each); one sample per wake-up, the
+            # usual case, costs nothing more
+            now = time.monotonic()
+            if polled is None:
+                polled = now
+            elif now - polled >= _POLL_S:
+                if not self._serve_all():
+                    return False
+                polled = now
             s.taken += 1
             try:
                 cb(got[0])
@@ -189,7 +196,7 @@ class Pump:
     def _send(self, s, res, request_id):
         """Send ``res``; where rclpy cannot convert it, a failure response instead (False once
         the context is down)."""
-        for attempt in (0, 1):
+        for retry in (True, False):
             try:
                 s.handle.service_send_response(res, request_id)
                 s.served += 1
@@ -198,8 +205,14 @@ class Pump:
                 if not self._context.ok():
                     return False
                 self._error(exc)
+                if not (retry and isinstance(exc, _CONVERSION_ERRORS)):     # the transport: no second try
+                    return True
                 res = _failed(s.type.Response(), exc)
         return True
+
+
+#: what rclpy raises when it cannot convert a response (a field of the wrong type or range)
+_CONVERSION_ERRORS = (TypeError, ValueError, OverflowError, AssertionError)
 
 
 def _failed(res, exc):

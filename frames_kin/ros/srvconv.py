@@ -6,11 +6,13 @@ and a successful response sent from one (``_srvconv.c``).
 rclpy finds a type's converters through the metaclass of the class it is given
 (``_CREATE_ROS_MESSAGE``, ``_DESTROY_ROS_MESSAGE``, ``_CONVERT_TO_PY``, ``_CONVERT_FROM_PY``,
 ``_TYPE_SUPPORT``). ``fast_transform_vector()`` builds two such classes that keep the generated
-C message functions of TransformVector but convert with ours, and checks them against the
-generated ones (a request through both, a response through both, every field compared) before
-they are used. Without the compiled module, with ``FRAMES_KIN_PURE_PYTHON=1``, or when a check
+C message functions of TransformVector but convert with ours. It uses them only where the
+installed interface's type hashes (RIHS01, from its share/.../TransformVector.json) are those
+the C layouts were written from, and where a request and a response through both converters
+agree in every field. Without the compiled module, with ``FRAMES_KIN_PURE_PYTHON=1``, or when a check
 fails, it returns None and the node uses the message classes; the answers are the same either way.
 """
+import json
 import os
 
 from rclpy.serialization import deserialize_message, serialize_message
@@ -69,10 +71,25 @@ def _agrees(srv_type, fast):
             and (got.stamp.sec, got.stamp.nanosec) == (2_000_000_000, 999_999_999))
 
 
+def installed_hashes(package='frames_kin_interfaces', name='TransformVector'):
+    """The (request, response) RIHS01 type hashes of the installed service, or None."""
+    from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+    try:
+        path = os.path.join(get_package_share_directory(package), 'srv', name + '.json')
+        with open(path) as f:
+            hashes = {h['type_name']: h['hash_string'] for h in json.load(f)['type_hashes']}
+        base = f'{package}/srv/{name}'
+        return hashes[base + '_Request'], hashes[base + '_Response']
+    except (PackageNotFoundError, OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def fast_transform_vector(srv_type):
     """A ``FastTransformVector`` for ``srv_type`` (frames_kin_interfaces/TransformVector), or
-    None where the compiled module is missing or its layouts do not match the type."""
-    if _srvconv is None:
+    None where the compiled module is missing or was written for another definition."""
+    if _srvconv is None or getattr(srv_type, '__module__', '') != 'frames_kin_interfaces.srv._transform_vector':
+        return None
+    if installed_hashes() != tuple(_srvconv.LAYOUT_HASHES):
         return None
     for t in (srv_type, srv_type.Request, srv_type.Response):
         check_for_type_support(t)
