@@ -48,3 +48,13 @@ def ros_node(request):
     yield node
     node.destroy_node()
     rclpy.try_shutdown()
+
+
+@pytest.fixture(scope='module')
+def ros_context():
+    """An rclpy context for one test module; the rclpy module itself."""
+    require_ros()
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()

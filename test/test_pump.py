@@ -8,16 +8,10 @@ import time
 
 import pytest
 
-from conftest import require_ros
-
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    rclpy.init()
-    yield rclpy
-    rclpy.try_shutdown()
+def ros(ros_context):
+    return ros_context
 
 
 def test_a_request_during_a_burst_is_answered_between_two_samples(ros):

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import REPO, require_ros
+from conftest import REPO
 from frames_kin.core.frames_config import load_frames
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
 from rosproc import NodeProcess
@@ -23,12 +23,8 @@ SHARED_HZ = 200
 
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    rclpy.init()
-    yield rclpy
-    rclpy.try_shutdown()
+def ros(ros_context):
+    return ros_context
 
 
 def load_run(seconds, rate_hz=RATED_HZ):

@@ -9,22 +9,14 @@ import random
 
 import pytest
 
-from conftest import require_ros
 from rosclient import Running, stream
 
 T0 = 1_700_000_000_000_000_000
 
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('frames_kin_test_srvconv')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def ros(ros_node):
+    return ros_node
 
 
 @pytest.fixture
