@@ -24,11 +24,10 @@ PATTERNS = {
 }
 
 
-#: (rounds, calls per round) per pattern: the servers take turns call by call, so that a stall
-#: of the machine longer than a call or two falls on every server alike rather than on the
-#: block of one (with blocks of 40, one stall decided a p99); 1000 calls per server, 400 for
-#: the usual pattern (about 40 ms a call).
-BLOCKS = {'usual': (400, 1), 'busy': (1000, 1), 'sync': (1000, 1), 'frameclient': (1000, 1)}
+#: Calls per server and pattern. The servers take turns call by call, so that a stall of the
+#: machine longer than a call or two falls on every server alike rather than on the block of
+#: one (with blocks of 40, one stall decided a p99); 400 for the usual pattern (about 40 ms a call).
+CALLS = {'usual': 400, 'busy': 1000, 'sync': 1000, 'frameclient': 1000}
 
 
 def percentile(v, p):
@@ -97,18 +96,18 @@ class Caller:
         self.node.destroy_node()
 
 
-def round_trips(pairs, blocks, per_block):
-    """{label: [ms]}, the callers measured in turn, ``per_block`` calls at a time."""
+def round_trips(pairs, calls):
+    """{label: [ms]}: ``calls`` round trips of each caller, the callers taking turns call by call."""
     out = {label: [] for label, _ in pairs}
-    for _ in range(blocks):
+    for _ in range(calls):
         for label, c in pairs:
-            out[label] += c.block(per_block)
+            out[label] += c.block(1)
     return out
 
 
-def measure(load_hz=0, blocks=None):
+def measure(load_hz=0):
     """{pattern: {server: (p50, p99)}} for node (transform_vector), tv (a bare TransformVector
-    server) and bare (a bare Trigger server); ``blocks`` overrides BLOCKS' block counts."""
+    server) and bare (a bare Trigger server)."""
     from std_srvs.srv import Trigger
 
     from frames_kin_interfaces.srv import TransformVector
@@ -135,8 +134,7 @@ def measure(load_hz=0, blocks=None):
                        ('tv', Caller(TransformVector, 'bare_transform_vector', tv, pat)),
                        ('bare', Caller(Trigger, 'bare_trigger', Trigger.Request, pat))]
             try:
-                nb, per = BLOCKS[pat]
-                got = round_trips(callers, blocks or nb, per)
+                got = round_trips(callers, CALLS[pat])
             finally:
                 for _, c in callers:
                     c.close()

@@ -15,14 +15,19 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 DATA = REPO.parent / 'shared' / 'data' / 'real'
 
 
+def unavailable(msg):
+    """Something a test needs is missing: skip with ``msg``, or fail under CI=true (where all of
+    it must be there)."""
+    if os.environ.get('CI') == 'true':
+        pytest.fail(msg)
+    pytest.skip(msg)
+
+
 def require_data():
     """The shared real-IMU bags: skip with the reason where absent, fail under CI=true."""
     if DATA.is_dir():
         return DATA
-    msg = f'real IMU bags not found at {DATA} (they live in ../shared/data beside the repo)'
-    if os.environ.get('CI') == 'true':
-        pytest.fail(msg)
-    pytest.skip(msg)
+    unavailable(f'real IMU bags not found at {DATA} (they live in ../shared/data beside the repo)')
 
 
 def require_ros():
@@ -31,10 +36,7 @@ def require_ros():
         import rclpy  # noqa: F401
         from frames_kin_interfaces.srv import TransformVector  # noqa: F401
     except ImportError as exc:
-        msg = f'ROS 2 environment not available ({exc}); run scripts/test.sh'
-        if os.environ.get('CI') == 'true':
-            pytest.fail(msg)
-        pytest.skip(msg)
+        unavailable(f'ROS 2 environment not available ({exc}); run scripts/test.sh')
 
 
 @pytest.fixture(scope='module')

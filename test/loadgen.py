@@ -237,8 +237,8 @@ class ServiceHammer:
 
 class HammerProcess:
     """``ServiceHammer`` in a child process; the same calls (start, wait_answers, stop) and, after
-    ``stop``, the same counts (calls, answers, failures, lost, latencies). As a context manager
-    it starts the child and always ends it."""
+    ``stop``, the same counts (calls, answers, failures, lost, latencies); ``close`` ends the
+    child on clean-up paths."""
 
     def __init__(self, n_threads=3, trigger=False):
         """``trigger``: call the bare server's ``bare_trigger`` instead of transform_vector."""
@@ -252,17 +252,6 @@ class HammerProcess:
         self._lines = []
         self._cv = threading.Condition()
         self._p50 = math.nan
-
-    def __enter__(self):
-        self.start()
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is None:
-            self.stop()
-        else:
-            self.close()
-        return False
 
     def close(self):
         """End the child whatever its state (for clean-up paths; never raises)."""

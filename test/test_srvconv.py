@@ -4,11 +4,11 @@
 converters of the message classes: in process on every kind of request, and over real DDS, a
 node with them against a node without them."""
 import math
-import os
 import random
 
 import pytest
 
+from conftest import unavailable
 from rosclient import Running, stream
 
 T0 = 1_700_000_000_000_000_000
@@ -24,11 +24,8 @@ def fast():
     from frames_kin.ros import srvconv
     from frames_kin_interfaces.srv import TransformVector
     if srvconv._srvconv is None:
-        msg = ('frames_kin.ros._srvconv is not built (no C compiler at build time, or '
-               'FRAMES_KIN_PURE_PYTHON=1); transform_vector uses the message classes')
-        if os.environ.get('CI') == 'true':
-            pytest.fail(msg)
-        pytest.skip(msg)
+        unavailable('frames_kin.ros._srvconv is not built (no C compiler at build time, or '
+                    'FRAMES_KIN_PURE_PYTHON=1); transform_vector uses the message classes')
     f = srvconv.fast_transform_vector(TransformVector)
     assert f is not None, 'the layouts of _srvconv.c do not match TransformVector'
     return f

@@ -9,8 +9,12 @@ CPUs this process may run on, at most 4; 1 turns it off).
 """
 import os
 
+#: ``FRAMES_KIN_PURE_PYTHON=1``: every compiled path of the package is left unused (the ROS
+#: layer's service conversions too, frames_kin.ros.srvconv).
+PURE_PYTHON = os.environ.get('FRAMES_KIN_PURE_PYTHON', '') not in ('', '0')
+
 kernels = None
-if os.environ.get('FRAMES_KIN_PURE_PYTHON', '') in ('', '0'):
+if not PURE_PYTHON:
     try:
         from . import _kernels as kernels
     except ImportError:      # built without a C compiler: the Python paths serve

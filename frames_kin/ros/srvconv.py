@@ -18,8 +18,10 @@ import os
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.type_support import check_for_type_support
 
+from ..core._native import PURE_PYTHON
+
 _srvconv = None
-if os.environ.get('FRAMES_KIN_PURE_PYTHON', '') in ('', '0'):
+if not PURE_PYTHON:
     try:
         from . import _srvconv
     except ImportError:               # built without a C compiler: the message classes serve
