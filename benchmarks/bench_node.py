@@ -282,6 +282,7 @@ def run():
         tables = [cpu_table(), lossless_table(), listener_table()]
         import bench_services
         tables.append(bench_services.table())
+        tables.append(bench_services.slowdown())
         tables.append(soak_table())
         return tables
     finally:

@@ -6,6 +6,7 @@ import math
 import os
 import pathlib
 import random
+import statistics
 import subprocess
 import sys
 import threading
@@ -15,6 +16,7 @@ from common import Steal, Table
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / 'test'))
+from loadgen import run_left_tasks  # noqa: E402
 
 PATTERNS = {
     'usual': 'call_async + rclpy.spin_until_future_complete',
@@ -24,10 +26,19 @@ PATTERNS = {
 }
 
 
-#: Calls per server and pattern. The servers take turns call by call, so that a stall of the
-#: machine longer than a call or two falls on every server alike rather than on the block of
-#: one (with blocks of 40, one stall decided a p99); 400 for the usual pattern (about 40 ms a call).
-CALLS = {'usual': 400, 'busy': 1000, 'sync': 1000, 'frameclient': 1000}
+#: Calls per server and pattern, over all launches. The servers take turns call by call, so that a
+#: stall of the machine longer than a call or two falls on every server alike rather than on the
+#: block of one (with blocks of 40, one stall decided a p99).
+CALLS = dict.fromkeys(PATTERNS, 3000)
+
+#: Fresh sets of processes (servers, node, IMU driver, clients) the calls are spread over. On this
+#: 2-core VM the p99 of one launch depends on how its threads happen to share the cores with the
+#: busy-spinning client: 10 launches of 3000 calls gave loaded spin_once p99 ratios of 0.76-1.92
+#: (median 0.80), on the same code. The percentiles are taken over the pooled calls, and the
+#: per-launch range is printed beside them.
+LAUNCHES = 5
+
+SERVERS = ('node', 'tv', 'bare')
 
 
 def percentile(v, p):
@@ -52,6 +63,11 @@ class Caller:
             assert self.cli.wait_for_service(timeout_sec=30), name
         self.ex = self.th = None
         self.stop = False
+        if pattern == 'usual':
+            # rclpy 7.1 leaves tasks on the executor at every call (see slowdown()), and each
+            # call scans them all: its own executor, run empty between calls outside the timing,
+            # so that every server is called at the same (empty) backlog
+            self.ex = SingleThreadedExecutor()
         if pattern == 'sync':
             self.ex = SingleThreadedExecutor()
             self.ex.add_node(self.node)
@@ -70,8 +86,11 @@ class Caller:
             t = time.perf_counter()
             if self.pattern == 'usual':
                 fut = self.cli.call_async(req)
-                self.rclpy.spin_until_future_complete(self.node, fut, timeout_sec=5)
+                self.rclpy.spin_until_future_complete(self.node, fut, executor=self.ex, timeout_sec=5)
                 ok = fut.done()
+                dt = time.perf_counter() - t
+                self._run_left_tasks()
+                t = time.perf_counter() - dt
             elif self.pattern == 'frameclient':
                 ok = self.cli.call(req, 5.0) is not None
             elif self.pattern == 'busy':
@@ -86,10 +105,15 @@ class Caller:
             out.append((time.perf_counter() - t) * 1e3)
         return out
 
+    def _run_left_tasks(self):
+        if self.ex is not None:                       # not the global executor (slowdown): left as is
+            run_left_tasks(self.ex)
+
     def close(self):
         self.stop = True
         if self.th:
             self.th.join(timeout=2)
+        if self.ex:
             self.ex.shutdown()
         if self.pattern == 'frameclient':
             self.cli.destroy()
@@ -105,9 +129,9 @@ def round_trips(pairs, calls):
     return out
 
 
-def measure(load_hz=0):
-    """{pattern: {server: (p50, p99)}} for node (transform_vector), tv (a bare TransformVector
-    server) and bare (a bare Trigger server)."""
+def launch(load_hz, calls):
+    """One fresh set of processes: {pattern: {server: [ms]}} for node (transform_vector), tv (a
+    bare TransformVector server) and bare (a bare Trigger server), ``calls[pattern]`` each."""
     from std_srvs.srv import Trigger
 
     from frames_kin_interfaces.srv import TransformVector
@@ -134,11 +158,10 @@ def measure(load_hz=0):
                        ('tv', Caller(TransformVector, 'bare_transform_vector', tv, pat)),
                        ('bare', Caller(Trigger, 'bare_trigger', Trigger.Request, pat))]
             try:
-                got = round_trips(callers, CALLS[pat])
+                res[pat] = round_trips(callers, calls[pat])
             finally:
                 for _, c in callers:
                     c.close()
-            res[pat] = {k: (percentile(v, 50), percentile(v, 99)) for k, v in got.items()}
         return res
     finally:
         if load is not None:
@@ -149,28 +172,86 @@ def measure(load_hz=0):
         bare.wait(timeout=10)
 
 
+def measure(load_hz=0, launches=LAUNCHES):
+    """[{pattern: {server: [ms]}}, one per launch], ``CALLS`` spread over ``launches``."""
+    return [launch(load_hz, {p: max(1, n // launches) for p, n in CALLS.items()}) for _ in range(launches)]
+
+
+def pooled(runs, pat, server):
+    """Every round trip of ``server`` under ``pat`` over all launches (ms)."""
+    return [x for r in runs for x in r[pat][server]]
+
+
 def table():
     """The service section."""
     t = Table('Service round trips against a bare server (issue 13)',
               'transform_vector (imu_link -> enu, VECTOR) on attitude_node against std_srvs/Trigger on a bare rclpy '
-              'server alone in its own process, the servers taking turns call by call (1000 calls per server; 400 '
-              'for spin_until_future_complete), with the IMU idle and with a 400 Hz IMU driver process streaming '
-              'into the node. In brackets: a bare server of the TransformVector type '
-              'itself (constant answer), which shows what the message type costs the client pattern. Steal is the '
-              "share of CPU time the hypervisor gave this VM's cores to other guests meanwhile. Target: <= 1.2x the "
-              'bare Trigger server at p50 and p99 for the three rclpy patterns.')
+              f'server alone in its own process, the servers taking turns call by call ({CALLS["busy"]} calls per '
+              f'server and pattern), spread over {LAUNCHES} fresh launches of '
+              'every process and pooled, with the IMU idle and with a 400 Hz IMU driver process streaming into the '
+              'node. With spin_until_future_complete each client spins an executor of its own, and what rclpy 7.1 '
+              'leaves on it at every call is run before the next call, outside the timing (see the next table). '
+              'In brackets: a bare server of the TransformVector type itself (constant answer), which shows what '
+              'the message type costs the client pattern, and the range of the ratio over the launches taken one by '
+              "one. Steal is the share of CPU time the hypervisor gave this VM's cores to other guests meanwhile. "
+              'Target: <= 1.2x the bare Trigger server at p50 and p99 for the three rclpy patterns.')
     for load in (0, 400):
+        cond = 'idle' if not load else f'IMU {load} Hz'
         steal = Steal()
-        res = measure(load)
-        t.add(f'CPU steal while measuring, {"idle" if not load else f"IMU {load} Hz"}',
-              f'{100 * steal.fraction():.1f} %', '-', '-', '-', None)
-        for pat, r in res.items():
-            for i, p in enumerate(('p50', 'p99')):
-                n, tvb, b = r['node'][i], r['tv'][i], r['bare'][i]
+        runs = measure(load)
+        t.add(f'CPU steal while measuring, {cond}', f'{100 * steal.fraction():.1f} %', '-', '-', '-', None)
+        for pat in PATTERNS:
+            for q in (50, 99):
+                n, tvb, b = (percentile(pooled(runs, pat, k), q) for k in SERVERS)
+                each = [percentile(r[pat]['node'], q) / percentile(r[pat]['bare'], q) for r in runs]
                 target = pat != 'frameclient'
-                t.add(f'{PATTERNS[pat]}, {"idle" if not load else f"IMU {load} Hz"}, {p}', f'{n:.3f} ms',
-                      f'bare Trigger {b:.3f} ms (bare TransformVector {tvb:.3f} ms)', f'{n / b:.2f}x',
+                t.add(f'{PATTERNS[pat]}, {cond}, p{q}', f'{n:.3f} ms',
+                      f'bare Trigger {b:.3f} ms (bare TransformVector {tvb:.3f} ms; launches '
+                      f'{min(each):.2f}-{max(each):.2f}x)', f'{n / b:.2f}x',
                       '<= 1.2x' if target else '-', n / b <= 1.2 if target else None)
+    return t
+
+
+#: Calls in the slowdown measurement, and the window of calls each median is taken over.
+SLOWDOWN_CALLS, SLOWDOWN_WINDOW = 500, 50
+
+
+def slowdown():
+    """The usual pattern in rclpy 7.1 (Jazzy) gets slower with every call in a process: each
+    wait adds a done callback to the future, each callback becomes a task on the executor when
+    the future completes, and spin_until_future_complete returns before running them. The
+    executor copies and scans that growing list at every wake-up. FrameClient keeps nothing."""
+    from std_srvs.srv import Trigger
+    t = Table('The usual client pattern slows down with every call (issue 13)',
+              f'{SLOWDOWN_CALLS} calls of one client, one after another, to a bare std_srvs/Trigger server in its '
+              f'own process, with the global executor as rclpy.spin_until_future_complete uses it; medians over the '
+              f'first and the last {SLOWDOWN_WINDOW} calls. Upstream rclpy fixed the accumulation later (pull '
+              'requests 1374 and 1702); the service benchmark above gives each client its own executor and runs '
+              'what a call leaves on it before the next call, outside the timing.')
+    bare = subprocess.Popen([sys.executable, str(HERE.parent / 'test' / 'trigger_server.py')],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert bare.stdout.readline().startswith('trigger_server up')
+        for pat in ('usual', 'frameclient'):
+            c = Caller(Trigger, 'bare_trigger', Trigger.Request, pat)
+            if pat == 'usual':
+                c.ex.shutdown()
+                c.ex = None                              # the global executor, as users call it
+            ex = c.rclpy.get_global_executor()
+            try:
+                before = len(ex._tasks)                           # rclpy's own list, read only
+                v = c.block(SLOWDOWN_CALLS)
+                after = len(ex._tasks)
+            finally:
+                c.close()
+            first, last = (statistics.median(w) for w in (v[:SLOWDOWN_WINDOW], v[-SLOWDOWN_WINDOW:]))
+            t.add(f'{PATTERNS[pat]}, p50 of calls {SLOWDOWN_CALLS - SLOWDOWN_WINDOW + 1}-{SLOWDOWN_CALLS}',
+                  f'{last:.3f} ms', f'calls 1-{SLOWDOWN_WINDOW}: {first:.3f} ms'
+                  + (f'; tasks on the global executor: {before} before, {after} after' if pat == 'usual' else ''),
+                  f'{last / first:.2f}x', '-', None)
+    finally:
+        bare.terminate()
+        bare.wait(timeout=10)
     return t
 
 
@@ -181,7 +262,7 @@ def run():
     import rclpy
     rclpy.init()
     try:
-        return [table()]
+        return [table(), slowdown()]
     finally:
         rclpy.try_shutdown()
 

@@ -4,8 +4,9 @@
 
 - ``FrameClient(node)``: ``transform_point / transform_vector / transform_velocity`` through the
   ``transform_vector`` service, one call at a time, answered in about the service's own time
-  (it waits on the response itself instead of through an executor, whose wake-up adds
-  milliseconds). Errors are raised typed, with the service's message.
+  (it waits on the response itself instead of through an executor: with rclpy 7.1,
+  ``rclpy.spin_until_future_complete`` leaves tasks on the executor at every call and gets
+  slower with each, docs/node.md). Errors are raised typed, with the service's message.
 - ``FrameListener(node)``: the same queries answered locally from a copy of the node's frame
   tree (``core.FrameTree``): the static part fetched once with ``list_frames``, the attitude
   from ``attitude/pose`` and ``attitude/twist`` as they are published. No round trip; what
