@@ -288,6 +288,61 @@ def realdata_table():
     return t
 
 
+def one_step_coning(r, c):
+    """The rest-bias RMS (deg) of the increments read as interval means and composed with the
+    classical one-step coning correction phi_k = a_k + c a_{k-1} x a_k (c = 1/12; 0: the plain
+    product of exp(a_k)); the update rule is written here, apart from the library's methods, as
+    a second opinion (the quaternion helpers are the library's)."""
+    t, w = r.imu_t[r.start:], r.imu_w[r.start:] - np.array(r.bias)
+    a = w[1:] * (np.diff(t) / 1e9)[:, None]
+    q = np.empty((len(t), 4))
+    q[0] = r.gt_q[0]
+    qq, prev = tuple(q[0]), np.zeros(3)
+    for k in range(len(a)):
+        qq = Q.multiply(qq, Q.quaternion_from_rotation_vector(tuple(a[k] + c * np.cross(prev, a[k]))))
+        q[k + 1], prev = qq, a[k]
+    return r.rms(q)
+
+
+#: Biases drawn around the rest-period mean with its sampling error, and the batches that estimate it.
+BIAS_DRAWS, BIAS_BATCHES = 20, 20
+
+
+def rest_bias_table():
+    """broad_11's rows where the default is above exp with the rest bias: whether a classical
+    coning correction does the same, and whether the noise of the rest mean explains it."""
+    from realdata import DATA, recording
+    name = 'broad_11_undisturbed_slow_translation_B'
+    t = Table('broad_11 with the rest bias: the coning correction against exp (issue 14)',
+              'The rows of the table above where the default is above exp with the rest-period bias. The classical '
+              'one-step coning correction on the same increments (its update rule written in the benchmark, apart '
+              "from the library's methods) against its own plain product; and each difference over "
+              f'{BIAS_DRAWS} biases drawn from a normal distribution around the rest-period mean with its '
+              f'sampling error per axis ({BIAS_BATCHES} batch means). That is the noise of the rest mean only, not '
+              'the drift of the bias during the motion, which no method controls.')
+    if not (DATA / name).is_dir():
+        t.add('the recording', 'absent', '-', '-', '-', None)
+        return t
+    r = recording(name)
+    r0, r1 = r.meta['rest_period']['index_range']
+    means = np.array([b.mean(0) for b in np.array_split(r.imu_w[r0:r1 + 1], BIAS_BATCHES)])
+    se = means.std(0, ddof=1) / math.sqrt(BIAS_BATCHES)
+    rng = np.random.default_rng(14)
+    draws = [np.array(r.bias) + se * rng.standard_normal(3) for _ in range(BIAS_DRAWS)]
+    plain, coned = one_step_coning(r, 0.0), one_step_coning(r, 1.0 / 12.0)
+    t.add('average, no offset: one-step coning (a_k + a_{k-1} x a_k / 12) - plain product', f'{coned - plain:+.4f} deg',
+          f'{coned:.4f} against {plain:.4f}', '-', '-', None)
+    rows = [('average', 0.0, 'magnus6'), ('average', r.time_offset('average'), 'magnus6')]
+    rows += [('instantaneous', r.time_offset('instantaneous'), m) for m in ('magnus6', 'magnus4', 'rk4')]
+    for model, off, m in rows:
+        ex = r.rms(r.run('exp', model, off))
+        d = [r.rms(r.run(m, model, off, b)) - r.rms(r.run('exp', model, off, b)) for b in draws]
+        t.add(f'{model}, offset {off * 1e3:+.2f} ms: {m} - exp', f'{r.rms(r.run(m, model, off)) - ex:+.4f} deg',
+              f'over the drawn biases {min(d):+.4f} to {max(d):+.4f}', '-', '-', None)
+    t.add('sampling error of the rest-period mean', ' '.join(f'{x:.1e}' for x in se) + ' rad/s', '-', '-', '-', None)
+    return t
+
+
 def run():
     """Return the tables."""
-    return accuracy_tables() + [pattern_table(), cost_table(), realdata_table()]
+    return accuracy_tables() + [pattern_table(), cost_table(), realdata_table(), rest_bias_table()]

@@ -239,7 +239,8 @@ def soak_table():
     from loadgen import Driver, HammerProcess, rss_mb
     from rosproc import NodeProcess
     soak = Table('Load run (issue 8)', f'IMU at the rated {RATED_HZ} Hz for 60 s from a driver process, plus 3 '
-                 'transform_vector clients (call_async + spin_until_future_complete, each on its own thread) in '
+                 'transform_vector clients (call_async + spin_until_future_complete, each on its own thread, what '
+                 'rclpy leaves on the executor run between calls) in '
                  "another process; received is the node's own count, outputs are the poses the driver got "
                  "back; memory is the node's resident set.")
     proc = NodeProcess('-p', 'diagnostics_period:=0.5')

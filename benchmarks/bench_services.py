@@ -19,7 +19,7 @@ sys.path.insert(0, str(HERE.parent / 'test'))
 from loadgen import run_left_tasks  # noqa: E402
 
 PATTERNS = {
-    'usual': 'call_async + rclpy.spin_until_future_complete',
+    'usual': 'call_async + rclpy.spin_until_future_complete (own executor, leftovers run between calls)',
     'busy': 'call_async + spin_once(timeout 0) until done',
     'sync': 'client.call() while an executor spins in a thread',
     'frameclient': 'frames_kin FrameClient',
@@ -219,8 +219,9 @@ SLOWDOWN_CALLS, SLOWDOWN_WINDOW = 500, 50
 def slowdown():
     """The usual pattern in rclpy 7.1 (Jazzy) gets slower with every call in a process: each
     wait adds a done callback to the future, each callback becomes a task on the executor when
-    the future completes, and spin_until_future_complete returns before running them. The
-    executor copies and scans that growing list at every wake-up. FrameClient keeps nothing."""
+    the future completes, and spin_until_future_complete returns before running them. The next
+    call runs them, one executor iteration each, and every iteration adds another done callback
+    to its own future: the list grows by 3 a call. FrameClient keeps nothing."""
     from std_srvs.srv import Trigger
     t = Table('The usual client pattern slows down with every call (issue 13)',
               f'{SLOWDOWN_CALLS} calls of one client, one after another, to a bare std_srvs/Trigger server in its '
@@ -245,7 +246,9 @@ def slowdown():
             finally:
                 c.close()
             first, last = (statistics.median(w) for w in (v[:SLOWDOWN_WINDOW], v[-SLOWDOWN_WINDOW:]))
-            t.add(f'{PATTERNS[pat]}, p50 of calls {SLOWDOWN_CALLS - SLOWDOWN_WINDOW + 1}-{SLOWDOWN_CALLS}',
+            label = 'call_async + rclpy.spin_until_future_complete (the global executor)' if pat == 'usual' \
+                else PATTERNS[pat]
+            t.add(f'{label}, p50 of calls {SLOWDOWN_CALLS - SLOWDOWN_WINDOW + 1}-{SLOWDOWN_CALLS}',
                   f'{last:.3f} ms', f'calls 1-{SLOWDOWN_WINDOW}: {first:.3f} ms'
                   + (f'; tasks on the global executor: {before} before, {after} after' if pat == 'usual' else ''),
                   f'{last / first:.2f}x', '-', None)

@@ -154,8 +154,9 @@ def rss_mb(pid):
 
 def run_left_tasks(executor, limit=10_000):
     """Run what rclpy 7.1 leaves on ``executor`` after ``spin_until_future_complete``: a task per
-    done callback of the future (about 3 a call), which every later wait scans; left there, a
-    client calling in a loop slows from 1.5 ms to 17 ms a call over 500 calls (docs/node.md)."""
+    done callback of the future. Left there, the next call runs them one executor iteration
+    each and adds as many again (3 a call net): a client calling in a loop went from a median of
+    1.7 ms (calls 1-50) to 18.4 ms (calls 451-500) (docs/node.md)."""
     for _ in range(limit):
         if not executor._tasks:                   # rclpy's own list, read only
             return
@@ -211,10 +212,11 @@ class ServiceHammer:
             with self.lock:
                 self.calls += 1
             ex.spin_until_future_complete(fut, timeout_sec=5.0)
+            ok = fut.done() and fut.result() is not None      # before the leftovers: a late answer stays lost
             dt = time.monotonic() - t0
             run_left_tasks(ex)
             t0 = time.monotonic() - dt                # not timed: rclpy's leftovers, not the call
-            if fut.done() and fut.result() is not None:
+            if ok:
                 with self.lock:
                     self.answers += 1
                     self.latencies.append((time.monotonic() - t0) * 1e3)
