@@ -332,13 +332,17 @@ def rest_bias_table():
     plain, coned = one_step_coning(r, 0.0), one_step_coning(r, 1.0 / 12.0)
     t.add('average, no offset: one-step coning (a_k + a_{k-1} x a_k / 12) - plain product', f'{coned - plain:+.4f} deg',
           f'{coned:.4f} against {plain:.4f}', '-', '-', None)
-    rows = [('average', 0.0, 'magnus6'), ('average', r.time_offset('average'), 'magnus6')]
-    rows += [('instantaneous', r.time_offset('instantaneous'), m) for m in ('magnus6', 'magnus4', 'rk4')]
-    for model, off, m in rows:
-        ex = r.rms(r.run('exp', model, off))
-        d = [r.rms(r.run(m, model, off, b)) - r.rms(r.run('exp', model, off, b)) for b in draws]
-        t.add(f'{model}, offset {off * 1e3:+.2f} ms: {m} - exp', f'{r.rms(r.run(m, model, off)) - ex:+.4f} deg',
-              f'over the drawn biases {min(d):+.4f} to {max(d):+.4f}', '-', '-', None)
+    rows = [('average', 0.0, ('magnus6',)), ('average', r.time_offset('average'), ('magnus6',)),
+            ('instantaneous', r.time_offset('instantaneous'), ('magnus6', 'magnus4', 'rk4'))]
+    for model, off, methods in rows:
+
+        def rms(m):                       # at the rest bias, then at each drawn one
+            return [r.rms(r.run(m, model, off, b)) for b in [r.bias] + draws]
+        ex = rms('exp')                   # once for every method of the row
+        for m in methods:
+            d = [e - x for e, x in zip(rms(m), ex)]
+            t.add(f'{model}, offset {off * 1e3:+.2f} ms: {m} - exp', f'{d[0]:+.4f} deg',
+                  f'over the drawn biases {min(d[1:]):+.4f} to {max(d[1:]):+.4f}', '-', '-', None)
     t.add('sampling error of the rest-period mean', ' '.join(f'{x:.1e}' for x in se) + ' rad/s', '-', '-', '-', None)
     return t
 

@@ -88,9 +88,6 @@ class Caller:
                 fut = self.cli.call_async(req)
                 self.rclpy.spin_until_future_complete(self.node, fut, executor=self.ex, timeout_sec=5)
                 ok = fut.done()
-                dt = time.perf_counter() - t
-                self._run_left_tasks()
-                t = time.perf_counter() - dt
             elif self.pattern == 'frameclient':
                 ok = self.cli.call(req, 5.0) is not None
             elif self.pattern == 'busy':
@@ -101,13 +98,11 @@ class Caller:
                 ok = fut.done()
             else:
                 ok = self.cli.call(req, timeout_sec=5) is not None
-            assert ok, 'a call timed out'
             out.append((time.perf_counter() - t) * 1e3)
+            assert ok, 'a call timed out'
+            if self.pattern == 'usual' and self.ex is not None:     # not timed; on the global
+                run_left_tasks(self.ex)                             # executor (slowdown) left as is
         return out
-
-    def _run_left_tasks(self):
-        if self.ex is not None:                       # not the global executor (slowdown): left as is
-            run_left_tasks(self.ex)
 
     def close(self):
         self.stop = True

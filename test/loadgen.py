@@ -212,19 +212,18 @@ class ServiceHammer:
             with self.lock:
                 self.calls += 1
             ex.spin_until_future_complete(fut, timeout_sec=5.0)
+            waited = time.monotonic() - t0
             ok = fut.done() and fut.result() is not None      # before the leftovers: a late answer stays lost
-            dt = time.monotonic() - t0
-            run_left_tasks(ex)
-            t0 = time.monotonic() - dt                # not timed: rclpy's leftovers, not the call
+            run_left_tasks(ex)                                 # not timed: rclpy's leftovers, not the call
             if ok:
                 with self.lock:
                     self.answers += 1
-                    self.latencies.append((time.monotonic() - t0) * 1e3)
+                    self.latencies.append(waited * 1e3)
                     if not getattr(fut.result(), 'success', True):
                         self.failures += 1
             else:
                 with self.lock:
-                    self.lost.append((i, k - 1, round(time.monotonic() - t0, 3)))
+                    self.lost.append((i, k - 1, round(waited, 3)))
             time.sleep(0.002)
 
     def start(self):
