@@ -266,8 +266,9 @@ def realdata_table():
               "mean (the data README's set-up; the harness reproduces its figures to 0.01 deg), for both sample "
               'models '
               'with and without the gyro_time_offset estimated from the recording. In brackets: the same with the '
-              'constant bias fitted to the truth for each method (what is left is the integration). Target: the '
-              'default no worse than exp (within 1e-3 deg) with the fitted bias; with the rest bias it is reported.')
+              "constant bias fitted to the truth for each method (what is left is the integration). The issue's "
+              'target: the default no worse than exp (within 1e-3 deg) with the rest bias. With the fitted bias the '
+              'default is within exp + 1e-3 deg in every row (held by the tests).')
     if not DATA.is_dir():
         t.add('the recordings', 'absent', '-', '-', '-', None)
         return t
@@ -284,7 +285,7 @@ def realdata_table():
                     target = m == DEFAULT
                     t.add(f'{name.split("_")[0]}_{name.split("_")[1]}, {model}, {label}, {m}',
                           f'{e:.4f} ({ef:.4f})', f'exp {ex:.4f} ({exf:.4f})', f'{e - ex:+.4f} ({ef - exf:+.4f})',
-                          '<= exp + 1e-3 (fitted bias)' if target else '-', ef <= exf + 1e-3 if target else None)
+                          '<= exp + 1e-3 (rest bias)' if target else '-', e <= ex + 1e-3 if target else None)
     return t
 
 
@@ -319,7 +320,11 @@ def rest_bias_table():
               "from the library's methods) against its own plain product; and each difference over "
               f'{BIAS_DRAWS} biases drawn from a normal distribution around the rest-period mean with its '
               f'sampling error per axis ({BIAS_BATCHES} batch means). That is the noise of the rest mean only, not '
-              'the drift of the bias during the motion, which no method controls.')
+              'the drift of the bias during the motion, which no method controls. Where the coning term points: the '
+              'cosine between what it changes and the error of exp (rotation vectors at the truth samples), and '
+              'its mean rate beside the difference of the biases fitted for each method. Last, the difference with the '
+              'comparison instant moved, as gyro_time_offset moves it (0, half, all and 1.5 times the estimated '
+              'lag): an offset leaves every step as it is and moves only the instant the state is compared at.')
     if not (DATA / name).is_dir():
         t.add('the recording', 'absent', '-', '-', '-', None)
         return t
@@ -343,6 +348,24 @@ def rest_bias_table():
             d = [e - x for e, x in zip(rms(m), ex)]
             t.add(f'{model}, offset {off * 1e3:+.2f} ms: {m} - exp', f'{d[0]:+.4f} deg',
                   f'over the drawn biases {min(d[1:]):+.4f} to {max(d[1:]):+.4f}', '-', '-', None)
+    # Where the coning term points: against the error exp leaves, and against the bias a fit absorbs.
+    q6, qe = r.run(DEFAULT, 'average'), r.run('exp', 'average')
+    ee, c = r.error_vectors(qe), r.error_vectors(q6) - r.error_vectors(qe)
+    cos = float(np.sum(ee * c) / math.sqrt(np.sum(ee * ee) * np.sum(c * c)))
+    span = (r.gt_t[r.ib[-1]] - r.gt_t[r.ib[0]]) * 1e-9
+    fit = np.linalg.norm(r.rms_fitted_bias(DEFAULT, 'average')[1] - r.rms_fitted_bias('exp', 'average')[1])
+    t.add(f'average, no offset: {DEFAULT} - exp, the coning term against the error of exp',
+          f'cosine {cos:.2f}', f'its rate {math.degrees(np.linalg.norm(c[-1])) / span:.1e} deg/s; the fitted '
+          f'biases differ by {math.degrees(fit):.1e} deg/s', '-', '-', None)
+    # An offset shifts every stamp alike, so the steps are those without it; only the instant
+    # the state is compared at moves (q_at_stamp), for both methods. What that alone does:
+    for model in ('instantaneous', 'average'):
+        off = r.time_offset(model)
+        shifts = (0.0, off / 2, off, 1.5 * off)
+        d = [r.rms(r.run(DEFAULT, model, s)) - r.rms(r.run('exp', model, s)) for s in shifts]
+        t.add(f'{model}: {DEFAULT} - exp with the comparison moved by '
+              + ', '.join(f'{-s * 1e3 + 0.0:.2f}' for s in shifts) + ' ms',
+              ' '.join(f'{x:+.4f}' for x in d) + ' deg', '-', '-', '-', None)
     t.add('sampling error of the rest-period mean', ' '.join(f'{x:.1e}' for x in se) + ' rad/s', '-', '-', '-', None)
     return t
 

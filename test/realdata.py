@@ -78,6 +78,13 @@ class Recording:
         """RMS error (deg) over every ground-truth sample."""
         return math.degrees(math.sqrt(np.mean(Q.angle_between(q[self.ia], self.gt_q[self.ib]) ** 2)))
 
+    def error_vectors(self, q):
+        """Small-angle error rotation vectors (rad) of ``q`` against the truth, at every truth
+        sample: the vector part of conj(q_truth) q, doubled."""
+        e = Q._mul_np(Q.conjugate(self.gt_q[self.ib]), q[self.ia])
+        e[e[:, 0] < 0] *= -1.0
+        return 2.0 * e[:, 1:]
+
     def time_offset(self, rate_model):
         """The estimated gyro_time_offset (s) for a rate model."""
         return estimate_time_offset(self.imu_t, self.imu_w, self.gt_t, self.gt_q, rate_model=rate_model)[0]
@@ -90,10 +97,7 @@ class Recording:
         h = 2e-5
 
         def resid(bb):
-            q = self.run(method, rate_model, offset, bb)
-            e = Q._mul_np(Q.conjugate(self.gt_q[self.ib]), q[self.ia])
-            e[e[:, 0] < 0] *= -1.0
-            return 2.0 * e[:, 1:]
+            return self.error_vectors(self.run(method, rate_model, offset, bb))
         for _ in range(iterations):
             r0 = resid(b).ravel()
             J = np.stack([(resid(b + h * np.eye(3)[i]).ravel() - r0) / h for i in range(3)], 1)
