@@ -22,7 +22,7 @@
     gyro_bias: [0.0, 0.0, 0.0]                # rad/s in frd, subtracted from every rate
     bias_estimation_duration: 0.0             # s at rest to average the bias (not with gyro_bias); 0 = off
     stationarity_max_std: 0.02                # rad/s per axis; more over the rest period = moving start
-    moving_start: retry                       # retry the rest period, or raise (tools exit 2)
+    moving_start: retry                       # retry the rest period, or raise (tools exit 2); read-only
     earth_rate: false                         # integrate w_frd_ned = w_frd_i - R_frd_ned w_ned_i
     latitude_deg: 0.0                         # deg, for earth_rate
     constant_dt: 0.0                          # s per sample; 0 = dt from header stamps
@@ -63,7 +63,7 @@
     # TF (read-only): the robot's frames in from /tf_static and /tf; the attitude out on /tf
     tf_listen: false                          # take /tf_static and /tf into the frame tree (tf2 rules)
     publish_tf: false                         # publish tf_child_frame in tf_parent_frame on /tf per published sample
-    tf_parent_frame: enu                      # e.g. odom
+    tf_parent_frame: enu                      # e.g. odom: a frame of the frames file, or of TF with tf_listen
     tf_child_frame: flu                       # e.g. base_link (FLU of the body in the frames file)
     publish_tf_static: false                  # the frames file's static edges once on /tf_static (transient local)
     world_frame: ned                          # frame id of attitude/pose (read-only)
@@ -76,3 +76,4 @@
     orientation_stddev: 0.01                  # rad, 1-sigma in the published orientation covariances
     diagnostics_period: 1.0                   # s of wall time between /diagnostics messages (read-only)
     no_data_timeout: 1.0                      # s without samples before diagnostics WARN
+    output_decimation: 1                      # publish every N-th accepted sample (every one is integrated)

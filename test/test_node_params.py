@@ -14,7 +14,7 @@ from frames_kin.core import quaternion as Q
 from frames_kin.core.euler import quaternion_from_euler321
 from frames_kin.core.integrator import METHODS
 from frames_kin.core.kinematics import earth_rate_ned
-from frames_kin.ros.params import PARAMETERS
+from frames_kin.ros.params import coerce, PARAMETERS
 from rosclient import offline, quat, Running, stamp_ns, stream
 from rosproc import NodeProcess
 
@@ -58,6 +58,24 @@ CHANGES = [
 def test_every_runtime_parameter_is_in_the_sweep():
     runtime = {n for n, v in PARAMETERS.items() if not v[2]} - {'integrator'}
     assert runtime == {n for n, _ in CHANGES}, runtime ^ {n for n, _ in CHANGES}
+
+
+def test_the_shipped_params_file_lists_every_parameter_at_its_default():
+    # The README says config/params.yaml lists every parameter with its default; found in use,
+    # output_decimation was missing. Read-only ones say so in their comment or section.
+    import yaml
+    text = (REPO / 'config' / 'params.yaml').read_text()
+    values = yaml.safe_load(text)['/**']['ros__parameters']
+    assert set(values) == set(PARAMETERS), set(values) ^ set(PARAMETERS)
+    for name, (default, *_rest) in PARAMETERS.items():
+        assert coerce(name, values[name]) == default, (name, values[name], default)
+    section = ''
+    for line in text.splitlines():
+        if line.strip().startswith('#'):
+            section = line
+        key = line.split(':', 1)[0].strip()
+        if key in PARAMETERS and PARAMETERS[key][2]:
+            assert 'read-only' in line or 'read-only' in section, line
 
 
 @pytest.mark.parametrize('pure', [False, True], ids=['compiled', 'pure_python'])

@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from conftest import REPO, require_ros
 from frames_kin.core.frame_tree import FrameTree
-from frames_kin.core.tf_ingest import TfIngest, TfRejected
+from frames_kin.core.tf_ingest import static_edges, TfIngest, TfRejected
 from rosclient import quat, Running, stamp_ns, stream
 
 T0 = 1_700_000_000_000_000_000
@@ -81,6 +81,70 @@ def test_tf_edges_interpolate_like_tf2():
     got = Rotation.from_quat([m.q[1], m.q[2], m.q[3], m.q[0]])
     assert (got.inv() * want).magnitude() < 1e-12
     np.testing.assert_allclose(m.p, (0.25, 0.5, 0.0), atol=1e-12)
+
+
+def _rot(q):
+    return Rotation.from_quat([q[1], q[2], q[3], q[0]])
+
+
+def _wxyz(r):
+    x, y, z, w = r.as_quat()
+    return (w, x, y, z)
+
+
+def _one_tf_tree(edges):
+    """The parent of every child in ``edges`` ((parent, child) pairs): tf2's rules hold."""
+    parents = {}
+    for a, b in edges:
+        assert b not in parents, f'{b!r} has two parents: {parents.get(b)!r} and {a!r}'
+        parents[b] = a
+    for f in parents:                                  # no loop: every chain ends at a root
+        seen = set()
+        while f in parents:
+            assert f not in seen, f'a loop through {f!r}'
+            seen.add(f)
+            f = parents[f]
+    return parents
+
+
+def test_static_edges_hang_off_the_tf_edge_with_one_parent_each():
+    # A tree with rotated and translated static edges on both sides of the moving one. The
+    # oracle: every frame's pose in ned composed with scipy from the definitions alone.
+    rng = np.random.default_rng(16)
+    spec = [('enu', 'ned'), ('map', 'enu'), ('flu', 'frd'), ('base_link', 'flu'), ('cam', 'base_link'),
+            ('imu_link', 'frd'), ('arm', 'imu_link'), ('other', 'ned')]
+    tree, pose = FrameTree(), {'ned': (Rotation.identity(), np.zeros(3))}
+    q_frd = _wxyz(Rotation.from_rotvec([0.3, -0.2, 1.1]))
+    tree.add_frame('frd', 'ned', dynamic=True)
+    tree.set_dynamic('frd', 0, q_frd)
+    pose['frd'] = (_rot(q_frd), np.zeros(3))
+    defs = {}
+    for child, parent in spec:
+        r, t = Rotation.random(random_state=rng), rng.normal(size=3)
+        tree.add_frame(child, parent, _wxyz(r), tuple(t))
+        defs[child] = parent
+        rp, tp = pose[parent]
+        pose[child] = (rp * r, tp + rp.apply(t))
+    world, body = {'ned', 'enu', 'map', 'other'}, {'frd', 'flu', 'base_link', 'cam', 'imu_link', 'arm'}
+    for ends in [(), ('enu', 'flu'), ('enu', 'base_link'), ('map', 'cam'), ('odom', 'base_link'), ('frd', 'flu')]:
+        got = static_edges(tree, *ends)
+        pairs = [(a, b) for a, b, _, _ in got] + ([ends] if ends else [])
+        parents = _one_tf_tree(pairs)
+        assert len(got) == len(spec) - (ends == ('frd', 'flu')), (ends, got)   # frd -> flu is the /tf edge
+        for side in (world, body):               # a side that holds an end hangs off tf_parent
+            if side & set(ends):
+                for f in side:
+                    while f in parents:
+                        f = parents[f]
+                    assert f == ends[0], (ends, side, parents)
+        if not ends:
+            assert set(pairs) == {(p_, c) for c, p_ in defs.items()}
+        for a, b, q, t in got:
+            ra, ta = pose[a]
+            rb, tb = pose[b]
+            want_r, want_t = ra.inv() * rb, ra.inv().apply(tb - ta)
+            assert (_rot(q).inv() * want_r).magnitude() < 1e-12, (ends, a, b)
+            np.testing.assert_allclose(t, want_t, atol=1e-12)
 
 
 # -- the type -------------------------------------------------------------------------------
@@ -249,9 +313,28 @@ def test_tf_out_equals_pose_enu_and_follows_the_frame_names(ros):
             qa, qb = np.array([r.w, r.x, r.y, r.z]), np.array([e.w, e.x, e.y, e.z])
             assert min(np.abs(qa - qb).max(), np.abs(qa + qb).max()) < 1e-12
         assert c.spin(10.0, lambda: static)
-        names = {(t.header.frame_id, t.child_frame_id) for t in static[-1].transforms}
-        assert ('frd', 'flu') in names and ('ned', 'enu') in names and ('flu', 'base_link') in names
-        assert not any(child == 'frd' for _, child in names)          # the moving edge is on /tf only
+        # /tf and /tf_static together: one tree (tf2's rules), every frame below enu, and the
+        # chain it gives for frd in ned is the node's own attitude/pose at each stamp
+        edges = {(t.header.frame_id, t.child_frame_id): t for t in static[-1].transforms}
+        parents = _one_tf_tree(list(edges) + [('enu', 'base_link')])
+        assert set(parents) == {'ned', 'frd', 'flu', 'base_link', 'imu_link', 'imu_frd'}, parents
+        assert all(parents[f] in parents or parents[f] == 'enu' for f in parents)
+
+        def in_parent(t):
+            r, p = t.transform.rotation, t.transform.translation
+            return _rot((r.w, r.x, r.y, r.z)), np.array([p.x, p.y, p.z])
+        for m in c.pose:
+            s = stamp_ns(m.header)
+            chain = {f: edges[(parents[f], f)] for f in parents if f != 'base_link'}
+            chain['base_link'] = tfs[s]
+
+            def in_enu(f):
+                if f == 'enu':
+                    return Rotation.identity()
+                return in_enu(parents[f]) * in_parent(chain[f])[0]
+            o = m.pose.orientation
+            want = in_enu('ned') * _rot((o.w, o.x, o.y, o.z))
+            assert (in_enu('frd').inv() * want).magnitude() < 1e-9, s
     finally:
         n.close()
         ros.destroy_subscription(sub)
@@ -314,5 +397,8 @@ def test_replay_writes_tf_matching_pose_enu(tmp_path):
         o = e.pose.orientation
         qb = np.array([o.w, o.x, o.y, o.z])
         assert min(np.abs(qa - qb).max(), np.abs(qa + qb).max()) < 1e-12
-    assert len(msgs['/tf_static']) == 1 and len(msgs['/tf_static'][0].transforms) >= 4
+    assert len(msgs['/tf_static']) == 1
+    static = [(t.header.frame_id, t.child_frame_id) for t in msgs['/tf_static'][0].transforms]
+    parents = _one_tf_tree(static + [('enu', 'flu')])           # with the /tf edge, one tree
+    assert set(parents) == {'ned', 'frd', 'flu', 'base_link', 'imu_link', 'imu_frd'}, parents
     assert REPO.exists()

@@ -106,11 +106,39 @@ class TfIngest:
         return 'added'
 
 
-def static_edges(tree):
-    """(parent, child, q, p) of every static edge of ``tree`` (what /tf_static carries)."""
-    out = []
+def static_edges(tree, tf_parent=None, tf_child=None):
+    """(parent, child, q, p) of the static edges of ``tree``, for ``/tf_static``.
+
+    Alone they keep the tree's direction. With the ``/tf`` edge ``tf_parent`` -> ``tf_child``
+    (publish_tf), the static edges joined to either frame are turned to hang off it, so that
+    with that edge every frame has one parent, as tf2 requires: with the default frames and
+    ``enu`` -> ``flu`` on ``/tf``, ``enu`` -> ``ned`` and ``flu`` -> ``frd`` (the tree has
+    ``ned`` -> ``enu`` and ``frd`` -> ``flu``), and ``frd``'s other children below it. A static
+    path between the two frames, which would close a loop with the ``/tf`` edge, is left out
+    where it meets. ``q``, ``p``: the pose of child in parent."""
+    static = {}
     for f in tree.frames():
         e = tree.edge(f)
         if e is not None and e[1] == 'static':
-            out.append((e[0], f, e[2], e[3]))
+            static[f] = e
+    joined = {}
+    for c, e in static.items():
+        joined.setdefault(e[0], []).append(c)
+        joined.setdefault(c, []).append(e[0])
+    out, seen = [], set()
+    queue = [f for f in dict.fromkeys((tf_parent, tf_child)) if f is not None and tree.has_frame(f)]
+    seen.update(queue)
+    while queue:                                       # breadth first: the shortest chains
+        u = queue.pop(0)
+        for v in sorted(joined.get(u, ())):
+            if v in seen:
+                continue
+            seen.add(v)
+            queue.append(v)
+            if v in static and static[v][0] == u:
+                out.append((u, v, static[v][2], static[v][3]))
+            else:                                      # the tree's edge v -> u, turned round
+                m = tree.lookup(u, v)
+                out.append((u, v, m.q, m.p))
+    out += [(e[0], c, e[2], e[3]) for c, e in sorted(static.items()) if c not in seen]
     return out

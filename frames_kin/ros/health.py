@@ -17,7 +17,7 @@ REASON_TEXT = {
     'tf_conflict_with_file': 'refused: it disagrees with the frames file',
     'tf_protected': "refused: the integrator's own edge",
     'tf_old_data': 'refused: older than the newest sample of its edge (TF_OLD_DATA)',
-    'zero_stamp': 'header.stamp is zero',
+    'zero_stamp': 'header.stamp is zero or before 1970 (negative)',
     'duplicate_stamp': 'same stamp as the previous sample',
     'backwards_stamp': 'stamp older than the previous sample (less than time_jump_threshold back)',
     'saturated': 'an axis beyond max_rate (gyro saturated)',

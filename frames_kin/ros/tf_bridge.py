@@ -60,13 +60,15 @@ class TfBridge:
         self.static_pub = None
         if p['publish_tf_static']:
             self.static_pub = node.create_publisher(TFMessage, '/tf_static', _STATIC_OUT)
-            self.static_pub.publish(self.static_message(self.tree, node.get_clock().now().nanoseconds))
+            ends = (self.parent, self.child) if p['publish_tf'] else ()
+            self.static_pub.publish(self.static_message(self.tree, node.get_clock().now().nanoseconds, *ends))
 
     @staticmethod
-    def static_message(tree, stamp_ns):
-        """Every static edge of the tree (the frames file's) as one TFMessage."""
+    def static_message(tree, stamp_ns, tf_parent=None, tf_child=None):
+        """The tree's static edges (the frames file's) as one TFMessage; hung off the /tf edge
+        ``tf_parent`` -> ``tf_child`` when given (core.tf_ingest.static_edges)."""
         msg = TFMessage()
-        for parent, child, q, p in static_edges(tree):
+        for parent, child, q, p in static_edges(tree, tf_parent, tf_child):
             _transform(msg, parent, child, stamp_ns, q, p)
         return msg
 

@@ -149,6 +149,10 @@ def main(argv=None):
 def check_args(args):
     """Refuse option combinations that would do nothing or be ignored, before any work."""
     comparing = bool(args.compare or args.truth_topic)
+    for opt, val in (('--plot', args.plot), ('--tolerance-deg', args.tolerance_deg),
+                     ('--at', args.at or None)):
+        if val is not None and not comparing:
+            raise ToolError(f'{opt} needs --compare or --truth-topic')
     if not (args.output or comparing):
         raise ToolError('nothing to do: give --output, --compare or --truth-topic')
     if args.truth_frame and not args.truth_topic:
@@ -157,10 +161,6 @@ def check_args(args):
         raise ToolError('--init-from-truth needs --truth-topic')
     if args.estimate_time_offset and not args.truth_topic:
         raise ToolError('--estimate-time-offset needs --truth-topic')
-    for opt, val in (('--plot', args.plot), ('--tolerance-deg', args.tolerance_deg),
-                     ('--at', args.at or None)):
-        if val is not None and not comparing:
-            raise ToolError(f'{opt} needs --compare or --truth-topic')
     if args.plot:
         bagio.check_writable_folder(pathlib.Path(args.plot).resolve().parent, '--plot: folder')
 
@@ -465,7 +465,9 @@ def write_outputs(writer, imu, res, quiet=False):
         if p.get('publish_tf_static') and n:
             from ..core.tf_ingest import static_edges
             w.add('/tf_static', bagio.TF)
-            w.write('/tf_static', int(stamps_a[0]), bagio.encode_tf_many(int(stamps_a[0]), static_edges(res.tree)))
+            ends = (p['tf_parent_frame'], p['tf_child_frame']) if p.get('publish_tf') else ()
+            t0 = int(stamps_a[0])
+            w.write('/tf_static', t0, bagio.encode_tf_many(t0, static_edges(res.tree, *ends)))
         stamps = stamps_a.tolist()
         for k in range(n):
             for topic, msgs in encoded:
