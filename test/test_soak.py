@@ -166,6 +166,17 @@ def test_service_fuzz(ros):
     try:
         cli = node.create_client(TransformVector, 'transform_vector')
         assert cli.wait_for_service(timeout_sec=20)
+        # wait_for_service sees the request path only; until DDS has matched the reply path too,
+        # a reply can be lost. Seen once with a core kept busy: request 0 had no answer within
+        # 5 s (the cause inferred). One plain request, re-sent until answered, makes sure the
+        # node answers before the fuzzing counts anything.
+        for _ in range(10):
+            fut = cli.call_async(TransformVector.Request(source_frame='ned', target_frame='enu'))
+            ros.spin_until_future_complete(node, fut, timeout_sec=2)
+            if fut.done():
+                break
+            cli.remove_pending_request(fut)
+        assert fut.done(), 'transform_vector never answered a plain request'
         answered = 0
         for k in range(1500):
             if k % 2:                   # every other request well-formed, the rest anything
