@@ -337,8 +337,9 @@ def rest_bias_table():
     plain, coned = one_step_coning(r, 0.0), one_step_coning(r, 1.0 / 12.0)
     t.add('average, no offset: one-step coning (a_k + a_{k-1} x a_k / 12) - plain product', f'{coned - plain:+.4f} deg',
           f'{coned:.4f} against {plain:.4f}', '-', '-', None)
-    rows = [('average', 0.0, ('magnus6',)), ('average', r.time_offset('average'), ('magnus6',)),
-            ('instantaneous', r.time_offset('instantaneous'), ('magnus6', 'magnus4', 'rk4'))]
+    offset = {m: r.time_offset(m) for m in ('instantaneous', 'average')}
+    rows = [('average', 0.0, ('magnus6',)), ('average', offset['average'], ('magnus6',)),
+            ('instantaneous', offset['instantaneous'], ('magnus6', 'magnus4', 'rk4'))]
     for model, off, methods in rows:
 
         def rms(m):                       # at the rest bias, then at each drawn one
@@ -359,8 +360,7 @@ def rest_bias_table():
           f'biases differ by {math.degrees(fit):.1e} deg/s', '-', '-', None)
     # An offset shifts every stamp alike, so the steps are those without it; only the instant
     # the state is compared at moves (q_at_stamp), for both methods. What that alone does:
-    for model in ('instantaneous', 'average'):
-        off = r.time_offset(model)
+    for model, off in offset.items():
         shifts = (0.0, off / 2, off, 1.5 * off)
         d = [r.rms(r.run(DEFAULT, model, s)) - r.rms(r.run('exp', model, s)) for s in shifts]
         t.add(f'{model}: {DEFAULT} - exp with the comparison moved by '

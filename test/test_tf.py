@@ -320,20 +320,14 @@ def test_tf_out_equals_pose_enu_and_follows_the_frame_names(ros):
         assert set(parents) == {'ned', 'frd', 'flu', 'base_link', 'imu_link', 'imu_frd'}, parents
         assert all(parents[f] in parents or parents[f] == 'enu' for f in parents)
 
-        def in_parent(t):
-            r, p = t.transform.rotation, t.transform.translation
-            return _rot((r.w, r.x, r.y, r.z)), np.array([p.x, p.y, p.z])
+        fixed = {f: _rot(quat(edges[(parents[f], f)].transform.rotation)) for f in parents if f != 'base_link'}
         for m in c.pose:
             s = stamp_ns(m.header)
-            chain = {f: edges[(parents[f], f)] for f in parents if f != 'base_link'}
-            chain['base_link'] = tfs[s]
+            chain = {**fixed, 'base_link': _rot(quat(tfs[s].transform.rotation))}
 
             def in_enu(f):
-                if f == 'enu':
-                    return Rotation.identity()
-                return in_enu(parents[f]) * in_parent(chain[f])[0]
-            o = m.pose.orientation
-            want = in_enu('ned') * _rot((o.w, o.x, o.y, o.z))
+                return Rotation.identity() if f == 'enu' else in_enu(parents[f]) * chain[f]
+            want = in_enu('ned') * _rot(quat(m.pose.orientation))
             assert (in_enu('frd').inv() * want).magnitude() < 1e-9, s
     finally:
         n.close()

@@ -21,6 +21,7 @@
 Each refusal raises ``TfRejected`` with a ``reason`` (one of ``REASONS``) and a message; the
 caller counts them. Frames that arrive are usable at once by every lookup.
 """
+import collections
 import math
 
 from .checks import QUATERNION_NORM_TOLERANCE
@@ -126,10 +127,10 @@ def static_edges(tree, tf_parent=None, tf_child=None):
         joined.setdefault(e[0], []).append(c)
         joined.setdefault(c, []).append(e[0])
     out, seen = [], set()
-    queue = [f for f in dict.fromkeys((tf_parent, tf_child)) if f is not None and tree.has_frame(f)]
+    queue = collections.deque(f for f in dict.fromkeys((tf_parent, tf_child)) if f is not None and tree.has_frame(f))
     seen.update(queue)
     while queue:                                       # breadth first: the shortest chains
-        u = queue.pop(0)
+        u = queue.popleft()
         for v in sorted(joined.get(u, ())):
             if v in seen:
                 continue
