@@ -17,12 +17,14 @@ setup(
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
     ],
-    # Optional compiled kernels (frames_kin/core/_kernels.c, _filter.c) and service conversions
-    # (frames_kin/ros/_srvconv.c): without a C compiler the build goes on and the package runs its
-    # pure-Python paths (see docs/kernels.md).
+    # Optional compiled kernels (frames_kin/core/_kernels.c, the module table, and one file per
+    # kernel) and service conversions (frames_kin/ros/_srvconv.c): without a C compiler the build
+    # goes on and the package runs its pure-Python paths (see docs/kernels.md).
     ext_modules=[Extension('frames_kin.core._kernels',
-                           ['frames_kin/core/_kernels.c', 'frames_kin/core/_filter.c'],
-                           depends=['frames_kin/core/_kernels.h'],
+                           ['frames_kin/core/_kernels.c', 'frames_kin/core/_rotations.c',
+                            'frames_kin/core/_integrator.c', 'frames_kin/core/_frames.c',
+                            'frames_kin/core/_filter.c'],
+                           depends=sorted(glob('frames_kin/core/*.h')),
                            extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno', '-pthread'],
                            extra_link_args=['-pthread'], optional=True),
                  # the transform_vector service's request and response as tuples (frames_kin/ros/srvconv.py)

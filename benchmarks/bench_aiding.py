@@ -5,19 +5,15 @@ imufusion and ahrs (Madgwick, Mahony; Madgwick at beta 0.1 stands for imu_tools'
 BROAD's metrics; and the cost per sample against correction none."""
 import math
 import pathlib
-import sys
 import time
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from common import per_run, Table
+from support.aiding import BROAD, broad_trial, R_ENU_NED
 
 HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / 'test'))
-
-TRIALS = ('broad_02_undisturbed_slow_rotation_B', 'broad_11_undisturbed_slow_translation_B')
-R_ENU_NED = Rotation.from_rotvec(math.pi * np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0))
 R_ENU_NWU = Rotation.from_euler('z', 90.0, degrees=True)      # ahrs' Madgwick works in NWU
 
 
@@ -116,8 +112,6 @@ def peers(imu, mag, meta):
 
 def run():
     """Return the tables."""
-    from test_aiding import _broad
-
     from frames_kin.core.aiding import AidingConfig
     from frames_kin.core.batch import filter_run, propagate
     from frames_kin.paths import share_file
@@ -140,8 +134,8 @@ def run():
     figures = HERE.parent / 'docs' / 'figures'
     figures.mkdir(exist_ok=True)
     frames = share_file('config', 'frames.yaml')
-    for name in TRIALS:
-        imu, mag, truth, meta = _broad(name)
+    for name in BROAD:
+        imu, mag, truth, meta = broad_trial(name)
         short = name[:8]
         ours = {}
         curves = []
@@ -191,7 +185,7 @@ def run():
             acc_t.add(f'{short} gravity_mag total / heading; gravity inclination',
                       f'{gm[0]:.3f} / {gm[1]:.3f}; {g:.3f}', f'{k}: {f9[0]:.3f} / {f9[1]:.3f}; {f6[2]:.3f}',
                       f'{gm[0] / f9[0]:.2f}x / {gm[1] / f9[1]:.2f}x; {g / f6[2]:.2f}x', '-', None)
-        if name != TRIALS[0]:
+        if name != BROAD[0]:
             continue
         body = Rotation.from_rotvec([math.pi, 0.0, 0.0])
         rates, acc = body.apply(imu.rates), body.apply(imu.accel)

@@ -4,8 +4,6 @@
 ahrs' AngularRate and the classical coning algorithms as peers), fast coning, stamp patterns
 that drivers produce, the real recordings, and the per-sample cost (issues 4, 14, 19)."""
 import math
-import pathlib
-import sys
 
 import numpy as np
 
@@ -17,8 +15,6 @@ from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, MET
 from frames_kin.core.motions import coning, constant_rate, fixed_axis, tumbling
 from frames_kin.tools.simulate import interval_means
 
-HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / 'test'))
 T0 = 1_000_000_000_000
 MOTIONS = {'constant rate': constant_rate, 'fixed axis': fixed_axis, 'coning': coning, 'tumbling': tumbling}
 DEFAULT = IntegratorConfig().integrator
@@ -260,7 +256,8 @@ def cost_table():
 
 def realdata_table():
     """RMS over every truth sample of the shared recordings, every Magnus method against exp."""
-    from realdata import DATA, README_FIGURES, recording
+    from support.env import DATA
+    from support.realdata import README_FIGURES, recording
     t = Table('Real recordings: RMS over every ground-truth sample, degrees (issues 14 and 18)',
               'The shared BROAD and RepoIMU recordings, gyro only, from the first truth sample, bias = the rest-period '
               "mean (the data README's set-up; the harness reproduces its figures to 0.01 deg), for both sample "
@@ -312,7 +309,8 @@ BIAS_DRAWS, BIAS_BATCHES = 20, 20
 def rest_bias_table():
     """broad_11's rows where the default is above exp with the rest bias: whether a classical
     coning correction does the same, and whether the noise of the rest mean explains it."""
-    from realdata import DATA, recording
+    from support.env import DATA
+    from support.realdata import recording
     name = 'broad_11_undisturbed_slow_translation_B'
     t = Table('broad_11 with the rest bias: the coning correction against exp (issue 14)',
               'The rows of the table above where the default is above exp with the rest-period bias. The classical '

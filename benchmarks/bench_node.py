@@ -5,17 +5,13 @@ sample against bare rclpy echo nodes, the highest lossless rate with service cli
 another process keeps one core busy, FrameListener lookups, a 60 s load run and faults.
 Every process is separate, DDS on loopback."""
 import os
-import pathlib
 import random
 import subprocess
 import sys
 import time
 
 from common import Table
-
-HERE = pathlib.Path(__file__).resolve().parent
-TEST = HERE.parent / 'test'
-sys.path.insert(0, str(TEST))
+from support.env import SUPPORT
 
 RATED_HZ = 400
 STEPS = (100, 200, 300, 400, 600, 800, 1000, 1250, 1500, 2000, 2500, 3000)
@@ -56,12 +52,12 @@ class Proc:
 
 
 def node_cmd(*ros_args):
-    from rosproc import node_executable
+    from support.rosproc import node_executable
     return [node_executable(), '--ros-args', *ros_args]
 
 
 def echo_cmd(raw=False):
-    return [sys.executable, str(TEST / 'echo_node.py')] + (['--raw'] if raw else [])
+    return [sys.executable, str(SUPPORT / 'echo_node.py')] + (['--raw'] if raw else [])
 
 
 def cpu_per_sample(cmd, up, rate=RATED_HZ, seconds=10.0):
@@ -69,7 +65,7 @@ def cpu_per_sample(cmd, up, rate=RATED_HZ, seconds=10.0):
     node = Proc(cmd)
     try:
         assert node.wait_line(up), f'{cmd} did not come up'
-        pub = subprocess.Popen([sys.executable, str(TEST / 'imu_publisher.py'), str(rate), str(seconds)],
+        pub = subprocess.Popen([sys.executable, str(SUPPORT / 'imu_publisher.py'), str(rate), str(seconds)],
                                stdout=subprocess.PIPE, text=True)
         assert pub.stdout.readline().startswith('imu_publisher matched')
         c0 = cpu_s(node.p.pid)
@@ -119,14 +115,14 @@ def lossless(kind, rates=STEPS, seconds=2.0):
     a busy-loop process keeps one core busy."""
     import rclpy  # noqa: F401
 
-    from loadgen import Driver, HammerProcess
+    from support.loadgen import Driver, HammerProcess
     busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
     bare = node = ham = None
     try:
         if kind == 'echo':
             node = Proc(echo_cmd())
             assert node.wait_line('echo_node up')
-            bare = Proc([sys.executable, str(TEST / 'trigger_server.py')])
+            bare = Proc([sys.executable, str(SUPPORT / 'trigger_server.py')])
             assert bare.wait_line('trigger_server up')
             ham = HammerProcess(3, trigger=True)
         else:
@@ -186,7 +182,7 @@ def listener_table():
     import timeit
 
     from frames_kin.ros.client import FrameClient, FrameListener
-    from loadgen import Driver
+    from support.loadgen import Driver
     t = Table('FrameListener: local lookups (issue 13)',
               'A FrameListener in a client process follows attitude_node (200 Hz IMU from a driver in the same '
               'process); lookups imu_link -> enu at the latest sample. The peer is one FrameClient call of the '
@@ -236,8 +232,8 @@ def listener_table():
 
 
 def soak_table():
-    from loadgen import Driver, HammerProcess, rss_mb
-    from rosproc import NodeProcess
+    from support.loadgen import Driver, HammerProcess, rss_mb
+    from support.rosproc import NodeProcess
     soak = Table('Load run (issue 8)', f'IMU at the rated {RATED_HZ} Hz for 60 s from a driver process, plus 3 '
                  'transform_vector clients (call_async + spin_until_future_complete, each on its own thread, what '
                  'rclpy leaves on the executor run between calls) in '

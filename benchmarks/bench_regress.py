@@ -4,13 +4,9 @@
 Dask cluster of 2 workers (scheduler and workers as processes on loopback), and the fixed cost
 per case."""
 import pathlib
-import sys
 import tempfile
 
 from common import per_run, Table
-
-HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / 'test'))
 
 
 def _suite(folder, n, duration, rate):
@@ -27,9 +23,8 @@ def _suite(folder, n, duration, rate):
 
 def run():
     """Return the table."""
-    from test_regress import Cluster
-
     from frames_kin.tools.regress import main as regress
+    from support.dask_cluster import Cluster
     tmp = pathlib.Path(tempfile.mkdtemp())
     n = 20
     suite = _suite(tmp / 'big', n, 60, 400)                  # 24 000 samples per case

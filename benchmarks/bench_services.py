@@ -4,7 +4,6 @@
 for the three client patterns Python nodes use, idle and under the rated IMU load (issue 13)."""
 import math
 import os
-import pathlib
 import random
 import statistics
 import subprocess
@@ -13,10 +12,8 @@ import threading
 import time
 
 from common import Steal, Table
-
-HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / 'test'))
-from loadgen import run_left_tasks  # noqa: E402
+from support.env import SUPPORT
+from support.loadgen import run_left_tasks
 
 PATTERNS = {
     'usual': 'call_async + rclpy.spin_until_future_complete (own executor, leftovers run between calls)',
@@ -130,8 +127,8 @@ def launch(load_hz, calls):
     from std_srvs.srv import Trigger
 
     from frames_kin_interfaces.srv import TransformVector
-    from rosproc import NodeProcess
-    bare = subprocess.Popen([sys.executable, str(HERE.parent / 'test' / 'trigger_server.py')],
+    from support.rosproc import NodeProcess
+    bare = subprocess.Popen([sys.executable, str(SUPPORT / 'trigger_server.py')],
                             stdout=subprocess.PIPE, text=True)
     node = NodeProcess()
     load = None
@@ -139,7 +136,7 @@ def launch(load_hz, calls):
         assert bare.stdout.readline().startswith('trigger_server up')
         assert node.wait_up()
         # the node needs an attitude: a short stream first (or the load itself)
-        load = subprocess.Popen([sys.executable, str(HERE.parent / 'test' / 'imu_publisher.py'),
+        load = subprocess.Popen([sys.executable, str(SUPPORT / 'imu_publisher.py'),
                                  str(load_hz or 200), str(3600 if load_hz else 0.5)],
                                 stdout=subprocess.PIPE, text=True)
         assert load.stdout.readline().startswith('imu_publisher matched')
@@ -224,7 +221,7 @@ def slowdown():
               f'first and the last {SLOWDOWN_WINDOW} calls. Upstream rclpy fixed the accumulation later (pull '
               'requests 1374 and 1702); the service benchmark above gives each client its own executor and runs '
               'what a call leaves on it before the next call, outside the timing.')
-    bare = subprocess.Popen([sys.executable, str(HERE.parent / 'test' / 'trigger_server.py')],
+    bare = subprocess.Popen([sys.executable, str(SUPPORT / 'trigger_server.py')],
                             stdout=subprocess.PIPE, text=True)
     try:
         assert bare.stdout.readline().startswith('trigger_server up')

@@ -10,25 +10,18 @@ choice is also seen where the two BROAD trials say nothing. Run:
 ``python benchmarks/bias_sigma_motion_study.py`` (about 2 minutes; part 1 needs ../shared/data/real).
 """
 import math
-import pathlib
-import sys
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
-sys.path.insert(0, str(HERE.parent / 'test'))
+from frames_kin.core.aiding import AidingConfig
+from frames_kin.core.batch import filter_run
+from frames_kin.core.integrator import IntegratorConfig
+from frames_kin.paths import share_file
+from frames_kin.tools import bagio, pipeline
+from support.aiding import BROAD, broad_score, broad_trial, D2R, incl_head_deg, R_ENU_NED, simulate
+from support.env import DATA
 
-from frames_kin.core.aiding import AidingConfig  # noqa: E402
-from frames_kin.core.batch import filter_run  # noqa: E402
-from frames_kin.core.integrator import IntegratorConfig  # noqa: E402
-from frames_kin.paths import share_file  # noqa: E402
-from frames_kin.tools import bagio, pipeline  # noqa: E402
-from realdata import DATA  # noqa: E402
-from test_aiding import _broad, BROAD, broad_score, incl_head_deg, R_ENU_NED, simulate  # noqa: E402,I100,I201
-
-D2R = math.pi / 180.0
 VALUES_DEG = (0.1, 0.08, 0.07, 0.06, 0.05, 0.04, 0.03, 0.02)
 
 
@@ -41,7 +34,7 @@ def real_data():
     import vqf
     frames = share_file('config', 'frames.yaml')
     for name in BROAD:
-        imu, mag, truth, meta = _broad(name)
+        imu, mag, truth, meta = broad_trial(name)
         print(name)
         for s in VALUES_DEG:
             p = {'bias_sigma_motion': s * D2R}

@@ -3,15 +3,9 @@
 """How far the gyro stream of each real recording lags its ground truth (docs/accuracy.md),
 with the estimator that ``frames-kin-replay --estimate-time-offset`` runs
 (``frames_kin.core.timing``). Run: ``python benchmarks/gyro_truth_lag.py`` (needs ../shared/data/real)."""
-import pathlib
-import sys
-
-HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
-sys.path.insert(0, str(HERE.parent / 'test'))
-
-from frames_kin.core.timing import estimate_time_offset  # noqa: E402
-from realdata import DATA, recording  # noqa: E402
+from frames_kin.core.timing import estimate_time_offset
+from support.env import DATA
+from support.realdata import recording
 
 
 def main():

@@ -6,11 +6,9 @@ import datetime
 import pathlib
 import sys
 
-HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
+import common
 
-import common  # noqa: E402
+HERE = pathlib.Path(__file__).resolve().parent
 
 SECTIONS = ['core', 'integrator', 'frames', 'replay', 'aiding', 'regress', 'node']
 

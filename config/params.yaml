@@ -1,79 +1,98 @@
-# attitude_node parameters; frames-kin-replay reads this same file.
-# Units: SI and radians, degrees only where the name ends in _deg.
+# attitude_node parameters; frames-kin-replay reads this same file. Generated from
+# frames_kin/core/config/schema.py: edit there, then run `python -m frames_kin.core.config.render --write`.
+# A comment gives the doc [unit; range, inclusive, or choices; read-only]. Units: SI and
+# radians, degrees only where the name ends in _deg; integers are fine where a float is meant.
 # "/**" applies to the node under any namespace or name (rcl's wildcard); a section
-# "/robot1/attitude_node:" would apply to that node only. Integers are fine where a float is meant.
+# "/robot1/attitude_node:" would apply to that node only. The table: docs/parameters.md.
 /**:
   ros__parameters:
-    # Propagation method: magnus6 (default, 6th-order, coning-aware), magnus4, exp (exact for
-    # a rate held constant over dt), rk4, euler, dcm, euler_angles (the deck's trade-offs).
+    # Propagation. The methods and their accuracy: docs/accuracy.md.
+    # attitude propagation method: magnus6 and magnus4 are coning-aware (6th and 4th order), exp is
+    # exact for a rate held over dt [magnus6 | magnus4 | exp | rk4 | euler | dcm | euler_angles]
     integrator: magnus6
-    # What a gyro sample is: instantaneous (the rate at its stamp) or average (the mean rate
-    # since the previous sample: delta-angle IMUs such as ADIS, VectorNav, Xsens); auto =
-    # instantaneous with correction none, average with correction on (docs/aiding.md).
+    # what a gyro sample is: the rate at its stamp (instantaneous) or the mean since the previous
+    # sample (average: delta-angle IMUs such as ADIS, VectorNav, Xsens); auto = instantaneous with
+    # correction none, average with correction on (docs/aiding.md) [auto | instantaneous | average]
     rate_model: auto
-    gyro_time_offset: 0.0                     # s added to every stamp; < 0 when samples lag (see replay --estimate-time-offset)
-    # Initial attitude: auto (initial_quaternion if set, else initial_euler_deg), euler,
-    # quaternion or accelerometer (roll/pitch levelled over leveling_duration, yaw from
-    # initial_euler_deg). A source that would ignore a value set here is refused.
+    # added to every gyro stamp (< 0 when samples lag); frames-kin-replay --estimate-time-offset
+    # measures it [s; -1 to 1]
+    gyro_time_offset: 0.0
+    # auto (initial_quaternion if set, else initial_euler_deg), euler, quaternion, or accelerometer
+    # (roll/pitch levelled, yaw from initial_euler_deg); a source that would ignore a value set is
+    # refused [auto | euler | quaternion | accelerometer]
     initial_attitude_source: auto
-    initial_euler_deg: [0.0, 0.0, 0.0]        # [roll, pitch, yaw] deg, frd in ned, 3-2-1
+    initial_euler_deg: [0.0, 0.0, 0.0]        # [roll, pitch, yaw] of frd in ned, 3-2-1 [deg]
     initial_quaternion: [1.0, 0.0, 0.0, 0.0]  # [w, x, y, z] q_frd_ned
-    leveling_duration: 0.5                    # s
-    gyro_bias: [0.0, 0.0, 0.0]                # rad/s in frd, subtracted from every rate
-    bias_estimation_duration: 0.0             # s at rest to average the bias (not with gyro_bias); 0 = off
-    stationarity_max_std: 0.02                # rad/s per axis; more over the rest period = moving start
-    moving_start: retry                       # retry the rest period, or raise (tools exit 2); read-only
-    earth_rate: false                         # integrate w_frd_ned = w_frd_i - R_frd_ned w_ned_i
-    latitude_deg: 0.0                         # deg, for earth_rate
-    constant_dt: 0.0                          # s per sample; 0 = dt from header stamps
-    max_dt: 0.5                               # s; a longer gap is not integrated across (restart)
-    time_jump_threshold: 1.0                  # s backwards (bag loop) -> reset to the initial attitude
-    max_rate: 35.0                            # rad/s; any axis beyond = saturated, rejected
-    dcm_orthonormalize_every: 10              # steps between Gram-Schmidt for integrator dcm
-    # Aiding (docs/aiding.md): none = pure propagation (the default), gravity = roll/pitch from
-    # the specific force and an online gyro bias, gravity_mag = also heading from imu/mag.
-    # With correction on and no initial attitude set here, the data gives it (levelled,
-    # north from the magnetometer). Defaults serve every recording; rates in rad/s.
-    correction: none                          # aiding: none | gravity | gravity_mag (none = pure propagation); read-only
-    magnetic_declination_deg: 0.0             # deg, magnetic north east of true north
-    accel_time_constant: 3.0                  # s, inclination correction (gravity)
-    mag_time_constant: 9.0                    # s, heading correction (gravity_mag)
-    accel_rejection_deg: 0.0                  # deg off the estimate that starts an acceleration excursion (held back, dropped when lasting); 0 = off
-    accel_rejection_time: 2.0                 # s an excursion may last before it is dropped
-    accel_release_velocity: 0.2               # m/s: an excursion back within it is used after all
+    leveling_duration: 0.5                    # accelerometer averaging for levelling (source accelerometer) [s; 0 to 60]
+    gyro_bias: [0.0, 0.0, 0.0]                # [x, y, z] in frd, subtracted from every rate [rad/s]
+    bias_estimation_duration: 0.0             # rest at start to average the gyro bias (not with gyro_bias); 0 = off [s; 0 to 600]
+    stationarity_max_std: 0.02                # largest gyro std per axis over the rest period; more = moving start [rad/s; 1e-6 to 10]
+    # when the rest period was not at rest: retry it, or raise (the tools exit 2) [retry | raise;
+    # read-only]
+    moving_start: retry
+    earth_rate: false                         # subtract the Earth rate: integrate w_frd_ned = w_frd_i - R_frd_ned w_ned_i
+    latitude_deg: 0.0                         # geodetic latitude for earth_rate [deg; -90 to 90]
+    constant_dt: 0.0                          # step per sample; 0 = dt from the header stamps [s; 0 to 10]
+    max_dt: 0.5                               # a longer gap is not integrated across (integration restarts) [s; 1e-6 to 3600]
+    # a jump back beyond it (bag loop, driver restart) resets to the initial attitude [s; 1e-6 to
+    # 1e6]
+    time_jump_threshold: 1.0
+    max_rate: 35.0                            # a sample beyond it on any axis is rejected as saturated [rad/s; 0.001 to 10000]
+    dcm_orthonormalize_every: 10              # steps between Gram-Schmidt for integrator dcm [steps; 1 to 100000]
+
+    # Aiding. With correction on and no initial attitude set, the data gives it (levelled, north
+    # from the magnetometer); the defaults serve every recording (docs/aiding.md).
+    # aiding: none (pure propagation), gravity (roll/pitch and an online gyro bias), gravity_mag
+    # (also heading from imu/mag) [none | gravity | gravity_mag; read-only]
+    correction: none
+    magnetic_declination_deg: 0.0             # magnetic north east of true north [deg; -180 to 180]
+    accel_time_constant: 3.0                  # of the inclination correction (gravity) [s; 0.001 to 10000]
+    mag_time_constant: 9.0                    # of the heading correction (gravity_mag) [s; 0.001 to 10000]
+    # off the estimate that starts an acceleration excursion (held back, dropped when lasting); 0 =
+    # off [deg; 0 to 89]
+    accel_rejection_deg: 0.0
+    accel_rejection_time: 2.0                 # an excursion may last before it is dropped [s; 0 to 600]
+    accel_release_velocity: 0.2               # an excursion back within it is used after all [m/s; 0 to 100]
     online_bias: true                         # estimate the gyro bias at rest and in motion (with correction)
-    bias_sigma_init: 0.008726646259971648     # rad/s, prior 1-sigma of the bias
-    bias_forgetting_time: 100.0               # s for the bias to be allowed to drift by 0.1 deg/s
-    bias_clip: 0.03490658503988659            # rad/s, the largest bias and innovation taken
-    bias_sigma_motion: 0.0008726646259971648  # rad/s (0.05 deg/s), steady-state 1-sigma of the bias in motion (docs/aiding.md)
-    bias_vertical_factor: 0.0001              # weight of the vertical bias axis in motion
-    bias_sigma_rest: 0.0005235987755982988    # rad/s, steady-state 1-sigma of the bias at rest
-    rest_time_constant: 0.5                   # s, low-pass of the rest detector
-    rest_gyro_threshold: 0.03490658503988659  # rad/s from the low-passed rate for rest
-    rest_accel_threshold: 0.5                 # m/s^2 from the low-passed specific force for rest
-    rest_min_duration: 1.5                    # s steady before rest counts
+    bias_sigma_init: 0.008726646259971648     # prior 1-sigma of the bias [rad/s; 1e-9 to 1]
+    bias_forgetting_time: 100.0               # for the bias to be allowed to drift by 0.1 deg/s [s; 0.001 to 1e6]
+    bias_clip: 0.03490658503988659            # the largest bias and innovation taken [rad/s; 0 to 1]
+    bias_sigma_motion: 0.0008726646259971648  # steady-state 1-sigma of the bias in motion (half VQF's: docs/aiding.md) [rad/s; 1e-9 to 1]
+    bias_vertical_factor: 0.0001              # weight of the vertical bias axis in motion [0 to 1]
+    bias_sigma_rest: 0.0005235987755982988    # steady-state 1-sigma of the bias at rest [rad/s; 1e-9 to 1]
+    rest_time_constant: 0.5                   # low-pass of the rest detector [s; 0.001 to 100]
+    rest_gyro_threshold: 0.03490658503988659  # largest distance from the low-passed rate at rest [rad/s; 0 to 10]
+    rest_accel_threshold: 0.5                 # largest distance from the low-passed specific force at rest [m/s^2; 0 to 100]
+    rest_min_duration: 1.5                    # steady before rest counts [s; 0 to 600]
     mag_rejection: true                       # reject magnetic disturbances (field norm and dip)
-    mag_norm_threshold: 0.1                   # relative field-norm deviation that is a disturbance
-    mag_dip_threshold_deg: 10.0               # deg of dip deviation that is a disturbance
-    mag_max_rejection_time: 60.0              # s of rejection before correcting slowly again
-    mag_new_min_rate: 0.3490658503988659     # rad/s of turning over which a steady new field becomes the reference (0: also without turning, for slow vehicles)
-    mag_max_age: 0.5                          # s: a magnetometer sample older than the IMU sample is dropped
-    accel_stddev_floor_deg: 0.5               # deg, the inclination 1-sigma the specific force supports at best (covariance)
-    mag_stddev_floor_deg: 2.0                 # deg, the heading 1-sigma the magnetometer supports at best (covariance)
-    # TF (read-only): the robot's frames in from /tf_static and /tf; the attitude out on /tf
-    tf_listen: false                          # take /tf_static and /tf into the frame tree (tf2 rules)
-    publish_tf: false                         # publish tf_child_frame in tf_parent_frame on /tf per published sample
-    tf_parent_frame: enu                      # e.g. odom: a frame of the frames file, or of TF with tf_listen
-    tf_child_frame: flu                       # e.g. base_link (FLU of the body in the frames file)
-    publish_tf_static: false                  # the frames file's static edges once on /tf_static (transient local)
-    world_frame: ned                          # frame id of attitude/pose (read-only)
-    body_frame: frd                           # frame id of attitude/euler (read-only)
-    frames_file: ''                           # frames YAML; '' = the installed config/frames.yaml (read-only)
-    history_s: 10.0                           # s of attitude history for stamped lookups (read-only)
-    imu_frame: ''                             # assume this frame for IMU rates; '' = header.frame_id
-    imu_data_world_frame: enu                 # imu/data orientation is the IMU frame in this frame (REP-145)
+    mag_norm_threshold: 0.1                   # relative field-norm deviation that is a disturbance [0 to 10]
+    mag_dip_threshold_deg: 10.0               # dip deviation that is a disturbance [deg; 0 to 180]
+    mag_max_rejection_time: 60.0              # of rejection before correcting slowly again [s; 0 to 100000]
+    # turning over which a steady new field becomes the reference (0: also without turning, for slow
+    # vehicles) [rad/s; 0 to 10]
+    mag_new_min_rate: 0.3490658503988659
+    mag_max_age: 0.5                          # a magnetometer sample older than the IMU sample is dropped [s; 0.001 to 60]
+    accel_stddev_floor_deg: 0.5               # the inclination 1-sigma the specific force supports at best (covariance) [deg; 0 to 90]
+    mag_stddev_floor_deg: 2.0                 # the heading 1-sigma the magnetometer supports at best (covariance) [deg; 0 to 180]
+
+    # TF. The robot's frames in from /tf_static and /tf, the attitude out on /tf.
+    tf_listen: false                          # take /tf_static and /tf into the frame tree (tf2 rules) [read-only]
+    publish_tf: false                         # publish tf_child_frame in tf_parent_frame on /tf per published sample [read-only]
+    # parent frame of the /tf transform (e.g. odom: of the frames file, or of TF with tf_listen)
+    # [read-only]
+    tf_parent_frame: enu
+    tf_child_frame: flu                       # child frame of the /tf transform (e.g. base_link) [read-only]
+    publish_tf_static: false                  # publish the frames file's static edges once on /tf_static (transient local) [read-only]
+
+    # Frames, topics and diagnostics. The topics and their frame ids: docs/node.md.
+    world_frame: ned                          # frame id of attitude/pose (the integrator world) [read-only]
+    body_frame: frd                           # frame id of the body (the dynamic edge written) [read-only]
+    frames_file: ''                           # frames YAML; '' = the installed config/frames.yaml [read-only]
+    history_s: 10.0                           # of attitude history kept for stamped lookups [s; 0.01 to 3600; read-only]
+    imu_frame: ''                             # frame assumed for the IMU rates; '' = header.frame_id
+    imu_data_world_frame: enu                 # world frame of the imu/data orientation (REP-145)
     publish_enu: true                         # also publish attitude/pose_enu (flu in enu)
-    orientation_stddev: 0.01                  # rad, 1-sigma in the published orientation covariances
-    diagnostics_period: 1.0                   # s of wall time between /diagnostics messages (read-only)
-    no_data_timeout: 1.0                      # s without samples before diagnostics WARN
-    output_decimation: 1                      # publish every N-th accepted sample (every one is integrated)
+    orientation_stddev: 0.01                  # 1-sigma put into the orientation covariances (correction none) [rad; 0 to 10]
+    diagnostics_period: 1.0                   # between /diagnostics messages (wall time) [s; 0.05 to 60; read-only]
+    no_data_timeout: 1.0                      # without samples before diagnostics WARN [s; 0.01 to 3600]
+    output_decimation: 1                      # publish every N-th accepted sample (every one is integrated) [samples; 1 to 100000]

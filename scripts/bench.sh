@@ -8,5 +8,8 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 # shellcheck disable=SC1091
 . scripts/env.sh
+# this checkout's frames_kin first, as scripts/test.sh has it; the benchmarks find the test
+# helpers (test/support) through benchmarks/support, whatever the path
+export PYTHONPATH="$(pwd)${PYTHONPATH:+:$PYTHONPATH}"
 pip install --disable-pip-version-check -q -r requirements-bench.txt
 exec python benchmarks/run.py "$@"

@@ -33,7 +33,7 @@ if [ "$(cat .stamps/requirements 2>/dev/null)" != "$req_hash" ]; then
 fi
 
 # Rebuild only when what colcon installs has changed (Python sources are symlinked).
-src_hash=$( { cat scripts/setup.sh requirements.txt package.xml setup.py setup.cfg frames_kin/core/_kernels.[ch] frames_kin/core/_filter.c frames_kin/ros/_srvconv.c; ls config launch frames_kin frames_kin/*/ 2>/dev/null | grep -v '[.]so$';
+src_hash=$( { cat scripts/setup.sh requirements.txt package.xml setup.py setup.cfg frames_kin/core/*.[ch] frames_kin/ros/_srvconv.c; ls config launch frames_kin frames_kin/*/ 2>/dev/null | grep -v '[.]so$';
               cat frames_kin_interfaces/CMakeLists.txt frames_kin_interfaces/package.xml frames_kin_interfaces/srv/*;
               cat third_party/tf2_msgs/CMakeLists.txt third_party/tf2_msgs/package.xml third_party/tf2_msgs/msg/*; } \
             | sha256sum | cut -d' ' -f1)

@@ -1,42 +1,26 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""Shared test set-up: loopback-only DDS with a domain of this session, the real-data path."""
+"""Shared test set-up: loopback-only DDS with a domain of this session, and the fixtures (the
+helpers themselves are in support/)."""
 import os
-import pathlib
 import random
 
 import pytest
+
+from support.env import require_ros, unavailable
 
 # Every rclpy process of the test session (this one and the nodes it starts) stays on loopback.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(10, 99)))
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
-DATA = REPO.parent / 'shared' / 'data' / 'real'
 
-
-def unavailable(msg):
-    """Something a test needs is missing: skip with ``msg``, or fail under CI=true (where all of
-    it must be there)."""
-    if os.environ.get('CI') == 'true':
-        pytest.fail(msg)
-    pytest.skip(msg)
-
-
-def require_data():
-    """The shared real-IMU bags: skip with the reason where absent, fail under CI=true."""
-    if DATA.is_dir():
-        return DATA
-    unavailable(f'real IMU bags not found at {DATA} (they live in ../shared/data beside the repo)')
-
-
-def require_ros():
-    """rclpy and the built interfaces; under CI=true their absence is a failure."""
-    try:
-        import rclpy  # noqa: F401
-        from frames_kin_interfaces.srv import TransformVector  # noqa: F401
-    except ImportError as exc:
-        unavailable(f'ROS 2 environment not available ({exc}); run scripts/test.sh')
+@pytest.fixture
+def need_kernels():
+    """The compiled kernels (frames_kin.core._kernels): skip where they are not built."""
+    from frames_kin.core._native import kernels
+    if kernels is None:
+        unavailable('frames_kin.core._kernels is not built (no C compiler at build time, or '
+                    'FRAMES_KIN_PURE_PYTHON=1); the pure-Python paths are in use')
 
 
 @pytest.fixture(scope='module')

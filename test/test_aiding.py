@@ -12,41 +12,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from conftest import require_data
 from frames_kin.core.aiding import AidingConfig, AttitudeFilter, initial_attitude_explicit
 from frames_kin.core.batch import filter_run, propagate
 from frames_kin.core.errors import ConfigError
 from frames_kin.core.integrator import IntegratorConfig
-from realdata import DATA
-
-G = 9.81
-D2R = math.pi / 180.0
-M_NED = 50e-6 * np.array([math.cos(60 * D2R), 0.0, math.sin(60 * D2R)])    # north, dip 60 deg down
-BROAD = ('broad_02_undisturbed_slow_rotation_B', 'broad_11_undisturbed_slow_translation_B')
-
-
-def simulate(seconds, hz=200.0, omega=lambda t: (0.0, 0.0, 0.0), accel_ned=None, bias=(0.0, 0.0, 0.0),
-             mag_ned=None, R0=None):
-    """Stamps, gyro (+ bias), specific force and field in frd, and the true R_frd_ned at each
-    stamp. The rate omega(t) is held over each interval (sample k = the rate over the interval
-    before it), so `average` propagation is exact and the truth is a product of exponentials."""
-    n = int(seconds * hz)
-    dt = 1.0 / hz
-    t = np.arange(n) * dt
-    R = R0 or Rotation.identity()
-    Rs, gyro = [], []
-    for k in range(n):
-        w = np.array(omega(t[k]))
-        if k:
-            R = R * Rotation.from_rotvec(w * dt)
-        Rs.append(R)
-        gyro.append(w + bias)
-    Rt = Rotation.concatenate(Rs)
-    a = np.zeros((n, 3)) if accel_ned is None else np.array([accel_ned(x) for x in t])
-    f = Rt.inv().apply(a - np.array([0.0, 0.0, G]))             # f = R^T (a - g), g down in NED
-    m = Rt.inv().apply(np.array([mag_ned(x) if mag_ned else M_NED for x in t]))
-    stamps = (1_000_000_000 + np.round(t * 1e9)).astype(np.int64)
-    return stamps, np.array(gyro), f, m, Rt
+from support.aiding import (BROAD, broad_score, broad_trial, D2R, incl_head_deg, M_NED, R_ENU_NED, R_FRD_IMU,
+                            simulate, wobble)
+from support.env import DATA, require_data
 
 
 def run(stamps, gyro, f, m=None, explicit=False, q0=None, **aid):
@@ -55,20 +27,6 @@ def run(stamps, gyro, f, m=None, explicit=False, q0=None, **aid):
                                           mag_stamps=None if m is None else stamps, mag_fields=m,
                                           explicit_initial=explicit, initial_q=q0)
     return Rotation.from_quat(q[:, [1, 2, 3, 0]]), sd, counts
-
-
-def incl_head_deg(R_est, R_true):
-    """BROAD's split of the error e = est * true^-1 (world z vertical)."""
-    e = (R_est * R_true.inv()).as_quat()
-    w, z = np.abs(e[:, 3]), e[:, 2]
-    head = 2.0 * np.arctan2(np.abs(z), w)
-    incl = 2.0 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0.0, 1.0))
-    return np.degrees(incl), np.degrees(head)
-
-
-def wobble(t):
-    # a slow tumble that makes every bias axis observable through the inclination
-    return (0.6 * math.sin(0.7 * t), 0.5 * math.cos(0.5 * t), 0.8 * math.sin(0.3 * t + 1.0))
 
 
 # -- configuration -------------------------------------------------------------------------
@@ -242,42 +200,6 @@ def test_set_attitude_holds_and_the_corrections_continue_from_it():
 
 # -- real data -----------------------------------------------------------------------------
 
-def _broad(name):
-    require_data()
-    import yaml
-
-    from frames_kin.tools import bagio
-    with bagio.open_reader(DATA / name) as r:
-        raw = bagio.read_raw(r, {'/imu/data_raw': (bagio.IMU,), '/imu/mag': (bagio.MAG,),
-                                 '/ground_truth/pose': (bagio.POSE,)})
-        imu = bagio.read_imu(r, '/imu/data_raw', raws=raw['/imu/data_raw'][1])
-        mag = bagio.read_mag(r, '/imu/mag', raw['/imu/mag'][1])
-        truth = bagio.read_orientations(r, '/ground_truth/pose', *raw['/ground_truth/pose'][::-1])
-    meta = yaml.safe_load((DATA / name / 'truth_meta.yaml').read_text())
-    return imu, mag, truth, meta
-
-
-R_ENU_NED = Rotation.from_rotvec(math.pi * np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0))
-R_FRD_IMU = Rotation.from_rotvec([math.pi, 0.0, 0.0])        # imu_link = flu axes on frd
-
-
-def broad_score(stamps, R_imu_enu, truth, meta):
-    """BROAD's metrics over the movement samples that have truth: RMS total, heading,
-    inclination (deg), and the error rotation vectors and sample indices."""
-    idx = np.concatenate([np.arange(a, b) for a, b in meta['movement_segments_index']])
-    _, ia, ib = np.intersect1d(stamps[idx], truth[0], return_indices=True)
-    e = R_imu_enu[idx[ia]] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()
-    q = e.as_quat()
-    w, z = np.abs(q[:, 3]), q[:, 2]
-    tot = 2 * np.arccos(np.clip(w, 0, 1))
-    head = 2 * np.arctan2(np.abs(z), w)
-    inc = 2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1))
-
-    def rms(x):
-        return float(np.degrees(np.sqrt(np.mean(x ** 2))))
-    return (rms(tot), rms(head), rms(inc)), e.as_rotvec(), idx[ia]
-
-
 def vqf_online(imu, mag, meta):
     import vqf                          # requirements.txt (a test oracle, not a runtime dependency)
     ts = 1.0 / meta['timing']['sample_rate_hz']
@@ -292,7 +214,7 @@ def vqf_online(imu, mag, meta):
 
 @pytest.fixture(scope='module', params=BROAD)
 def broad(request):
-    return (request.param,) + _broad(request.param)
+    return (request.param,) + broad_trial(request.param)
 
 
 @pytest.fixture(scope='module')
@@ -321,7 +243,7 @@ def test_gravity_reproduces_vqf_with_its_integration():
     # with VQF's own propagation (exp, each sample the rate over the interval before it) and
     # its parameters, the gravity filter is VQF's 6D filter: the same inclination at every
     # sample, the same bias
-    imu, mag, truth, meta = _broad(BROAD[0])
+    imu, mag, truth, meta = broad_trial(BROAD[0])
     q6, _, v = vqf_online(imu, mag, meta)
     cfg = IntegratorConfig(integrator='exp', rate_model='average')
     R_mount = R_FRD_IMU.as_quat()
@@ -408,7 +330,7 @@ def test_replay_applies_the_correction_from_the_yaml(tmp_path, capsys):
     line = next(ln for ln in text.out.splitlines() if 'gyro only (correction none' in ln)
     assert float(line.split('RMS ')[1].split()[0]) > 5.0 * rms, line
     # imu/data carries the filter's covariance: the same as the core's batch path
-    imu, mag, truth, meta = _broad(BROAD[1])
+    imu, mag, truth, meta = broad_trial(BROAD[1])
     from frames_kin.paths import share_file
     from frames_kin.tools import pipeline
     res = pipeline.run(imu, {'correction': 'gravity_mag'}, share_file('config', 'frames.yaml'), mag=mag)

@@ -9,9 +9,9 @@ import threading
 import numpy as np
 import pytest
 
-from conftest import require_ros
 from frames_kin.core import errors
-from rosclient import Running, stamp_ns, stream
+from support.env import require_ros
+from support.rosclient import Running, stamp_ns, stream
 
 MOUNTED = """frames:
   - {name: frd, parent: ned, dynamic: true}

@@ -14,8 +14,7 @@ from scipy.spatial.transform import Rotation
 from frames_kin.core.aiding import AidingConfig, AttitudeFilter, FILTER_COUNTS
 from frames_kin.core.batch import filter_run
 from frames_kin.core.integrator import IntegratorConfig
-from test_aiding import _broad, BROAD, simulate, wobble  # noqa: I100,I201
-from test_kernels import need_kernels  # noqa: F401  (a fixture)
+from support.aiding import BROAD, broad_trial, simulate, wobble
 
 
 def messy_aided_stream(seed, seconds=40.0, hz=200.0, jitter=False, mag_offset_ns=-1_000_000, R0=None):
@@ -141,7 +140,7 @@ class BranchCount:
 
 @pytest.mark.parametrize('case', list(CASES))
 @pytest.mark.parametrize('seed', [1, 2])
-def test_compiled_filter_is_bit_identical_to_python(need_kernels, monkeypatch, case, seed):  # noqa: F811
+def test_compiled_filter_is_bit_identical_to_python(need_kernels, monkeypatch, case, seed):
     icfg, acfg, skw = CASES[case]
     stamps, gyro, f, valid, ms, mf = messy_aided_stream(seed, **skw)
     cfg, aid = IntegratorConfig(**icfg), AidingConfig(**acfg)
@@ -165,7 +164,7 @@ def test_compiled_filter_is_bit_identical_to_python(need_kernels, monkeypatch, c
         assert counts['mag_rejected'] >= (0 if acfg.get('mag_rejection') is False else 10)
 
 
-def test_explicit_start_and_no_specific_force(need_kernels):  # noqa: F811
+def test_explicit_start_and_no_specific_force(need_kernels):
     stamps, gyro, f, valid, ms, mf = messy_aided_stream(3)
     cfg, aid = IntegratorConfig(), AidingConfig(correction='gravity_mag')
     q0 = tuple(Rotation.from_euler('xyz', [10, -5, 30], degrees=True).as_quat()[[3, 0, 1, 2]])
@@ -176,8 +175,8 @@ def test_explicit_start_and_no_specific_force(need_kernels):  # noqa: F811
     assert c[4]['accel_missing'] > 0.9 * stamps.size
 
 
-def test_compiled_filter_is_bit_identical_on_broad(need_kernels):  # noqa: F811
-    imu, mag, _, _ = _broad(BROAD[1])
+def test_compiled_filter_is_bit_identical_on_broad(need_kernels):
+    imu, mag, _, _ = broad_trial(BROAD[1])
     body = Rotation.from_rotvec([math.pi, 0.0, 0.0])            # imu_link (flu) on frd
     cfg = IntegratorConfig(rate_model='average')
     c, p = both(imu.stamps, body.apply(imu.rates), cfg, AidingConfig(correction='gravity_mag'),
@@ -187,7 +186,7 @@ def test_compiled_filter_is_bit_identical_on_broad(need_kernels):  # noqa: F811
     assert c[4]['mag_applied'] > 0.6 * len(imu.stamps) and c[4]['mag_rejected'] > 0
 
 
-def test_the_gate_takes_the_python_loop(need_kernels):  # noqa: F811
+def test_the_gate_takes_the_python_loop(need_kernels):
     aid = AidingConfig(correction='gravity', accel_rejection_deg=5.0)
     assert not AttitudeFilter(IntegratorConfig(), aid).compiled_batch
     assert not AttitudeFilter(IntegratorConfig(), AidingConfig()).compiled_batch      # none: propagate
@@ -196,7 +195,7 @@ def test_the_gate_takes_the_python_loop(need_kernels):  # noqa: F811
     assert_identical(c, p)
 
 
-def test_counts_and_inputs_survive(need_kernels):  # noqa: F811
+def test_counts_and_inputs_survive(need_kernels):
     stamps, gyro, f, valid, ms, mf = messy_aided_stream(5, seconds=12.0)
     refs = [sys.getrefcount(x) for x in (stamps, gyro, f, ms, mf)]
     cfg, aid = IntegratorConfig(), AidingConfig(correction='gravity_mag')
@@ -208,22 +207,23 @@ def test_counts_and_inputs_survive(need_kernels):  # noqa: F811
     assert np.isfinite(q).all() and np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
 
 
-def test_bad_arguments_raise(need_kernels):  # noqa: F811
+def test_bad_arguments_raise(need_kernels):
     from frames_kin.core._native import kernels
     it = AttitudeFilter(IntegratorConfig(), AidingConfig(correction='gravity')).it
     with pytest.raises(TypeError, match='IntegratorBase'):
-        kernels.filter_batch(object(), (), (0, 0, 4, 2), *([None] * 10), {})
+        kernels.filter_batch(object(), (), (0, 0, 4, 2), *([None] * 11), {})
     with pytest.raises(ValueError, match='numbers are needed'):
-        kernels.filter_batch(it, (1.0,), (0, 0, 4, 2), *([None] * 10), {})
+        kernels.filter_batch(it, (1.0,), (0, 0, 4, 2), *([None] * 11), {})
     f = AttitudeFilter(IntegratorConfig(), AidingConfig(correction='gravity'))
     n = 5
     args = [np.zeros(n, np.int64), np.zeros((n, 3)), None, None, np.zeros(0, np.int64), np.zeros((0, 3)),
-            np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 2)), np.zeros(n - 1, np.int8), {'accepted': 0}]
+            np.zeros(0, np.int64), np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 2)), np.zeros(n - 1, np.int8),
+            {'accepted': 0}]
     with pytest.raises(ValueError, match='code_out'):
         kernels.filter_batch(f.it, f._kernel_params(), (0, 0, 4, 2), *args)
 
 
-def test_a_run_that_raises_raises_the_same_in_both(need_kernels):  # noqa: F811
+def test_a_run_that_raises_raises_the_same_in_both(need_kernels):
     from frames_kin.core.errors import StationarityError
     stamps, gyro, f, m, _ = simulate(6.0, omega=wobble)            # moving during the rest period
     cfg = IntegratorConfig(bias_estimation_duration=2.0, moving_start='raise')

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from conftest import REPO
 from frames_kin.core import quaternion as Q
 from frames_kin.core.errors import (ConfigError, ConnectivityError, ExtrapolationError,
                                     FrameLookupError, FrameTreeError, TransformError)
 from frames_kin.core.frame_tree import FrameTree
 from frames_kin.core.frames_config import load_frames, tree_from_config
+from support.env import REPO
 
 S = 1_000_000_000
 RNG = np.random.default_rng(2024)

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from conftest import REPO
+from support.env import REPO
 
 
 def _base_python():

@@ -10,7 +10,7 @@ from frames_kin.core import quaternion as Q
 from frames_kin.core.batch import propagate
 from frames_kin.core.errors import ConfigError, StationarityError
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
-from motions import coning, MOTIONS
+from support.motions import coning, MOTIONS
 
 T0 = 1_000_000_000_000
 

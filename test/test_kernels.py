@@ -15,22 +15,15 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from conftest import REPO, unavailable
 from frames_kin.core import quaternion as Q
 from frames_kin.core._native import kernels
 from frames_kin.core.errors import InvalidInputError
 from frames_kin.core.integrator import (AttitudeIntegrator, IntegratorConfig, METHODS,
                                         PurePythonIntegrator)
 from frames_kin.core.motions import coning
+from support.env import REPO
 
 T0 = 1_700_000_000_000_000_000
-
-
-@pytest.fixture
-def need_kernels():
-    if kernels is None:
-        unavailable('frames_kin.core._kernels is not built (no C compiler at build time, or '
-                    'FRAMES_KIN_PURE_PYTHON=1); the pure-Python paths are in use')
 
 
 def messy_stream(seed, n=3000, hz=200.0):

@@ -15,6 +15,14 @@ def run(module, *args):
                           text=True, timeout=300)
 
 
+def tree_files(*patterns):
+    """The files a commit of the working tree would hold: tracked and not deleted, or new and
+    not ignored (a file moved with plain mv counts at its new place)."""
+    out = subprocess.run(['git', 'ls-files', '--cached', '--others', '--exclude-standard', *patterns], cwd=REPO,
+                         capture_output=True, text=True, check=True).stdout.split()
+    return sorted({f for f in out if (REPO / f).is_file()})
+
+
 def test_flake8():
     r = run('ament_flake8.main', '--config', 'test/flake8.ini', *[p for p in PATHS if (REPO / p).exists()])
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
@@ -35,8 +43,7 @@ def test_license_declared_and_shipped():
 def test_copyright_headers():
     # ament_copyright has no wheel here: the same rule, every Python source names its copyright
     # holder and licence in its first lines
-    import subprocess as sp
-    files = sp.run(['git', 'ls-files', '*.py'], cwd=REPO, capture_output=True, text=True).stdout.split()
+    files = tree_files('*.py')
     assert files
     missing = [f for f in files if 'Copyright' not in ''.join((REPO / f).read_text().splitlines(True)[:3])
                or 'SPDX-License-Identifier: Apache-2.0' not in ''.join((REPO / f).read_text().splitlines(True)[:4])]
@@ -47,8 +54,7 @@ def test_every_docs_path_named_exists():
     # "See docs/node.md" named a page that did not exist: every docs/... path named in the
     # code, the scripts, the README or the docs themselves must be a file of the repository
     import re
-    import subprocess as sp
-    files = sp.run(['git', 'ls-files'], cwd=REPO, capture_output=True, text=True).stdout.split()
+    files = tree_files()
     files += [str(p.relative_to(REPO)) for p in (REPO / 'docs').glob('*.md')]
     named = {}
     for f in set(files):

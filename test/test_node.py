@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
-from conftest import require_ros
 from frames_kin.core import quaternion as Q
 from frames_kin.core.euler import quaternion_from_euler321
 from frames_kin.core.frames_config import load_frames
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
-from rosclient import FRAMES, offline, quat, Running, stamp_ns, stream
-from rosproc import NodeProcess
+from support.env import require_ros
+from support.rosclient import FRAMES, offline, quat, Running, stamp_ns, stream
+from support.rosproc import NodeProcess
 
 T0 = 1_700_000_000_000_000_000
 

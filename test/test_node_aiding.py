@@ -11,8 +11,8 @@ from scipy.spatial.transform import Rotation
 from frames_kin.core.aiding import AidingConfig
 from frames_kin.core.batch import filter_run
 from frames_kin.core.integrator import IntegratorConfig
-from rosclient import quat, Running, stamp_ns
-from test_aiding import incl_head_deg, simulate, wobble  # noqa: I100,I201
+from support.aiding import incl_head_deg, simulate, wobble
+from support.rosclient import quat, Running, stamp_ns
 
 T0 = 1_700_000_000_000_000_000
 AHEAD = 5

@@ -9,14 +9,14 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import REPO, require_ros
 from frames_kin.core import quaternion as Q
 from frames_kin.core.euler import quaternion_from_euler321
 from frames_kin.core.integrator import METHODS
 from frames_kin.core.kinematics import earth_rate_ned
 from frames_kin.ros.params import coerce, PARAMETERS
-from rosclient import offline, quat, Running, stamp_ns, stream
-from rosproc import NodeProcess
+from support.env import REPO, require_ros
+from support.rosclient import offline, quat, Running, stamp_ns, stream
+from support.rosproc import NodeProcess
 
 T0 = 1_800_000_000_000_000_000
 

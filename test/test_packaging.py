@@ -6,7 +6,7 @@ import os
 import pathlib
 import xml.etree.ElementTree as ET
 
-from conftest import REPO, require_ros
+from support.env import REPO, require_ros
 
 
 def test_ros2_run_finds_exactly_one_attitude_node():

@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from conftest import REPO, require_ros
 from frames_kin.tools.simulate import main as simulate
+from support.env import REPO, require_ros
 
 
 @pytest.fixture(scope='module')

@@ -10,7 +10,7 @@ import subprocess
 
 import pytest
 
-from conftest import REPO, require_ros
+from support.env import REPO, require_data, require_ros
 
 FENCE = re.compile(r'(?:<!-- readme-test: (run|skip \(([^)]*)\)) -->\n)?```(bash|python)\n(.*?)```', re.S)
 #: The README's first block: the two commands a newcomer needs. The second is this suite.
@@ -70,3 +70,36 @@ def test_block_runs_as_written(line):
         r = run_bash(". scripts/env.sh\npython - <<'__README__'\n" + body + '__README__\n')
     assert r.returncode == 0, f'README line {line}:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}'
     assert 'Traceback' not in r.stderr, r.stderr[-3000:]
+
+
+def readme_suite():
+    """The example suite file of the README's "Regression suites" section."""
+    text = (REPO / 'README.md').read_text()
+    return re.search(r'```yaml\n(.*?)```', text[text.index('## Regression suites'):], re.S).group(1)
+
+
+def test_the_example_suite_passes_as_written(tmp_path, capsys):
+    # its files laid out as it names them: the installed params, bags/<scenario> simulated,
+    # data/<name> the shared recording of that name; references recorded, then the run
+    import shutil
+
+    import yaml
+
+    from frames_kin.tools.regress import main as regress
+    from frames_kin.tools.simulate import main as simulate
+    data = require_data()
+    text = readme_suite()
+    suite = yaml.safe_load(text)
+    shutil.copy(REPO / 'config' / 'params.yaml', tmp_path / suite['defaults']['params'])
+    for c in suite['cases']:
+        folder, name = c['bag'].split('/')
+        (tmp_path / folder).mkdir(exist_ok=True)
+        if folder == 'bags':
+            assert simulate([name, '-o', str(tmp_path / c['bag'])]) == 0
+        else:
+            (tmp_path / c['bag']).symlink_to(next(data.glob(f'{name}_*')))
+    (tmp_path / 'suite.yaml').write_text(text)
+    assert regress([str(tmp_path / 'suite.yaml'), '--record-references', str(tmp_path / suite['references']),
+                    '--quiet']) == 0, capsys.readouterr().out
+    capsys.readouterr()
+    assert regress([str(tmp_path / 'suite.yaml'), '--quiet']) == 0, capsys.readouterr().out

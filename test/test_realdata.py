@@ -5,9 +5,9 @@ own figures (so its start sample, bias window and stamp matching are those of th
 then each method is held to independent bounds: those figures, and `exp` on the same samples."""
 import pytest
 
-from conftest import require_data
 from frames_kin.core.integrator import IntegratorConfig
-from realdata import README_FIGURES, recording
+from support.env import require_data
+from support.realdata import README_FIGURES, recording
 
 DEFAULT = IntegratorConfig().integrator
 NAMES = sorted(README_FIGURES)

@@ -10,10 +10,10 @@ import time
 import numpy as np
 import pytest
 
-from conftest import REPO
 from frames_kin.core.frames_config import load_frames
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
-from rosproc import NodeProcess
+from support.env import REPO
+from support.rosproc import NodeProcess
 
 RATED_HZ = 400
 #: The default suite's no-loss check runs at half the rated rate: CI machines are shared (it
@@ -28,7 +28,7 @@ def ros(ros_context):
 
 
 def load_run(seconds, rate_hz=RATED_HZ):
-    from loadgen import Driver, HammerProcess, rss_mb
+    from support.loadgen import Driver, HammerProcess, rss_mb
     proc = NodeProcess('-p', 'diagnostics_period:=0.5')
     ham = HammerProcess(3)                # the other nodes of the robot: a process of their own
     try:
@@ -73,7 +73,7 @@ def test_load_60s(ros):
 
 
 def test_bad_input_at_volume_equals_clean_run(ros):
-    from loadgen import Driver
+    from support.loadgen import Driver
     proc = NodeProcess('-p', 'diagnostics_period:=0.2')
     classes = ['nan', 'cov', 'zero', 'dup', 'back', 'sat', 'frame']
     want = {'nan': 'non_finite', 'cov': 'no_rates', 'zero': 'zero_stamp', 'dup': 'duplicate_stamp',
@@ -230,7 +230,7 @@ def test_publisher_restart_burst_and_sigterm_under_load(ros, tmp_path):
     import subprocess
     import sys
     from frames_kin.tools.simulate import main as simulate
-    from loadgen import Driver, ServiceHammer
+    from support.loadgen import Driver, ServiceHammer
     t0 = 1_960_000_000_000_000_000
     bag = tmp_path / 'sim'
     assert simulate(['tumbling', '-o', str(bag), '--rate', str(RATED_HZ), '--duration', '10',

@@ -8,8 +8,8 @@ import random
 
 import pytest
 
-from conftest import unavailable
-from rosclient import Running, stream
+from support.env import unavailable
+from support.rosclient import Running, stream
 
 T0 = 1_700_000_000_000_000_000
 

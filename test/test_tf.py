@@ -13,13 +13,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
-from conftest import REPO, require_ros
 from frames_kin.core.frame_tree import FrameTree
 from frames_kin.core.tf_ingest import static_edges, TfIngest, TfRejected
-from rosclient import quat, Running, stamp_ns, stream
+from support.env import REPO, require_ros, SUPPORT
+from support.rosclient import quat, Running, stamp_ns, stream
 
 T0 = 1_700_000_000_000_000_000
-HERE = os.path.dirname(os.path.abspath(__file__))
 IDENT = (1.0, 0.0, 0.0, 0.0)
 
 
@@ -193,7 +192,7 @@ def test_the_serialized_tf_encoder_equals_rclpy():
     from rclpy.serialization import deserialize_message, serialize_message
     from tf2_msgs.msg import TFMessage
 
-    from frames_kin.ros.cdr import TfEncoder
+    from frames_kin.cdr import TfEncoder
     for parent, child in (('enu', 'flu'), ('odom', 'base_link'), ('a', 'bc'), ('a_long_world_name', 'x')):
         raw = TfEncoder(parent, child).encode(1_700_000_000_123_456_789, (1.5, -2.0, 3.25), (0.6, 0.0, 0.0, 0.8))
         m = deserialize_message(raw, TFMessage)
@@ -215,7 +214,7 @@ def ros(ros_node):
 
 def _publisher(seconds, bad=False):
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    p = subprocess.Popen([sys.executable, os.path.join(HERE, 'tf_publisher.py'), str(T0), str(seconds)]
+    p = subprocess.Popen([sys.executable, str(SUPPORT / 'tf_publisher.py'), str(T0), str(seconds)]
                          + (['bad'] if bad else []), stdout=subprocess.PIPE, text=True, env=env)
     assert p.stdout.readline().startswith('tf_publisher up')
     return p
@@ -224,7 +223,7 @@ def _publisher(seconds, bad=False):
 def _camera_in_ned(q_frd_ned, kind, v, pt):
     # by hand from the published numbers: camera_link in base_link (0.6 rad about y, offset),
     # base_link = flu, flu = frd turned 180 deg about x, frd in ned = the node's attitude
-    from tf_publisher import CAMERA
+    from support.tf_publisher import CAMERA
     (cp, cq) = CAMERA
     R_bc = Rotation.from_quat([cq[1], cq[2], cq[3], cq[0]])
     R_fb = Rotation.from_rotvec([math.pi, 0, 0])
@@ -242,7 +241,6 @@ def _camera_in_ned(q_frd_ned, kind, v, pt):
 
 
 def test_tf_in_from_a_publisher_that_started_first_and_one_that_came_later(ros):
-    sys.path.insert(0, HERE)
     pub = _publisher(60.0)
     late = None
     try:
@@ -267,7 +265,7 @@ def test_tf_in_from_a_publisher_that_started_first_and_one_that_came_later(ros):
                                            _camera_in_ned(q, kind, v, (pt, w_frd)), atol=1e-9)
             # the lidar from /tf: the latest sample, and 10 ms before it (between two 50 Hz
             # samples: interpolated like tf2; a turn about one axis at a steady rate is exact)
-            from tf_publisher import OMEGA
+            from support.tf_publisher import OMEGA
             assert c.spin(10.0, lambda: c.transform('lidar', 'base_link', 1, vector=(1.0, 0, 0)).success)
             latest = c.transform('lidar', 'base_link', 1, vector=(1.0, 0.0, 0.0))
             t_latest = latest.stamp.sec * 1_000_000_000 + latest.stamp.nanosec
@@ -336,7 +334,6 @@ def test_tf_out_equals_pose_enu_and_follows_the_frame_names(ros):
 
 
 def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
-    sys.path.insert(0, HERE)
     n = Running(ros, '-p', 'tf_listen:=true')
     try:
         c = n.c
@@ -353,7 +350,7 @@ def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
         frames = c.call(c.lf, c.LF.Request(), timeout=60.0).frames     # 10 000 frames' YAML: seconds
         assert 'flood_9999' in frames and 'cam2' not in frames and 'cam3' not in frames
         # this node was running before the publisher started: its static frames came in too
-        from tf_publisher import CAMERA
+        from support.tf_publisher import CAMERA
         r = c.transform('camera_link', 'base_link', 0, vector=(1.0, 0.0, 0.0))
         cq = CAMERA[1]
         want = Rotation.from_quat([cq[1], cq[2], cq[3], cq[0]]).apply([1.0, 0, 0]) + CAMERA[0]

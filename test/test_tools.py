@@ -8,12 +8,12 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import REPO, require_data, require_ros
 from frames_kin.core import quaternion as Q
 from frames_kin.core.motions import SCENARIOS
 from frames_kin.tools import bagio
 from frames_kin.tools.replay import main as replay
 from frames_kin.tools.simulate import main as simulate
+from support.env import REPO, require_data, require_ros
 
 DATA = REPO / 'test' / 'data'
 
@@ -318,7 +318,7 @@ def replay_errors(capsys, args):
 def test_replay_reproduces_the_data_readme_figures(name, capsys, tmp_path):
     # the tool, not only the harness: exp with the rest-period bias from the first truth sample
     import yaml
-    from realdata import README_FIGURES
+    from support.realdata import README_FIGURES
     data = require_data()
     meta = yaml.safe_load((data / name / 'truth_meta.yaml').read_text())
     params = tmp_path / 'p.yaml'
@@ -354,51 +354,7 @@ def test_change_detection_replay_with_bias_from_rest(name, capsys):
         assert abs(e - p) <= 0.02, (errs, published)
 
 
-# --- replay vs node ------------------------------------------------------------------------------------
-
-def test_play_into_node_equals_replay(tmp_path):
-    require_ros()
-    import rclpy
-    from geometry_msgs.msg import PoseStamped
-    from rclpy.node import Node
-    from rosproc import NodeProcess
-    out = tmp_path / 'replayed'
-    assert replay([str(DATA / 'coning_100hz'), '-o', str(out), '--quiet']) == 0
-    t_ref, q_ref, _ = read_pose(out)
-    rclpy.init()
-    node = Node('frames_kin_record')
-    got = {}
-    sub = node.create_subscription(PoseStamped, 'attitude/pose', lambda m: got.__setitem__(
-        m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec, m.pose.orientation), 1000)
-    proc = NodeProcess('-p', 'use_sim_time:=true')
-    try:
-        import time
-        t_end = time.monotonic() + 20           # the node's publisher matched with our subscriber
-        while time.monotonic() < t_end and not sub.get_publisher_count():
-            rclpy.spin_once(node, timeout_sec=0.05)
-        # --settle 3: discovery is per side, and the node's reader once matched play's writer
-        # 0.7 s after play's 1 s default settle (a lost discovery message waits for its resend)
-        play = subprocess.Popen([sys.executable, '-m', 'frames_kin.tools.play', str(DATA / 'coning_100hz'),
-                                 '--topics', '/imu/data_raw', '--wait-subscribers', '1', '--settle', '3'], cwd=REPO,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        import time
-        t_end = time.monotonic() + 60
-        while time.monotonic() < t_end and play.poll() is None:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        t_end = time.monotonic() + 3
-        while time.monotonic() < t_end and len(got) < len(t_ref):
-            rclpy.spin_once(node, timeout_sec=0.05)
-        assert play.returncode == 0, play.stderr.read()
-    finally:
-        proc.stop()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    missing = [k for k, s in enumerate(t_ref.tolist()) if s not in got]
-    assert not missing, f'{len(missing)} of {len(t_ref)} attitudes missing, indices {missing[:10]}'
-    for k, s in enumerate(t_ref.tolist()):
-        o = got[s]
-        assert np.abs(np.array((o.w, o.x, o.y, o.z)) - q_ref[k]).max() < 1e-12
-
+# the node against the replay over DDS: test_node_equals_replay.py
 
 def test_readme_main_job_demo(tmp_path):
     # the README's first command runs this end to end (simulate, node, play, record, services, report)
@@ -480,3 +436,14 @@ def test_sqlite3_and_ros1_input_bags(tmp_path):
     _, q1, _ = read_pose(tmp_path / 'r1_out')
     _, q2, _ = read_pose(tmp_path / 'r2_out')
     np.testing.assert_array_equal(q1, q2)
+
+
+def test_a_rosbag2_folder_named_dot_bag_is_read_as_rosbag2(tmp_path):
+    # rosbags alone takes any name ending .bag for ROS 1 ("Is a directory"); the ROS 1 file of
+    # the test above still reads as ROS 1
+    named = tmp_path / 'rec.bag'
+    shutil.copytree(DATA / 'coning_100hz', named)
+    assert replay([str(named), '-o', str(tmp_path / 'a'), '--quiet']) == 0
+    assert replay([str(DATA / 'coning_100hz'), '-o', str(tmp_path / 'b'), '--quiet']) == 0
+    for f in ('bag.mcap', 'metadata.yaml'):
+        assert (tmp_path / 'a' / f).read_bytes() == (tmp_path / 'b' / f).read_bytes()

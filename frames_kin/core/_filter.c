@@ -3,9 +3,9 @@
  *
  * filter_batch: the compiled twin of core.batch.filter_run, i.e. aiding.AttitudeFilter's
  * update/add_mag over whole arrays, with the excursion gate off (accel_rejection_deg 0, the
- * default; with the gate on the Python loop runs). The integrator is stepped through its own
- * hot path (fk_hot_values), every other sample through its Python _update_slow, as
- * AttitudeIntegrator.update does.
+ * default; with the gate on the Python loop runs). The integrator is stepped as
+ * AttitudeIntegrator.update does, through _integrator.h: its hot path, or else its Python
+ * _update_slow.
  *
  * Each function repeats its Python twin operation for operation and in the same order
  * (lowpass.py, rest.py, gyro_bias.py, mag_heading.py, aiding.py; built with
@@ -14,21 +14,19 @@
  * which computes each with the code of cos and sin. Python's min/max of two numbers return the first unless the second
  * is strictly smaller/larger: PMIN/PMAX below do the same, NaN included.
  */
-#include "_kernels.h"
+#include "_filter.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#if defined(__GNUC__)
-#define HOT static inline __attribute__((always_inline))
-#else
-#define HOT static inline
-#endif
+#include "_integrator.h"
+#include "fk_args.h"
+#include "fk_quat.h"
+
+#define HOT FK_INLINE
 #define PMIN(a, b) ((b) < (a) ? (b) : (a))
 #define PMAX(a, b) ((b) > (a) ? (b) : (a))
-
-static PyObject *s_update_slow_f;
 
 /* ---------------------------------------------------------------- lowpass.LowPass ---- */
 
@@ -446,18 +444,58 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
 enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_INVALID,
        C_MAG_OUT_OF_ORDER, C_MAG_STALE, N_COUNTS };
 
-/* the order of AttitudeFilter._kernel_params */
-enum { P_ONLINE_BIAS, P_USE_MAG, P_ACC_TAU, P_MAG_TAU, P_ACC_FLOOR, P_MAG_FLOOR, P_MAG_MAX_AGE,
-       P_P_INCL0, P_P_HEAD0, P_B_SIGMA_INIT, P_B_FORGET, P_B_CLIP, P_B_SIGMA_MOTION, P_B_VERTICAL,
-       P_B_SIGMA_REST, P_B_SIGMA_FORGET, P_R_TAU_W, P_R_TAU_F, P_R_GYRO, P_R_ACCEL, P_R_MIN, P_R_MAX,
-       P_M_TAU, P_M_DECL, P_M_CUR_TAU, P_M_REF_TAU, P_M_NORM, P_M_DIP, P_M_NEW, P_M_NEW_FIRST,
-       P_M_NEW_RATE, P_M_MIN_UNDIST, P_M_MAX_REJ, P_M_REJ_FACTOR, P_M_REJECT, P_LP_ACC, P_LP_R,
-       P_LP_RB, N_PARAMS };
+/* The parameter block of filter_batch, in its order: (enum name, name in Python). One list
+ * makes both the P_* index and FILTER_PARAM_NAMES, by which aiding.AttitudeFilter._kernel_params
+ * orders its numbers (the two sets of names are held equal at import). */
+#define FILTER_PARAMS(X)                            \
+    X(ONLINE_BIAS, "online_bias")                   \
+    X(USE_MAG, "use_mag")                           \
+    X(ACC_TAU, "acc_tau")                           \
+    X(MAG_TAU, "mag_tau")                           \
+    X(ACC_FLOOR, "acc_floor")                       \
+    X(MAG_FLOOR, "mag_floor")                       \
+    X(MAG_MAX_AGE, "mag_max_age")                   \
+    X(P_INCL0, "p_incl0")                           \
+    X(P_HEAD0, "p_head0")                           \
+    X(B_SIGMA_INIT, "bias_sigma_init")              \
+    X(B_FORGET, "bias_forgetting_time")             \
+    X(B_CLIP, "bias_clip")                          \
+    X(B_SIGMA_MOTION, "bias_sigma_motion")          \
+    X(B_VERTICAL, "bias_vertical_factor")           \
+    X(B_SIGMA_REST, "bias_sigma_rest")              \
+    X(B_SIGMA_FORGET, "bias_sigma_forget")          \
+    X(R_TAU_W, "rest_tau_gyro")                     \
+    X(R_TAU_F, "rest_tau_accel")                    \
+    X(R_GYRO, "rest_gyro_threshold")                \
+    X(R_ACCEL, "rest_accel_threshold")              \
+    X(R_MIN, "rest_min_duration")                   \
+    X(R_MAX, "rest_max_rate")                       \
+    X(M_TAU, "heading_tau")                         \
+    X(M_DECL, "heading_declination")                \
+    X(M_CUR_TAU, "heading_current_tau")             \
+    X(M_REF_TAU, "heading_ref_tau")                 \
+    X(M_NORM, "heading_norm_threshold")             \
+    X(M_DIP, "heading_dip_threshold")               \
+    X(M_NEW, "heading_new_time")                    \
+    X(M_NEW_FIRST, "heading_new_first_time")        \
+    X(M_NEW_RATE, "heading_new_min_rate")           \
+    X(M_MIN_UNDIST, "heading_min_undisturbed_time") \
+    X(M_MAX_REJ, "heading_max_rejection_time")      \
+    X(M_REJ_FACTOR, "heading_rejection_factor")     \
+    X(M_REJECT, "heading_reject")                   \
+    X(LP_ACC, "lp_acc_tau")                         \
+    X(LP_R, "lp_R_tau")                             \
+    X(LP_RB, "lp_Rb_tau")                           \
+    X(MAG_JUMP, "mag_jump_ns")
+
+#define P_ENUM(id, name) P_##id,
+enum { FILTER_PARAMS(P_ENUM) N_PARAMS };
+#undef P_ENUM
 
 typedef struct {
     Base *it;
     int online_bias, use_mag, known;
-    double acc_tau, mag_tau, acc_floor, mag_floor, mag_max_age, p_incl0, p_head0;
+    double acc_tau, mag_tau, acc_floor, mag_floor, mag_max_age, p_incl0, p_head0, mag_jump_ns;
     LP acc_lp, R_lp, Rb_lp;
     Rest rest;
     Bias kf;
@@ -465,57 +503,24 @@ typedef struct {
     double q_incl[4], q[4], P_incl, P_head;
     int aided_once, has_mag_stamp;
     long long mag_stamp;
-    Py_ssize_t *queue, qhead, qtail;    /* indices into the magnetometer arrays */
+    /* indices into the magnetometer arrays: queued [qhead, qpark), parked [qpark, qtail) (fields
+     * that jumped back: a new epoch, taken when the IMU's stamps jump back too) */
+    Py_ssize_t *queue, qhead, qpark, qtail;
     long long counts[N_COUNTS];
     int pending;                /* a magnetometer step composed q (done lazily: see filter_update) */
     Memo acc_memo, mag_memo;    /* the gains of the two variance corrections */
 } Filt;
-
-HOT void
-qmul(const double *p, const double *q, double *out)
-{
-    double pw = p[0], px = p[1], py = p[2], pz = p[3], qw = q[0], qx = q[1], qy = q[2], qz = q[3];
-    out[0] = pw * qw - px * qx - py * qy - pz * qz;
-    out[1] = pw * qx + px * qw + py * qz - pz * qy;
-    out[2] = pw * qy - px * qz + py * qw + pz * qx;
-    out[3] = pw * qz + px * qy - py * qx + pz * qw;
-}
-
-HOT void
-qrotate(const double *q, const double *v, double *out)
-{
-    double w = q[0], x = q[1], y = q[2], z = q[3], vx = v[0], vy = v[1], vz = v[2];
-    double tx = 2.0 * (y * vz - z * vy), ty = 2.0 * (z * vx - x * vz), tz = 2.0 * (x * vy - y * vx);
-    out[0] = vx + w * tx + y * tz - z * ty;
-    out[1] = vy + w * ty + z * tx - x * tz;
-    out[2] = vz + w * tz + x * ty - y * tx;
-}
-
-HOT void
-qmatrix(const double *q, double *r)
-{
-    double w = q[0], x = q[1], y = q[2], z = q[3];
-    r[0] = 1.0 - 2.0 * (y * y + z * z);
-    r[1] = 2.0 * (x * y - w * z);
-    r[2] = 2.0 * (x * z + w * y);
-    r[3] = 2.0 * (x * y + w * z);
-    r[4] = 1.0 - 2.0 * (x * x + z * z);
-    r[5] = 2.0 * (y * z - w * x);
-    r[6] = 2.0 * (x * z - w * y);
-    r[7] = 2.0 * (y * z + w * x);
-    r[8] = 1.0 - 2.0 * (x * x + y * y);
-}
 
 /* AttitudeFilter._compose with the integrator's q_at_stamp given */
 HOT void
 compose_from(Filt *F, const double *qa)
 {
     double q[4];
-    qmul(F->q_incl, qa, q);
+    fk_qmul(F->q_incl, qa, q);
     double d = F->mag.delta;
     if (d != 0.0) {
         double h[4] = {cos(0.5 * d), 0.0, 0.0, sin(0.5 * d)};
-        qmul(h, q, F->q);
+        fk_qmul(h, q, F->q);
     } else {
         memcpy(F->q, q, sizeof(q));
     }
@@ -543,7 +548,8 @@ reset_filters(Filt *F, int known)
     lp_reset(&F->Rb_lp);
     F->known = known;
     mag_reset(&F->mag, 0.0, known);
-    F->qhead = F->qtail = 0;
+    F->qhead = F->qpark;            /* the parked epoch is the queue now; the old one is dropped */
+    F->qpark = F->qtail;
     F->has_mag_stamp = 0;
     F->aided_once = 0;
     F->P_incl = !known ? F->p_incl0 : 0.0;
@@ -556,8 +562,8 @@ bias_step(Filt *F, double dt, double ax, double ay, const double *q_g, int at_re
 {
     const double *b = F->kf.b;
     double q6[4], r[9], rb[2], R[9], rbf[2];
-    qmul(F->q_incl, q_g, q6);
-    qmatrix(q6, r);
+    fk_qmul(F->q_incl, q_g, q6);
+    fk_qmatrix(q6, r);
     rb[0] = r[0] * b[0] + r[1] * b[1] + r[2] * b[2];
     rb[1] = r[3] * b[0] + r[4] * b[1] + r[5] * b[2];
     memcpy(R, lp_step(&F->R_lp, r, dt), sizeof(R));
@@ -587,12 +593,12 @@ feed(Filt *F, const double *f_g, double dt, const double *q_g, int at_rest, cons
         double n = sqrt(f_g[0] * f_g[0] + f_g[1] * f_g[1] + f_g[2] * f_g[2]);
         double cj[4] = {F->q_incl[0], -F->q_incl[1], -F->q_incl[2], -F->q_incl[3]};
         double down[3] = {0.0, 0.0, -n}, s[3];
-        qrotate(cj, down, s);
+        fk_qrotate(cj, down, s);
         lp_seed(acc, s);
     }
     double lp[3], u[3];
     memcpy(lp, lp_step(acc, f_g, dt), sizeof(lp));
-    qrotate(F->q_incl, lp, u);
+    fk_qrotate(F->q_incl, lp, u);
     double n = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     if (n == 0.0)
         return;
@@ -609,7 +615,7 @@ feed(Filt *F, const double *f_g, double dt, const double *q_g, int at_rest, cons
         c[1] = 1.0;
         c[2] = c[3] = 0.0;
     }
-    qmul(c, F->q_incl, q);
+    fk_qmul(c, F->q_incl, q);
     double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     for (int i = 0; i < 4; i++)
         F->q_incl[i] = q[i] / qn;
@@ -637,8 +643,8 @@ mag_step(Filt *F, const double *m, double dt)
     double qa[4], q6[4], m_l[3];
     if (fk_q_at_stamp(F->it, qa) < 0)
         return -1;
-    qmul(F->q_incl, qa, q6);
-    qrotate(q6, m, m_l);
+    fk_qmul(F->q_incl, qa, q6);
+    fk_qrotate(q6, m, m_l);
     const double *g = F->rest.gyro_lp;
     mag_update(&F->mag, m_l, dt, sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]));
     if (F->mag.rejected) {
@@ -668,7 +674,7 @@ static int
 apply_mags(Filt *F, long long t_at, long long t_new, int before, const long long *ms, const double *mf)
 {
     long long limit = before ? t_at : t_new - 1;
-    while (F->qhead < F->qtail && ms[F->queue[F->qhead]] <= limit) {
+    while (F->qhead < F->qpark && ms[F->queue[F->qhead]] <= limit) {
         Py_ssize_t j = F->queue[F->qhead++];
         long long s = ms[j];
         if (older_than(t_at - s, F->mag_max_age * 1e9)) {
@@ -697,45 +703,20 @@ add_mag(Filt *F, Py_ssize_t j, const long long *ms, const double *mf)
         F->counts[C_MAG_INVALID] += 1;
         return;
     }
-    int has_last = F->qhead < F->qtail || F->has_mag_stamp;
-    long long last = F->qhead < F->qtail ? ms[F->queue[F->qtail - 1]] : F->mag_stamp;
-    if (has_last && ms[j] <= last) {
+    int has_last = F->qhead < F->qpark || F->has_mag_stamp;
+    long long last = F->qhead < F->qpark ? ms[F->queue[F->qpark - 1]] : F->mag_stamp;
+    if (!has_last || ms[j] > last) {    /* the current epoch goes on: before the parked ones */
+        memmove(F->queue + F->qpark + 1, F->queue + F->qpark, (F->qtail - F->qpark) * sizeof(Py_ssize_t));
+        F->queue[F->qpark++] = j;
+        F->qtail++;
+        return;
+    }
+    if (!older_than(last - ms[j], F->mag_jump_ns)
+        || (F->qpark < F->qtail && ms[j] <= ms[F->queue[F->qtail - 1]])) {
         F->counts[C_MAG_OUT_OF_ORDER] += 1;
         return;
     }
-    F->queue[F->qtail++] = j;
-}
-
-/* the integrator's update for row i: the status code, or -1 with an exception set */
-static long
-integrator_update(Base *it, long long stamp, const double *w, const double *a, int ok, PyObject *codes,
-                  long code_accepted)
-{
-    int r = ok ? fk_hot_values(it, stamp, w, NULL) : 0;
-    if (r < 0)
-        return -1;
-    if (r > 0)
-        return code_accepted;
-    PyObject *so = PyLong_FromLongLong(stamp);
-    PyObject *ro = Py_BuildValue("(ddd)", w[0], w[1], w[2]);
-    PyObject *ao = a ? Py_BuildValue("(ddd)", a[0], a[1], a[2]) : (Py_INCREF(Py_None), Py_None);
-    PyObject *status = NULL;
-    if (so && ro && ao)
-        status = PyObject_CallMethodObjArgs((PyObject *)it, s_update_slow_f, so, ro, ao,
-                                            ok ? Py_True : Py_False, NULL);
-    Py_XDECREF(so);
-    Py_XDECREF(ro);
-    Py_XDECREF(ao);
-    if (status == NULL)
-        return -1;
-    PyObject *c = PyDict_GetItemWithError(codes, status);
-    Py_DECREF(status);
-    if (c == NULL) {
-        if (!PyErr_Occurred())
-            PyErr_SetString(PyExc_KeyError, "_update_slow returned an unknown status");
-        return -1;
-    }
-    return PyLong_AsLong(c);
+    F->queue[F->qtail++] = j;           /* parked: a new epoch (see AttitudeFilter.add_mag) */
 }
 
 /* AttitudeFilter.update for row i (correction on, gate off); -1 with an exception set */
@@ -750,13 +731,13 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
      * the integrator's attitude as it was then */
     double snap[4];
     F->pending = 0;
-    if (F->qhead < F->qtail && it->has_stamp && apply_mags(F, it->stamp_ns, stamp, 1, ms, mf) < 0)
+    if (F->qhead < F->qpark && it->has_stamp && apply_mags(F, it->stamp_ns, stamp, 1, ms, mf) < 0)
         return -1;
     if (F->pending && fk_q_at_stamp(it, snap) < 0)
         return -1;
     if (F->online_bias && it->initialized)
         memcpy(it->bias, F->kf.b, sizeof(it->bias));
-    long code = integrator_update(it, stamp, w, a, ok, codes, code_accepted);
+    long code = fk_update_values(it, stamp, w, a, ok, codes, code_accepted);
     if (code == -1 && PyErr_Occurred())
         return -1;
     *code_out = (signed char)code;
@@ -782,38 +763,16 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
         rest_accel(&F->rest, a, dt);
         if (fk_q_at_stamp(it, q_g) < 0)
             return -1;
-        qrotate(q_g, a, f_g);
+        fk_qrotate(q_g, a, f_g);
         feed(F, f_g, dt, q_g, F->rest.at_rest, F->rest.gyro_lp);
     } else {
         F->counts[C_ACCEL_MISSING] += 1;
         bias_update(&F->kf, dt, NULL, NULL, 0);
     }
     grow(F, dt);
-    if (F->qhead < F->qtail && apply_mags(F, stamp, stamp, 0, ms, mf) < 0)
+    if (F->qhead < F->qpark && apply_mags(F, stamp, stamp, 0, ms, mf) < 0)
         return -1;
     return compose(F);
-}
-
-static int
-get_params(PyObject *seq, double *p)
-{
-    PyObject *f = PySequence_Fast(seq, "params must be a sequence of numbers");
-    if (f == NULL)
-        return -1;
-    if (PySequence_Fast_GET_SIZE(f) != N_PARAMS) {
-        Py_DECREF(f);
-        PyErr_Format(PyExc_ValueError, "params: %d numbers are needed", N_PARAMS);
-        return -1;
-    }
-    for (int i = 0; i < N_PARAMS; i++) {
-        p[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(f, i));
-        if (p[i] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(f);
-            return -1;
-        }
-    }
-    Py_DECREF(f);
-    return 0;
 }
 
 static void
@@ -826,6 +785,7 @@ setup(Filt *F, const double *p)
     F->acc_floor = p[P_ACC_FLOOR];
     F->mag_floor = p[P_MAG_FLOOR];
     F->mag_max_age = p[P_MAG_MAX_AGE];
+    F->mag_jump_ns = p[P_MAG_JUMP];
     F->p_incl0 = p[P_P_INCL0];
     F->p_head0 = p[P_P_HEAD0];
     Bias *k = &F->kf;
@@ -863,15 +823,15 @@ setup(Filt *F, const double *p)
     lp_init(&F->Rb_lp, 2, p[P_LP_RB]);
 }
 
-enum { A_IT, A_PARAMS, A_FLAGS, A_STAMPS, A_RATES, A_ACCEL, A_VALID, A_MS, A_MF, A_Q, A_W, A_SD, A_CODE,
-       A_CODES, N_ARGS };
+enum { A_IT, A_PARAMS, A_FLAGS, A_STAMPS, A_RATES, A_ACCEL, A_VALID, A_MS, A_MF, A_MB, A_Q, A_W, A_SD,
+       A_CODE, A_CODES, N_ARGS };
 
 PyObject *
 fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
 {
     if (nargs != N_ARGS) {
         PyErr_SetString(PyExc_TypeError, "filter_batch(it, params, flags, stamps, rates, accel, valid, "
-                        "mag_stamps, mag_fields, q_out, w_out, sd_out, code_out, codes)");
+                        "mag_stamps, mag_fields, mag_before, q_out, w_out, sd_out, code_out, codes)");
         return NULL;
     }
     if (fk_base_type == NULL || !PyObject_TypeCheck(args[A_IT], (PyTypeObject *)fk_base_type)) {
@@ -881,7 +841,8 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
     double p[N_PARAMS];
     int known, explicit_initial;
     long n_accepted, code_jump;
-    if (get_params(args[A_PARAMS], p) < 0
+    if (fk_doubles(args[A_PARAMS], p, N_PARAMS, "params must be a sequence of numbers",
+                   "params: %zd numbers are needed") < 0
         || !PyArg_ParseTuple(args[A_FLAGS], "ppll", &known, &explicit_initial, &n_accepted, &code_jump))
         return NULL;
     PyObject *codes = args[A_CODES];
@@ -905,22 +866,15 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
     Py_ssize_t n = v[A_STAMPS].len / 8, nm = v[A_MS].len / 8;
     int have_a = v[A_ACCEL].obj != NULL, have_v = v[A_VALID].obj != NULL;
     if (v[A_STAMPS].len != n * 8 || v[A_RATES].len != n * 24 || (have_a && v[A_ACCEL].len != n * 24)
-        || (have_v && v[A_VALID].len != n) || v[A_MS].len != nm * 8 || v[A_MF].len != nm * 24
+        || (have_v && v[A_VALID].len != n) || v[A_MS].len != nm * 8 || v[A_MF].len != nm * 24 || v[A_MB].len != nm * 8
         || v[A_Q].len != n * 32 || v[A_W].len != n * 24 || v[A_SD].len != n * 16 || v[A_CODE].len != n) {
         PyErr_SetString(PyExc_ValueError, "filter_batch: need stamps (N,) int64, rates (N, 3), accel (N, 3) "
-                        "or None, valid (N,) uint8 or None, mag_stamps (M,) int64, mag_fields (M, 3), q_out "
+                        "or None, valid (N,) uint8 or None, mag_stamps (M,) int64, mag_fields (M, 3), mag_before (M,) "
+                        "int64, q_out "
                         "(N, 4), w_out (N, 3), sd_out (N, 2), code_out (N,) int8");
         goto done;
     }
-    PyObject *key = PyUnicode_FromString("accepted");
-    PyObject *ca = key ? PyDict_GetItemWithError(codes, key) : NULL;
-    Py_XDECREF(key);
-    if (ca == NULL) {
-        if (!PyErr_Occurred())
-            PyErr_SetString(PyExc_KeyError, "codes has no 'accepted'");
-        goto done;
-    }
-    long code_accepted = PyLong_AsLong(ca);
+    long code_accepted = fk_accepted_code(codes);
     if (code_accepted == -1 && PyErr_Occurred())
         goto done;
     F.it = (Base *)args[A_IT];
@@ -932,14 +886,14 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
     }
     if (reset_filters(&F, known) < 0)
         goto done;
-    const long long *st = v[A_STAMPS].buf, *ms = v[A_MS].buf;
+    const long long *st = v[A_STAMPS].buf, *ms = v[A_MS].buf, *mb = v[A_MB].buf;
     const double *rt = v[A_RATES].buf, *ac = have_a ? v[A_ACCEL].buf : NULL, *mf = v[A_MF].buf;
     const unsigned char *ok = have_v ? v[A_VALID].buf : NULL;
     double *qo = v[A_Q].buf, *wo = v[A_W].buf, *so = v[A_SD].buf;
     signed char *co = v[A_CODE].buf;
     Py_ssize_t j = 0;
     for (Py_ssize_t i = 0; i < n; i++) {
-        while (j < nm && ms[j] < st[i])
+        while (j < nm && mb[j] <= i)      /* the fields that arrived before IMU sample i */
             add_mag(&F, j++, ms, mf);
         if (filter_update(&F, st[i], rt + 3 * i, ac ? ac + 3 * i : NULL, ok == NULL || ok[i], codes,
                           code_accepted, n_accepted, code_jump, explicit_initial, ms, mf, co + i) < 0)
@@ -960,9 +914,19 @@ done:
     return res;
 }
 
-int
-fk_filter_init(void)
+PyObject *
+fk_filter_param_names(void)
 {
-    s_update_slow_f = PyUnicode_InternFromString("_update_slow");
-    return s_update_slow_f == NULL ? -1 : 0;
+#define P_NAME(id, name) name,
+    static const char *const names[N_PARAMS] = {FILTER_PARAMS(P_NAME)};
+#undef P_NAME
+    PyObject *t = PyTuple_New(N_PARAMS);
+    for (int i = 0; t != NULL && i < N_PARAMS; i++) {
+        PyObject *u = PyUnicode_InternFromString(names[i]);
+        if (u == NULL)
+            Py_CLEAR(t);
+        else
+            PyTuple_SET_ITEM(t, i, u);
+    }
+    return t;
 }

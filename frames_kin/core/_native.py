@@ -1,6 +1,7 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""The optional compiled kernels (``_kernels.c``), or None where they were not built.
+"""The optional compiled kernels (``_kernels.c`` and the files beside it: docs/kernels.md), or None
+where they were not built.
 
 Every kernel has a pure-Python/numpy twin that gives the same numbers (the tests hold them
 to it); ``FRAMES_KIN_PURE_PYTHON=1`` in the environment makes the package use the twins.
@@ -19,6 +20,27 @@ if not PURE_PYTHON:
         from . import _kernels as kernels
     except ImportError:      # built without a C compiler: the Python paths serve
         kernels = None
+
+
+def c_order(attr, names):
+    """The compiled module's ordered names ``attr`` (a parameter block's), held to ``names``, the
+    ones the Python side gives values to: the same names, each once, or ImportError (the module
+    was built from other sources). Without the kernels: ``names`` as they are."""
+    names = tuple(names)
+    if kernels is None:
+        return names
+    c_names = getattr(kernels, attr, None)
+    if not isinstance(c_names, tuple):
+        why = f'it has no tuple {attr}'
+    else:
+        only_c, only_py = sorted(set(c_names) - set(names)), sorted(set(names) - set(c_names))
+        twice = sorted({n for n in c_names + names if c_names.count(n) > 1 or names.count(n) > 1})
+        if not (only_c or only_py or twice):
+            return c_names
+        why = f'{attr} only in C {only_c}, only in Python {only_py}, twice {twice}'
+    raise ImportError(f'{kernels.__file__} does not match this frames_kin ({why}): rebuild the '
+                      'kernels (scripts/setup.sh, or python setup.py build_ext --inplace) or set '
+                      'FRAMES_KIN_PURE_PYTHON=1')
 
 
 def _default_threads():

@@ -41,86 +41,61 @@ from collections import deque
 from dataclasses import dataclass, fields
 import math
 
-from ._native import kernels
-from .errors import ConfigError
+from . import mag_heading as mh
+from ._native import c_order, kernels
+from .config.schema import field_default as _d, initial_attitude_set, PARAMETERS, validate_fields
 from .gyro_bias import BiasEstimator, SIGMA_FORGET
 from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, IntegratorConfig
 from .lowpass import LowPass
-from .mag_heading import MagHeading
 from .quaternion import _mul_tuple, _rotate_tuple
 from .rest import RestDetector
 
 __all__ = ['AidingConfig', 'AttitudeFilter', 'CORRECTIONS', 'initial_attitude_explicit',
            'orientation_variances']
 
-CORRECTIONS = ('none', 'gravity', 'gravity_mag')
+CORRECTIONS = PARAMETERS['correction'].choices
 _D2R = math.pi / 180.0
 
 
 @dataclass(frozen=True)
 class AidingConfig:
-    """The aiding options; names are the ROS parameter names (config/params.yaml).
+    """The aiding options; the names, defaults, units and ranges are the ROS parameters'
+    (config/schema.py, docs/parameters.md), checked as the node checks them.
 
-    SI units and radians, degrees only where the name says ``_deg``. Every default serves
-    every recording: VQF's published defaults where VQF has the same quantity, except
-    ``bias_sigma_motion`` (half of VQF's; docs/aiding.md gives the sweep behind it).
+    Every default serves every recording: VQF's published defaults where VQF has the same
+    quantity, except ``bias_sigma_motion`` (half of VQF's; docs/aiding.md gives the sweep behind it).
     """
 
-    correction: str = 'none'                   # none | gravity | gravity_mag
-    magnetic_declination_deg: float = 0.0      # deg, magnetic north east of true north
-    accel_time_constant: float = 3.0           # s, inclination correction
-    mag_time_constant: float = 9.0             # s, heading correction
-    accel_rejection_deg: float = 0.0           # deg off the estimate that starts an excursion; 0 = off
-    accel_rejection_time: float = 2.0          # s: an excursion still moving after it is dropped
-    accel_release_velocity: float = 0.2        # m/s: back within it, an excursion is fed after all
-    online_bias: bool = True                   # estimate the gyro bias at rest and in motion
-    bias_sigma_init: float = 0.5 * _D2R        # rad/s, prior uncertainty of the bias
-    bias_forgetting_time: float = 100.0        # s for the bias to drift by 0.1 deg/s
-    bias_clip: float = 2.0 * _D2R              # rad/s, the largest bias (and disagreement) taken
-    bias_sigma_motion: float = 0.05 * _D2R     # rad/s, steady-state sigma from motion (VQF: 0.1)
-    bias_vertical_factor: float = 1e-4         # weight of the vertical row in motion
-    bias_sigma_rest: float = 0.03 * _D2R       # rad/s, steady-state sigma from rest
-    rest_time_constant: float = 0.5            # s, low-pass of the rest detector
-    rest_gyro_threshold: float = 2.0 * _D2R    # rad/s from the low-passed rate
-    rest_accel_threshold: float = 0.5          # m/s^2 from the low-passed specific force
-    rest_min_duration: float = 1.5             # s steady before rest counts
-    mag_rejection: bool = True                 # reject magnetic disturbances
-    mag_norm_threshold: float = 0.1            # relative deviation of the field norm
-    mag_dip_threshold_deg: float = 10.0        # deg deviation of the dip
-    mag_max_rejection_time: float = 60.0       # s of rejection before correcting slowly again
-    mag_new_min_rate: float = 20.0 * _D2R      # rad/s of turning for a steady new field to count
-    mag_max_age: float = 0.5                   # s: an older magnetometer sample is dropped
-    accel_stddev_floor_deg: float = 0.5        # deg, what the specific force supports at best
-    mag_stddev_floor_deg: float = 2.0          # deg, what the magnetometer supports at best
+    correction: str = _d('correction')
+    magnetic_declination_deg: float = _d('magnetic_declination_deg')
+    accel_time_constant: float = _d('accel_time_constant')
+    mag_time_constant: float = _d('mag_time_constant')
+    accel_rejection_deg: float = _d('accel_rejection_deg')
+    accel_rejection_time: float = _d('accel_rejection_time')
+    accel_release_velocity: float = _d('accel_release_velocity')
+    online_bias: bool = _d('online_bias')
+    bias_sigma_init: float = _d('bias_sigma_init')
+    bias_forgetting_time: float = _d('bias_forgetting_time')
+    bias_clip: float = _d('bias_clip')
+    bias_sigma_motion: float = _d('bias_sigma_motion')
+    bias_vertical_factor: float = _d('bias_vertical_factor')
+    bias_sigma_rest: float = _d('bias_sigma_rest')
+    rest_time_constant: float = _d('rest_time_constant')
+    rest_gyro_threshold: float = _d('rest_gyro_threshold')
+    rest_accel_threshold: float = _d('rest_accel_threshold')
+    rest_min_duration: float = _d('rest_min_duration')
+    mag_rejection: bool = _d('mag_rejection')
+    mag_norm_threshold: float = _d('mag_norm_threshold')
+    mag_dip_threshold_deg: float = _d('mag_dip_threshold_deg')
+    mag_max_rejection_time: float = _d('mag_max_rejection_time')
+    mag_new_min_rate: float = _d('mag_new_min_rate')
+    mag_max_age: float = _d('mag_max_age')
+    accel_stddev_floor_deg: float = _d('accel_stddev_floor_deg')
+    mag_stddev_floor_deg: float = _d('mag_stddev_floor_deg')
 
     def __post_init__(self):
-        """Validate every field; raise ConfigError naming the offending one."""
-        def bad(name, why):
-            raise ConfigError(f'aiding parameter {name!r} = {getattr(self, name)!r}: {why}')
-        if self.correction not in CORRECTIONS:
-            bad('correction', f'choose one of {", ".join(CORRECTIONS)}')
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.type == 'bool' or isinstance(f.default, bool):
-                if not isinstance(v, bool):
-                    bad(f.name, 'must be true or false')
-                continue
-            if f.name == 'correction':
-                continue
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                bad(f.name, 'must be a finite number')
-            object.__setattr__(self, f.name, float(v))
-            if f.name != 'magnetic_declination_deg' and v < 0.0:
-                bad(f.name, 'must be >= 0')
-        if not -180.0 <= self.magnetic_declination_deg <= 180.0:
-            bad('magnetic_declination_deg', 'must be in [-180, 180]')
-        for name in ('accel_time_constant', 'mag_time_constant', 'rest_time_constant',
-                     'bias_forgetting_time', 'bias_sigma_init', 'bias_sigma_motion',
-                     'bias_sigma_rest', 'mag_max_age'):
-            if getattr(self, name) <= 0.0:
-                bad(name, 'must be > 0')
-        if self.accel_rejection_deg >= 90.0:
-            bad('accel_rejection_deg', 'must be < 90 (0 = off)')
+        """Validate every field (schema.validate); raise ConfigError naming the offending one."""
+        validate_fields(self)
 
     @classmethod
     def from_dict(cls, d):
@@ -132,10 +107,7 @@ class AidingConfig:
 def initial_attitude_explicit(params):
     """Whether a parameter dict sets the initial attitude (else, with correction on, the data
     gives it): a source other than ``auto``, or a non-default quaternion or Euler angles."""
-    src = params.get('initial_attitude_source', 'auto')
-    q = tuple(float(x) for x in params.get('initial_quaternion', (1.0, 0.0, 0.0, 0.0)))
-    e = tuple(float(x) for x in params.get('initial_euler_deg', (0.0, 0.0, 0.0)))
-    return src != 'auto' or q != (1.0, 0.0, 0.0, 0.0) or e != (0.0, 0.0, 0.0)
+    return bool(initial_attitude_set(params))
 
 
 def orientation_variances(stddev):
@@ -174,6 +146,7 @@ class AttitudeFilter:
         for k in FILTER_COUNTS:
             self.counts[k] = 0
         self._build()
+        self._parked = deque()
         self.reset()
 
     # -- set-up -----------------------------------------------------------------------------
@@ -192,9 +165,10 @@ class AttitudeFilter:
                                  a.rest_accel_threshold, a.rest_min_duration, a.bias_clip)
         self.bias_kf = BiasEstimator(a.bias_sigma_init, a.bias_forgetting_time, a.bias_clip,
                                      a.bias_sigma_motion, a.bias_vertical_factor, a.bias_sigma_rest)
-        self.mag = MagHeading(a.mag_time_constant, a.magnetic_declination_deg * _D2R, 0.05, 20.0,
-                              a.mag_norm_threshold, a.mag_dip_threshold_deg * _D2R, 20.0, 5.0,
-                              a.mag_new_min_rate, 0.5, a.mag_max_rejection_time, 2.0, a.mag_rejection)
+        self.mag = mh.MagHeading(a.mag_time_constant, a.magnetic_declination_deg * _D2R, mh.CURRENT_TAU, mh.REF_TAU,
+                                 a.mag_norm_threshold, a.mag_dip_threshold_deg * _D2R, mh.NEW_TIME,
+                                 mh.NEW_FIRST_TIME, a.mag_new_min_rate, mh.MIN_UNDISTURBED_TIME,
+                                 a.mag_max_rejection_time, mh.REJECTION_FACTOR, a.mag_rejection)
         self._cos_reject = math.cos(a.accel_rejection_deg * _D2R) if a.accel_rejection_deg > 0 else -2.0
 
     def reset(self, q_frd_ned=None):
@@ -211,14 +185,15 @@ class AttitudeFilter:
         self._Rb_lp.reset()
         self._known = known               # start from the set attitude, not from the data
         self.mag.reset(0.0, known)
-        self._mags = deque()
+        # a parked epoch (fields that jumped back, add_mag) becomes the queue; the old one is dropped
+        self._mags, self._parked = self._parked, deque()
         self._mag_stamp = None            # stamp of the last applied magnetometer sample
         self._exc = None                  # held-back samples of an excursion
         self._exc_v = [0.0, 0.0]
         self._exc_t = 0.0
         self._exc_moved = False
         self.accel_rejected_t = None      # stamp of the last dropped excursion
-        self.mag_received = False
+        self.mag_received = bool(self._mags)
         self._aided_once = False
         self._P_incl = (self.aiding.bias_sigma_init * 10.0) ** 2 if not known else 0.0
         self._P_head = 0.0 if known else math.pi ** 2 / 3.0
@@ -254,20 +229,55 @@ class AttitudeFilter:
         self._known = True
         self.q = self._compose()
 
+    #: _filter.c's parameter block by name (FILTER_PARAMS there), each from the built parts
+    _KERNEL_PARAMS = {
+        'online_bias': lambda f: float(f.aiding.online_bias),
+        'use_mag': lambda f: float(f.use_mag),
+        'acc_tau': lambda f: f.aiding.accel_time_constant,
+        'mag_tau': lambda f: f.aiding.mag_time_constant,
+        'acc_floor': lambda f: (f.aiding.accel_stddev_floor_deg * _D2R) ** 2,
+        'mag_floor': lambda f: (f.aiding.mag_stddev_floor_deg * _D2R) ** 2,
+        'mag_max_age': lambda f: f.aiding.mag_max_age,
+        'p_incl0': lambda f: (f.aiding.bias_sigma_init * 10.0) ** 2,
+        'p_head0': lambda f: math.pi ** 2 / 3.0,
+        'bias_sigma_init': lambda f: f.bias_kf.sigma_init,
+        'bias_forgetting_time': lambda f: f.bias_kf.forgetting_time,
+        'bias_clip': lambda f: f.bias_kf.clip,
+        'bias_sigma_motion': lambda f: f.bias_kf.sigma_motion,
+        'bias_vertical_factor': lambda f: f.bias_kf.vertical_factor,
+        'bias_sigma_rest': lambda f: f.bias_kf.sigma_rest,
+        'bias_sigma_forget': lambda f: SIGMA_FORGET,
+        'rest_tau_gyro': lambda f: f.rest._lp_w.tau,
+        'rest_tau_accel': lambda f: f.rest._lp_f.tau,
+        'rest_gyro_threshold': lambda f: f.rest.gyro_threshold,
+        'rest_accel_threshold': lambda f: f.rest.accel_threshold,
+        'rest_min_duration': lambda f: f.rest.min_duration,
+        'rest_max_rate': lambda f: f.rest.max_rate,
+        'heading_tau': lambda f: f.mag.tau,
+        'heading_declination': lambda f: f.mag.declination,
+        'heading_current_tau': lambda f: f.mag.current_tau,
+        'heading_ref_tau': lambda f: f.mag.ref_tau,
+        'heading_norm_threshold': lambda f: f.mag.norm_threshold,
+        'heading_dip_threshold': lambda f: f.mag.dip_threshold,
+        'heading_new_time': lambda f: f.mag.new_time,
+        'heading_new_first_time': lambda f: f.mag.new_first_time,
+        'heading_new_min_rate': lambda f: f.mag.new_min_rate,
+        'heading_min_undisturbed_time': lambda f: f.mag.min_undisturbed_time,
+        'heading_max_rejection_time': lambda f: f.mag.max_rejection_time,
+        'heading_rejection_factor': lambda f: f.mag.rejection_factor,
+        'heading_reject': lambda f: float(f.mag.reject),
+        'lp_acc_tau': lambda f: f._acc_lp.tau,
+        'lp_R_tau': lambda f: f._R_lp.tau,
+        'lp_Rb_tau': lambda f: f._Rb_lp.tau,
+        'mag_jump_ns': lambda f: f.config.time_jump_threshold * 1e9,
+    }
+    #: their order in the C module (its FILTER_PARAM_NAMES), checked at import: ImportError
+    #: unless it has the same names
+    _KERNEL_PARAM_ORDER = c_order('FILTER_PARAM_NAMES', _KERNEL_PARAMS)
+
     def _kernel_params(self):
-        # the numbers of the compiled twin (_filter.c, in its P_* order), from the built parts
-        a, k, r, m = self.aiding, self.bias_kf, self.rest, self.mag
-        return (float(a.online_bias), float(self.use_mag), a.accel_time_constant,
-                a.mag_time_constant, (a.accel_stddev_floor_deg * _D2R) ** 2,
-                (a.mag_stddev_floor_deg * _D2R) ** 2, a.mag_max_age,
-                (a.bias_sigma_init * 10.0) ** 2, math.pi ** 2 / 3.0,
-                k.sigma_init, k.forgetting_time, k.clip, k.sigma_motion, k.vertical_factor,
-                k.sigma_rest, SIGMA_FORGET, r._lp_w.tau, r._lp_f.tau, r.gyro_threshold,
-                r.accel_threshold, r.min_duration, r.max_rate,
-                m.tau, m.declination, m.current_tau, m.ref_tau, m.norm_threshold, m.dip_threshold,
-                m.new_time, m.new_first_time, m.new_min_rate, m.min_undisturbed_time,
-                m.max_rejection_time, m.rejection_factor, float(m.reject),
-                self._acc_lp.tau, self._R_lp.tau, self._Rb_lp.tau)
+        # the numbers of the compiled twin, in its order
+        return tuple(self._KERNEL_PARAMS[n](self) for n in self._KERNEL_PARAM_ORDER)
 
     @property
     def compiled_batch(self):
@@ -289,10 +299,17 @@ class AttitudeFilter:
             self.counts['mag_invalid'] += 1
             return 'mag_invalid'
         last = self._mags[-1][0] if self._mags else self._mag_stamp
-        if last is not None and stamp_ns <= last:
+        if last is None or stamp_ns > last:
+            self._mags.append((int(stamp_ns), (mx, my, mz)))
+            self.mag_received = True
+            return 'queued'
+        # back beyond time_jump_threshold (a bag loop, a driver restart): a new epoch, parked
+        # until the IMU's stamps jump back too and the filter restarts; the current one goes on
+        parked = self._parked
+        if not last - stamp_ns > self.config.time_jump_threshold * 1e9 or (parked and stamp_ns <= parked[-1][0]):
             self.counts['mag_out_of_order'] += 1
             return 'mag_out_of_order'
-        self._mags.append((int(stamp_ns), (mx, my, mz)))
+        parked.append((int(stamp_ns), (mx, my, mz)))
         self.mag_received = True
         return 'queued'
 

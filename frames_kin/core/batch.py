@@ -17,7 +17,8 @@ __all__ = ['filter_run', 'propagate']
 _STATUS_NAMES = np.array(STATUSES, dtype=object)
 
 
-def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=None, with_rates=False):
+def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=None, with_rates=False,
+              counts=None):
     """Attitude after every sample.
 
     Args:
@@ -28,6 +29,7 @@ def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=
         rates_valid: optional (N,) bool (False where angular_velocity_covariance[0] == -1).
         initial_q: optional (w, x, y, z) start attitude instead of the configured one.
         with_rates: also return the bias-corrected body rate after each sample.
+        counts: optional dict, updated with the integrator's counts (the node's ``count_*``).
 
     Returns:
         (q, status) or (q, status, w): (N, 4) ``q_frd_ned`` at each sample's stamp (unchanged
@@ -38,19 +40,22 @@ def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=
     if initial_q is not None:
         it.reset(tuple(initial_q))
     q, w, codes = it.run(stamps_ns, rates, accel, rates_valid)
+    if counts is not None:
+        counts.update(it.counts)
     if with_rates:
         return q, _STATUS_NAMES[codes], w
     return q, _STATUS_NAMES[codes]
 
 
 def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, mag_stamps=None,
-               mag_fields=None, explicit_initial=False, initial_q=None, pure_python=False):
+               mag_fields=None, explicit_initial=False, initial_q=None, pure_python=False, mag_before=None):
     """``AttitudeFilter`` over a recording, the node's per-sample path (the batch twin of
     ``aiding.AttitudeFilter.update``/``add_mag``).
 
     Magnetometer samples (``mag_stamps`` (M,) int64 ns, ``mag_fields`` (M, 3) in frd, any unit)
-    are queued before the first IMU sample whose stamp is later than theirs, as a node
-    receives them when they are not late.
+    are queued before IMU sample ``mag_before[j]`` ((M,) non-decreasing indices: where each
+    arrived, as a node receives them; ``arrival.mag_before`` gives it from record times). By
+    default: before the first IMU sample whose stamp is later than theirs (never late).
 
     With the kernels built and the excursion gate off (the default), the loop runs in C
     (``_filter.c``, the same numbers bit for bit); ``pure_python=True`` forces the Python loop.
@@ -61,6 +66,7 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
     """
     from .aiding import AttitudeFilter, FILTER_COUNTS
     st, r, a, ok, ms, mf = _filter_inputs(stamps_ns, rates, accel, rates_valid, mag_stamps, mag_fields)
+    mb = _mag_before(st, ms, mag_before)
     f = AttitudeFilter(config, aiding, explicit_initial or initial_q is not None)
     if initial_q is not None:
         f.reset(tuple(initial_q))
@@ -71,18 +77,18 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
         counts = kernels.filter_batch(
             f.it, f._kernel_params(),
             (f._known, f.explicit_initial, len(ACCEPTED_STATUSES), _STATUS_CODE['time_jump_reset']),
-            st, r, a, None if ok is None else ok.view(np.uint8), ms, mf, q, w, sd, codes, _STATUS_CODE)
+            st, r, a, None if ok is None else ok.view(np.uint8), ms, mf, mb, q, w, sd, codes, _STATUS_CODE)
         for k, v in zip(FILTER_COUNTS, counts):
             f.counts[k] += v
         return q, _STATUS_NAMES[codes].astype(str), w, sd, dict(f.counts)
     q, w, sd = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 2))
     status = np.empty(n, dtype=object)
     ok = [True] * n if ok is None else ok.tolist()
-    st, r, ms, mf = st.tolist(), r.tolist(), ms.tolist(), mf.tolist()
+    st, r, ms, mf, mb = st.tolist(), r.tolist(), ms.tolist(), mf.tolist(), mb.tolist()
     a = None if a is None else a.tolist()
     j = 0
     for k in range(n):
-        while j < len(ms) and ms[j] < st[k]:
+        while j < len(ms) and mb[j] <= k:
             f.add_mag(ms[j], mf[j])
             j += 1
         status[k] = f.update(st[k], r[k], None if a is None else a[k], ok[k])
@@ -90,6 +96,24 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
         w[k] = f.angular_velocity
         sd[k] = (f.inclination_stddev, f.heading_stddev)
     return q, status.astype(str), w, sd, dict(f.counts)
+
+
+def _mag_before(st, ms, mag_before):
+    # (M,) int64: the IMU index each field is queued before (both loops read only this)
+    if mag_before is not None:
+        mb = np.ascontiguousarray(mag_before, dtype=np.int64)
+        if mb.shape != ms.shape or (len(mb) and (np.diff(mb) < 0).any()):
+            raise InvalidInputError(f'filter_run: mag_before must be ({len(ms)},) non-decreasing indices')
+        return mb
+    if not len(st) or (np.diff(st) >= 0).all():
+        return np.maximum.accumulate(np.searchsorted(st, ms, side='right')).astype(np.int64)
+    mb, k, n = np.empty(len(ms), dtype=np.int64), 0, len(st)     # stamps that go back: in order
+    stl = st.tolist()
+    for j, s in enumerate(ms.tolist()):
+        while k < n and not s < stl[k]:
+            k += 1
+        mb[j] = k
+    return mb
 
 
 def _filter_inputs(stamps_ns, rates, accel, rates_valid, mag_stamps, mag_fields):

@@ -30,17 +30,20 @@ import math
 from . import magnus
 from ._native import kernels
 from .checks import QUATERNION_NORM_TOLERANCE
+from .config.schema import (AUTO_RATE_MODEL, field_default as _d, initial_attitude_set, PARAMETERS,
+                            validate_fields)
 from .errors import ConfigError, InvalidInputError, StationarityError
 from .euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
                     quaternion_from_euler321)
 from .kinematics import body_rate_relative_to_ned
 from .quaternion import exp_coefficients, matrix_from_quaternion, quaternion_from_matrix
 
-METHODS = ('magnus6', 'magnus4', 'exp', 'rk4', 'euler', 'dcm', 'euler_angles')
+METHODS = PARAMETERS['integrator'].choices
 #: The Magnus methods: rate coefficients of the full window, Gauss points of the step.
 POLY_METHODS = {'magnus4': (4, 2), 'magnus6': (6, 3)}
-RATE_MODELS = ('instantaneous', 'average')
-INITIAL_SOURCES = ('auto', 'euler', 'quaternion', 'accelerometer')
+#: What IntegratorConfig takes: the schema's rate models with 'auto' resolved (config.resolve).
+RATE_MODELS = tuple(m for m in PARAMETERS['rate_model'].choices if m != 'auto')
+INITIAL_SOURCES = PARAMETERS['initial_attitude_source'].choices
 #: Rejection reasons, in the order they are checked.
 REJECT_REASONS = ('no_rates', 'non_finite', 'zero_stamp', 'duplicate_stamp', 'backwards_stamp',
                   'saturated')
@@ -51,81 +54,48 @@ ACCEPTED_STATUSES = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart
 #: Every status ``update`` returns; ``run`` reports them as indices into this tuple.
 STATUSES = ACCEPTED_STATUSES + REJECT_REASONS
 
-_IDENTITY = (1.0, 0.0, 0.0, 0.0)
-
 
 @dataclass(frozen=True)
 class IntegratorConfig:
-    """Every integrator option; the names are the ROS parameter names (config/params.yaml).
+    """Every integrator option; the names, defaults, units and ranges are the ROS parameters'
+    (config/schema.py, docs/parameters.md), checked as the node checks them.
 
-    Units: rad/s for rates, s for durations, degrees only where the name says ``_deg``.
+    ``rate_model`` takes a resolved model only (``auto`` is resolved by ``config.resolve``).
     ``initial_attitude_source: auto`` takes the quaternion when ``initial_quaternion`` is set
     (not the identity), else the Euler angles; a source that would ignore a set value is
     refused, naming both parameters.
     """
 
-    integrator: str = 'magnus6'
-    rate_model: str = 'instantaneous'
-    gyro_time_offset: float = 0.0                    # s added to every stamp (< 0: samples lag)
-    initial_attitude_source: str = 'auto'
-    initial_euler_deg: tuple = (0.0, 0.0, 0.0)       # roll, pitch, yaw of frd in ned
-    initial_quaternion: tuple = _IDENTITY            # w, x, y, z of q_frd_ned
-    leveling_duration: float = 0.5                  # s of accelerometer averaging
-    gyro_bias: tuple = (0.0, 0.0, 0.0)               # rad/s, subtracted from every rate
-    bias_estimation_duration: float = 0.0            # s at rest to average the bias; 0 = off
-    stationarity_max_std: float = 0.02               # rad/s per axis over the rest period
-    moving_start: str = 'retry'                      # 'retry' the rest period or 'raise'
-    earth_rate: bool = False
-    latitude_deg: float = 0.0
-    constant_dt: float = 0.0                         # s; 0 = dt from the stamps
-    max_dt: float = 0.5                              # s; a longer gap restarts integration
-    time_jump_threshold: float = 1.0                 # s backwards -> reset (bag loop)
-    max_rate: float = 35.0                           # rad/s on any axis -> saturated
-    dcm_orthonormalize_every: int = 10               # steps, for integrator 'dcm'
+    integrator: str = _d('integrator')
+    rate_model: str = AUTO_RATE_MODEL[_d('correction')]      # auto, as resolved for the default correction
+    gyro_time_offset: float = _d('gyro_time_offset')
+    initial_attitude_source: str = _d('initial_attitude_source')
+    initial_euler_deg: tuple = _d('initial_euler_deg')
+    initial_quaternion: tuple = _d('initial_quaternion')
+    leveling_duration: float = _d('leveling_duration')
+    gyro_bias: tuple = _d('gyro_bias')
+    bias_estimation_duration: float = _d('bias_estimation_duration')
+    stationarity_max_std: float = _d('stationarity_max_std')
+    moving_start: str = _d('moving_start')
+    earth_rate: bool = _d('earth_rate')
+    latitude_deg: float = _d('latitude_deg')
+    constant_dt: float = _d('constant_dt')
+    max_dt: float = _d('max_dt')
+    time_jump_threshold: float = _d('time_jump_threshold')
+    max_rate: float = _d('max_rate')
+    dcm_orthonormalize_every: int = _d('dcm_orthonormalize_every')
 
     def __post_init__(self):
-        """Validate every field; raise ConfigError naming the offending one."""
+        """Validate every field (schema.validate); raise ConfigError naming the offending one."""
+        validate_fields(self)
+
         def bad(name, why):
             raise ConfigError(f'integrator parameter {name!r} = {getattr(self, name)!r}: {why}')
-        if self.integrator not in METHODS:
-            bad('integrator', f'unknown method; choose one of {", ".join(METHODS)}')
         if self.rate_model not in RATE_MODELS:
-            bad('rate_model', f'choose one of {", ".join(RATE_MODELS)}')
-        if self.initial_attitude_source not in INITIAL_SOURCES:
-            bad('initial_attitude_source', f'choose one of {", ".join(INITIAL_SOURCES)}')
-        for name, n in (('initial_euler_deg', 3), ('initial_quaternion', 4), ('gyro_bias', 3)):
-            v = getattr(self, name)
-            try:
-                ok = len(v) == n and all(math.isfinite(float(x)) for x in v)
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
-                bad(name, f'must be {n} finite numbers')
-            object.__setattr__(self, name, tuple(float(x) for x in v))
-        for name in ('gyro_time_offset', 'leveling_duration', 'bias_estimation_duration',
-                     'constant_dt', 'max_dt', 'time_jump_threshold', 'max_rate',
-                     'stationarity_max_std', 'latitude_deg'):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                bad(name, 'must be a number')
-            object.__setattr__(self, name, float(v))
+            bad('rate_model', f'choose one of {", ".join(RATE_MODELS)} (auto is resolved by config.resolve)')
         qn = math.sqrt(sum(x * x for x in self.initial_quaternion))
         if abs(qn - 1.0) > QUATERNION_NORM_TOLERANCE:
             bad('initial_quaternion', f'norm {qn:.6g} is not within {QUATERNION_NORM_TOLERANCE:g} of 1')
-        for name in ('leveling_duration', 'bias_estimation_duration', 'constant_dt'):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
-                bad(name, 'must be finite and >= 0')
-        for name in ('max_dt', 'time_jump_threshold', 'max_rate', 'stationarity_max_std'):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0.0):
-                bad(name, 'must be finite and > 0')
-        if not (math.isfinite(self.gyro_time_offset) and abs(self.gyro_time_offset) <= 1.0):
-            bad('gyro_time_offset', 'must be within [-1, 1] s')
-        if not -90.0 <= self.latitude_deg <= 90.0:
-            bad('latitude_deg', 'must be in [-90, 90]')
-        if self.moving_start not in ('retry', 'raise'):
-            bad('moving_start', "must be 'retry' or 'raise'")
-        if int(self.dcm_orthonormalize_every) < 1:
-            bad('dcm_orthonormalize_every', 'must be >= 1')
         object.__setattr__(self, 'initial_attitude_source', self._resolve_source())
         if self.initial_attitude_source == 'accelerometer' and self.leveling_duration <= 0.0:
             bad('leveling_duration', 'must be > 0 when levelling from the accelerometer')
@@ -133,9 +103,10 @@ class IntegratorConfig:
     def _resolve_source(self):
         """``auto`` resolved, and a set value that the source would ignore refused."""
         src = self.initial_attitude_source
-        q_set = self.initial_quaternion != _IDENTITY
-        e_set = self.initial_euler_deg != (0.0, 0.0, 0.0)
-        rp_set = self.initial_euler_deg[:2] != (0.0, 0.0)
+        given = initial_attitude_set(vars(self))
+        q_set = 'initial_quaternion' in given
+        e_set = 'initial_euler_deg' in given
+        rp_set = self.initial_euler_deg[:2] != _d('initial_euler_deg')[:2]
         if src == 'auto':
             if q_set and e_set:
                 raise ConfigError('initial_quaternion and initial_euler_deg are both set: give '

@@ -20,7 +20,24 @@ import math
 
 from .lowpass import LowPass
 
-__all__ = ['MagHeading']
+__all__ = ['CURRENT_TAU', 'MagHeading', 'MIN_UNDISTURBED_TIME', 'NEW_FIRST_TIME', 'NEW_TIME', 'REF_TAU',
+           'REJECTION_FACTOR']
+
+# VQF's constants of the disturbance rejection (Laidig & Seel 2023, its published defaults); not
+# parameters of the node: the aiding passes them to MagHeading.
+#: magCurrentTau, s: low-pass of the field's norm and dip before they are compared.
+CURRENT_TAU = 0.05
+#: magRefTau, s: how fast the reference norm and dip follow undisturbed data.
+REF_TAU = 20.0
+#: magNewTime, s: turning faster than new_min_rate before a steady new field becomes the reference.
+NEW_TIME = 20.0
+#: magNewFirstTime, s: the same for the very first reference.
+NEW_FIRST_TIME = 5.0
+#: magMinUndisturbedTime, s: agreeing with the reference before the field counts as undisturbed.
+MIN_UNDISTURBED_TIME = 0.5
+#: magRejectionFactor: the gain is divided by it after max_rejection_time, and rejection time
+#: is paid back this many times faster while undisturbed.
+REJECTION_FACTOR = 2.0
 
 _TWO_PI = 2.0 * math.pi
 

@@ -23,7 +23,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import qos_profile_services_default, QoSProfile, ReliabilityPolicy
 from rclpy.type_support import check_for_type_support
 
-from . import cdr
+from .. import cdr
 from ..core import errors
 from ..core.frame_tree import FrameTree
 

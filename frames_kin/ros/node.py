@@ -33,29 +33,27 @@ from std_srvs.srv import Trigger
 
 from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
-from . import cdr
 from .client import RESPONSE_QOS
 from .convert import quat_from_msg, quat_to_msg, vec_from_msg
 from .health import EventLog, judge, Window
-from .params import (aiding_config, check_range, coerce, config_errors, config_warnings,
-                     explicit_initial, integrator_config, NODE_NAME, PARAMETERS, resolved_rate_model,
-                     unknown_keys_warning)
 from .pump import Pump
 from .srvconv import fast_transform_vector
-from ..core.aiding import AttitudeFilter, FILTER_COUNTS, orientation_variances
+from .. import cdr
 from ..core.checks import QUATERNION_NORM_TOLERANCE
-from ..core.errors import ConfigError, ExtrapolationError, FramesKinError
+from ..core.config import (aiding_config, config_errors, config_warnings, describe, integrator_config,
+                           NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model, unknown_keys_warning, validate)
+from ..core.errors import ConfigError, FramesKinError
 from ..core.euler import euler321_from_quaternion, quaternion_from_euler321
 from ..core.frames_config import load_frames
-from ..core.integrator import ACCEPTED_STATUSES, REJECT_REASONS
-from ..core.quaternion import multiply
+from ..core.integrator import REJECT_REASONS
+from ..core.processing import Processor
+from ..core.processing.imu_data import covariance, UNKNOWN
+from ..core.processing.startup import check_output_frames
+from ..core.processing.stream import Sample
 from ..paths import share_file
 
 #: builtin_interfaces/Time's range (int32 seconds, nanoseconds below 1e9), ns
 _TIME_MIN_NS, _TIME_MAX_NS = -2 ** 31 * 1_000_000_000, (2 ** 31 - 1) * 1_000_000_000 + 999_999_999
-
-#: Parameters set at start only (the frames file, the tree's history, the topics' frame ids).
-READ_ONLY = tuple(n for n, v in PARAMETERS.items() if v[2])
 
 
 class AttitudeNode(Node):
@@ -68,38 +66,21 @@ class AttitudeNode(Node):
         self._p = p
         self._lock = threading.Lock()
         config_errors(p)
-        self.integrator = AttitudeFilter(integrator_config(p), aiding_config(p), explicit_initial(p))
         self.tree = load_frames(p['frames_file'] or share_file('config', 'frames.yaml'), history_s=p['history_s'])
-        for f in (p['world_frame'], p['body_frame']):
-            if not self.tree.has_frame(f):
-                raise ConfigError(f'frame {f!r} (world_frame/body_frame) is not in the frames file')
-        if self.tree.parent(p['body_frame']) != p['world_frame']:
-            raise ConfigError(f"body_frame {p['body_frame']!r} must be a dynamic child of "
-                              f"world_frame {p['world_frame']!r} in the frames file")
-        self._check_frames(p)
         for w in config_warnings(p):
             self.get_logger().warn(w)
-        self.rejected = {'unknown_frame': 0, 'malformed': 0, 'mag_unknown_frame': 0, 'mag_malformed': 0}
+        self.rejected = {'malformed': 0, 'mag_malformed': 0}
         self._events = EventLog(lambda text: self.get_logger().warn(text))
+        # every rule of the IMU path (core.processing, the replay's too); start-up checks here
+        self.proc = Processor(p, self.tree, events=self._events.event, warn=self.get_logger().warn)
+        self.integrator = self.proc.filter
         self._window = Window()
-        self._mount = {}                  # frame id -> (Motion of that frame in the body, imu/data rotation)
-        self._imu_frame_warned = set()
-        self._moving_starts = 0
         self._n_in = 0
-        self._n_out = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
         self._last_rx = None
         self._encoders()
         self.tf = None
         if p['tf_listen'] or p['publish_tf'] or p['publish_tf_static']:
-            if p['publish_tf'] and not p['tf_listen']:
-                try:
-                    self.tree.lookup(p['tf_parent_frame'], p['tf_child_frame'])
-                except ExtrapolationError:
-                    pass                          # connected; the attitude comes with the data
-                except FramesKinError as exc:
-                    raise ConfigError(f"publish_tf: tf_parent_frame {p['tf_parent_frame']!r} / tf_child_frame "
-                                      f"{p['tf_child_frame']!r}: {exc}") from None
             from .tf_bridge import TfBridge
             self.tf = TfBridge(self, self.tree, p, self._events)
         self.add_on_set_parameters_callback(self._on_params)
@@ -158,22 +139,20 @@ class AttitudeNode(Node):
 
     def _declare_parameters(self):
         # Numeric parameters are dynamically typed so that an integer where a float is meant
-        # (-p max_rate:=35, [0, 0, 90]) is taken, as the bag tools take it; coerce() is the
-        # one rule for both, and the stored value is the coerced one.
+        # (-p max_rate:=35, [0, 0, 90]) is taken, as the bag tools take it; validate() (type,
+        # range, choices) is the one rule for both, and the stored value is the coerced one.
         overrides = getattr(self, '_parameter_overrides', {})
         w = unknown_keys_warning([k for k in overrides if not k.startswith('qos_overrides.')
                                   and k != 'start_type_description_service'], 'parameters')
         if w:
             self.get_logger().warn(w)
         values, fix = {}, []
-        for name, (default, desc, ro, rng) in PARAMETERS.items():
-            numeric = not isinstance(default, (str, bool))
-            d = ParameterDescriptor(description=desc, read_only=ro, dynamic_typing=numeric)
-            raw = self.declare_parameter(name, default, d).value
+        for name, spec in PARAMETERS.items():
+            numeric = not isinstance(spec.default, (str, bool))
+            d = ParameterDescriptor(description=describe(name), read_only=spec.read_only, dynamic_typing=numeric)
+            raw = self.declare_parameter(name, spec.default, d).value
             try:
-                values[name] = coerce(name, raw)
-                if rng is not None:
-                    check_range(name, values[name])
+                values[name] = validate(name, raw)
             except ConfigError as exc:
                 raise ConfigError(f'{exc} (set with -p or a params file)') from None
             if numeric and Parameter(name, value=raw).type_ != Parameter(name, value=values[name]).type_:
@@ -181,18 +160,6 @@ class AttitudeNode(Node):
         if fix:
             self.set_parameters(fix)          # before the callback: the stored types become ours
         return values
-
-    def _check_frames(self, p):
-        """imu_frame and imu_data_world_frame name frames connected to the body and the world
-        (ConfigError otherwise): a typo would reject every sample or blank imu/data."""
-        checks = [('imu_data_world_frame', p['imu_data_world_frame'], p['world_frame'])]
-        if p['imu_frame']:
-            checks.append(('imu_frame', p['imu_frame'], p['body_frame']))
-        for name, frame, other in checks:
-            try:
-                self.tree.lookup(other, frame)
-            except FramesKinError as exc:
-                raise ConfigError(f'{name} {frame!r}: {exc}') from None
 
     def _on_params(self, params):
         new = dict(self._p)
@@ -202,25 +169,19 @@ class AttitudeNode(Node):
             if prm.name in READ_ONLY:
                 return SetParametersResult(successful=False, reason=f'{prm.name} is read-only')
             try:
-                v = coerce(prm.name, prm.value)
-                if PARAMETERS[prm.name][3] is not None:
-                    check_range(prm.name, v)
-                new[prm.name] = v
+                new[prm.name] = validate(prm.name, prm.value)
             except ConfigError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
         try:
-            cfg = integrator_config(new)
-            aid = aiding_config(new)
+            integrator_config(new)
+            aiding_config(new)
             config_errors(new)
-            self._check_frames(new)
+            check_output_frames(self.tree, new)
         except FramesKinError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         with self._lock:
-            if cfg != self.integrator.config or aid != self.integrator.aiding:
-                self.integrator.reconfigure(cfg, aid)
+            self.proc.reconfigure(new)
             self._p = new
-            self._mount.clear()
-            self._imu_frame_warned.clear()
             self._encoders()
         for w in config_warnings(new):
             self.get_logger().warn(w)
@@ -234,38 +195,7 @@ class AttitudeNode(Node):
         self._enc_euler = cdr.StampedEncoder(p['body_frame'], 3)
         self._enc_twist = cdr.StampedEncoder(p['body_frame'], 6)
         self._enc_enu = cdr.StampedEncoder('enu', 7)
-        enu = p['publish_enu'] and self.tree.has_frame('enu') and self.tree.has_frame('flu')
-        if p['publish_enu'] and not enu:
-            self.get_logger().warn('publish_enu is true but the frames file has no enu or flu frame: '
-                                   'attitude/pose_enu is not published')
-        self._enu_rot = None
-        if enu and self.tree.is_static('enu', p['world_frame']) and self.tree.is_static(p['body_frame'], 'flu'):
-            self._enu_rot = (self.tree.lookup('enu', p['world_frame']).q, self.tree.lookup(p['body_frame'], 'flu').q)
-        self._enu_on = enu
-
-    def _mount_of(self, frame):
-        # (motion of the IMU frame in the body, (q_W_world, q_body_imu) for imu/data or None
-        # when the path is not static); FramesKinError for an unknown frame
-        m = self._mount.get(frame)
-        if m is None:
-            p = self._p
-            mount = self.tree.lookup(p['body_frame'], frame)
-            W = p['imu_data_world_frame']
-            fixed = None
-            if self.tree.is_static(p['body_frame'], frame) and self.tree.is_static(W, p['world_frame']):
-                fixed = (self.tree.lookup(W, p['world_frame']).q, mount.q)
-            m = (mount, fixed)
-            self._mount[frame] = m
-        return m
-
-    def _mount_or_reject(self, frame, reason):
-        # the mounting of a message's frame, or None after counting and logging the rejection
-        try:
-            return self._mount_of(frame)
-        except FramesKinError as exc:
-            self.rejected[reason] += 1
-            self._events.event(reason, str(exc))
-            return None
+        self._enc_imu = {}                 # imu/data under imu_frame, by frame id
 
     def _on_raw(self, raw):
         """One serialized Imu from the pump."""
@@ -279,45 +209,13 @@ class AttitudeNode(Node):
             if d is None:
                 return
         view, w_imu, cov0, a_imu = d
-        p = self._p
-        frame = p['imu_frame'] or view.frame_id
-        if p['imu_frame'] and view.frame_id != p['imu_frame'] and view.frame_id not in self._imu_frame_warned:
-            self._imu_frame_warned.add(view.frame_id)
-            self.get_logger().warn(f"imu_frame {p['imu_frame']!r} overrides header.frame_id "
-                                   f'{view.frame_id!r} of the IMU messages')
-        got = self._mount_or_reject(frame, 'unknown_frame')
-        if got is None:
-            return
-        mount, fixed = got
-        stamp = view.stamp_ns
-        w = mount.vector(w_imu)
-        a = mount.vector(a_imu)
-        it = self.integrator
-        body = p['body_frame']
+        proc = self.proc
         with self._lock:
-            status = it.update(stamp, w, a, cov0 != -1.0)
-            if status not in ACCEPTED_STATUSES:
-                self._events.event(status)
-                return
-            if status == 'initializing' and it.counts['moving_start'] != self._moving_starts:
-                self._moving_starts = it.counts['moving_start']
-                self._events.event('moving_start', it.last_message)
-            if status != 'accepted' and status != 'initializing':
-                self._events.event(status, it.last_message)
-                if status == 'time_jump_reset':
-                    self.tree.clear_history(body)
-            q = it.q_at_stamp
-            w_body = it.angular_velocity
-            try:
-                self.tree.set_dynamic(body, stamp, q, w=w_body)
-            except FramesKinError:
-                self.tree.clear_history(body)
-                self.tree.set_dynamic(body, stamp, q, w=w_body)
-        self._window.accepted += 1
-        self._n_out += 1
-        if self._n_out % p['output_decimation']:
-            return
-        self._publish(stamp, q, w_body, view, frame, fixed)
+            n = proc.n_accepted
+            out = proc.imu(view.stamp_ns, view.frame_id, w_imu, a_imu, cov0 != -1.0)
+            self._window.accepted += proc.n_accepted - n
+        if out is not None:
+            self._publish(out, view)
 
     def _on_mag(self, raw):
         """One serialized MagneticField from the pump: rotated into the body, queued by stamp."""
@@ -328,17 +226,10 @@ class AttitudeNode(Node):
             self.rejected['mag_malformed'] += 1
             self._events.event('mag_malformed', f'{type(exc).__name__}: {exc}')
             return
-        frame = m.header.frame_id
-        got = self._mount_or_reject(frame, 'mag_unknown_frame')
-        if got is None:
-            return
-        mount = got[0]
         f = m.magnetic_field
         stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
         with self._lock:
-            status = self.integrator.add_mag(stamp, mount.vector((f.x, f.y, f.z)))
-        if status != 'queued':
-            self._events.event(status)
+            self.proc.mag(stamp, m.header.frame_id, (f.x, f.y, f.z))
 
     def _decode_slow(self, raw):
         # Not little-endian CDR of the fixed layout: rclpy's deserializer, same fields.
@@ -355,44 +246,32 @@ class AttitudeNode(Node):
             self._events.event('malformed')
         return d
 
-    def _publish(self, stamp, q, w_body, view, frame, fixed):
-        """The outputs of one accepted sample (``view`` None: no imu/data, as after a set)."""
-        p = self._p
+    def _publish(self, out, view):
+        """The outputs of one sample (``core.processing.stream.Sample``); ``view`` None: no
+        imu/data, as after a set."""
+        stamp, q, proc = out.stamp, out.q, self.proc
         self.pub_pose.publish(self._enc_pose.encode(stamp, (0.0, 0.0, 0.0, q[1], q[2], q[3], q[0])))
         self.pub_euler.publish(self._enc_euler.encode(stamp, euler321_from_quaternion(q)))
-        self.pub_twist.publish(self._enc_twist.encode(stamp, (0.0, 0.0, 0.0) + tuple(w_body)))
+        self.pub_twist.publish(self._enc_twist.encode(stamp, (0.0, 0.0, 0.0) + tuple(out.w)))
         if view is not None:
-            try:
-                if fixed is not None:
-                    qi = multiply(multiply(fixed[0], q), fixed[1])
-                else:
-                    qi = self.tree.lookup(p['imu_data_world_frame'], frame, stamp).q
-                out = cdr.imu_with_orientation(view, (qi[1], qi[2], qi[3], qi[0]), self._covariance())
-            except FramesKinError:
-                out = cdr.imu_with_orientation(view, (0.0, 0.0, 0.0, 1.0), (-1.0,) + (0.0,) * 8)
-            self.pub_imu.publish(out)
+            qi = proc.imu_data.q(q, out.q_mount, out.static, out.frame, stamp)
+            if qi is None:
+                qi, cov = UNKNOWN
+            else:
+                qi, cov = (qi[1], qi[2], qi[3], qi[0]), covariance(proc.stddev(), self._p['orientation_stddev'])
+            if out.frame == view.frame_id:
+                self.pub_imu.publish(cdr.imu_with_orientation(view, qi, cov))
+            else:                     # imu_frame: the message says the frame its values are in
+                enc = self._enc_imu.get(out.frame)
+                if enc is None:
+                    enc = self._enc_imu[out.frame] = cdr.StampedEncoder(out.frame, cdr.IMU_DOUBLES)
+                self.pub_imu.publish(cdr.imu_in_frame(view, enc, qi, cov))
         if self.tf is not None and self.tf.pub is not None:
-            self.tf.publish(stamp)
-        if self._enu_on:
-            try:
-                if self._enu_rot is not None:
-                    qe = multiply(multiply(self._enu_rot[0], q), self._enu_rot[1])
-                else:
-                    qe = self.tree.lookup('enu', 'flu', stamp).q
-                if qe[0] < 0.0:
-                    qe = (-qe[0], -qe[1], -qe[2], -qe[3])
+            self.tf.publish(stamp, proc.tf.edge(q, stamp))
+        if proc.enu.on:
+            qe = proc.enu.q(q, stamp)
+            if qe is not None:
                 self.pub_enu.publish(self._enc_enu.encode(stamp, (0.0, 0.0, 0.0, qe[1], qe[2], qe[3], qe[0])))
-            except FramesKinError:
-                pass
-
-    def _covariance(self):
-        # orientation covariance of imu/data: the filter's own with correction on
-        it = self.integrator
-        if it.on:
-            vx, vy, vz = orientation_variances((it.inclination_stddev, it.heading_stddev)).tolist()
-        else:
-            vx = vy = vz = self._p['orientation_stddev'] ** 2
-        return (vx, 0.0, 0.0, 0.0, vy, 0.0, 0.0, 0.0, vz)
 
     def _on_pump_error(self, exc):
         self.get_logger().error(f'internal error (a sample or request dropped): {type(exc).__name__}: {exc}',
@@ -490,9 +369,9 @@ class AttitudeNode(Node):
                 # the set is a discontinuity: no interpolation across it
                 self.tree.clear_history(body)
                 if stamp > 0:
-                    self.tree.set_dynamic(body, stamp, q_now, w=w_body)
+                    self.proc.set_body(stamp, q_now, w_body)
             if stamp > 0:
-                self._publish(stamp, q_now, w_body, None, None, None)
+                self._publish(Sample(stamp, q_now, w_body, None, None, False), None)
             quat_to_msg(q, res.orientation)
             res.success, res.message = True, 'attitude set'
         except ValueError as exc:
@@ -517,15 +396,14 @@ class AttitudeNode(Node):
     # -- diagnostics ----------------------------------------------------------------------
 
     def counts(self):
-        """Accepted and rejected counts by reason (integrator and node)."""
+        """Accepted and rejected counts by reason (the processing's, the node's and TF's)."""
         with self._lock:
-            c = dict(self.integrator.counts)
+            c = self.proc.counts()
         c.update(self.rejected)
         if self.tf is not None:
             c.update(self.tf.counts)
-        if not self.integrator.on:                # the aiding's counters only when it runs
-            for k in FILTER_COUNTS + ('mag_unknown_frame', 'mag_malformed'):
-                c.pop(k, None)
+        if not self.integrator.on:
+            c.pop('mag_malformed', None)
         return c
 
     def _diagnostics(self):

@@ -11,8 +11,7 @@ from geometry_msgs.msg import TransformStamped
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
 
-from .cdr import TfEncoder
-from ..core.errors import FramesKinError
+from ..cdr import TfEncoder
 from ..core.tf_ingest import REASONS, static_edges, TfIngest, TfRejected
 
 __all__ = ['TfBridge', 'TF_COUNTS']
@@ -86,11 +85,11 @@ class TfBridge:
                 self.counts[f'tf_{exc.reason}'] += 1
                 self.events.event(f'tf_{exc.reason}', str(exc))
 
-    def publish(self, stamp_ns):
-        """The attitude as ``tf_child_frame`` in ``tf_parent_frame`` at the sample's stamp."""
-        try:
-            m = self.tree.lookup(self.parent, self.child, stamp_ns)
-        except FramesKinError:
-            return                            # a frame TF has not given yet
-        self.pub.publish(self._enc.encode(stamp_ns, m.p, m.q))       # serialized, as the other outputs
+    def publish(self, stamp_ns, edge):
+        """The attitude as ``tf_child_frame`` in ``tf_parent_frame`` at the sample's stamp:
+        ``edge`` ((x, y, z), (w, x, y, z)) from ``core.processing.tf_out``, None while TF has
+        not given a frame of the path."""
+        if edge is None:
+            return
+        self.pub.publish(self._enc.encode(stamp_ns, edge[0], edge[1]))       # serialized, as the other outputs
         self.counts['tf_published'] += 1

@@ -16,6 +16,7 @@ import tempfile
 import numpy as np
 
 from .errors import ToolError
+from .. import cdr
 
 IMU = 'sensor_msgs/msg/Imu'
 POSE = 'geometry_msgs/msg/PoseStamped'
@@ -27,17 +28,21 @@ TF = 'tf2_msgs/msg/TFMessage'
 
 
 class ImuArrays:
-    """Columns of an Imu topic: stamps (ns), rates, accel, covariance flags, frame ids."""
+    """Columns of an Imu topic: stamps (ns), rates, accel, covariance flags, frame ids, and the
+    bag's record times (ns, the order a node receives the messages in; None when not known)."""
 
-    def __init__(self, stamps, rates, accel, rates_valid, frame_ids, raw_doubles=None):
+    def __init__(self, stamps, rates, accel, rates_valid, frame_ids, raw_doubles=None, record_ns=None):
         """All arrays row-aligned; ``raw_doubles`` (N, 37) keeps every double for re-writing."""
         self.stamps, self.rates, self.accel = stamps, rates, accel
         self.rates_valid, self.frame_ids, self.raw_doubles = rates_valid, frame_ids, raw_doubles
+        self.record_ns = record_ns
 
     def tail(self, k):
         """A new ImuArrays of the messages from index k on (this one is left as it is)."""
+        def cut(a):
+            return None if a is None else a[k:]
         return ImuArrays(self.stamps[k:], self.rates[k:], self.accel[k:], self.rates_valid[k:],
-                         self.frame_ids[k:], None if self.raw_doubles is None else self.raw_doubles[k:])
+                         self.frame_ids[k:], cut(self.raw_doubles), cut(self.record_ns))
 
 
 def typestore():
@@ -55,6 +60,10 @@ def open_reader(path):
         raise ToolError(f'input bag {p} does not exist')
     try:
         reader = AnyReader([p], default_typestore=typestore())
+        if p.is_dir() and not reader.is2:
+            # rosbags takes any name ending .bag for ROS 1; a folder is a rosbag2 bag
+            from rosbags.rosbag2 import Reader
+            reader.is2, reader.readers = True, [Reader(p)]
         reader.open()
     except Exception as exc:        # rosbags raises several unrelated types for bad bags
         raise ToolError(f'cannot read bag {p}: {type(exc).__name__}: {exc}') from None
@@ -84,8 +93,19 @@ def _iter(reader, cons, what):
                         f'{type(exc).__name__}: {exc}') from None
 
 
+class RawTopics(dict):
+    """``{topic: (msgtype, messages)}`` in record order, and ``record_ns[topic]``: (N,) int64
+    record times."""
+
+    def __init__(self, items, record_ns):
+        """The mapping and the record times."""
+        super().__init__(items)
+        self.record_ns = record_ns
+
+
 def read_raw(reader, wanted, progress=None):
-    """One pass over the bag: ``{topic: (msgtype, [raw CDR bytes])}`` for ``{topic: types}``."""
+    """One pass over the bag: a ``RawTopics`` ``{topic: (msgtype, [raw CDR bytes])}`` for
+    ``{topic: types}``."""
     cons = []
     for topic, types in wanted.items():
         cons += connection(reader, topic, types)
@@ -94,15 +114,17 @@ def read_raw(reader, wanted, progress=None):
     if fast is not None:
         return fast
     k = 0
+    times = {t: [] for t in wanted}
     for con, ts, raw in _iter(reader, cons, ', '.join(wanted)):
         out[con.topic][1].append(bytes(raw))
+        times[con.topic].append(ts)
         k += 1
         if progress is not None:
             progress(k)
     for t, (_, raws) in out.items():
         if not raws:
             raise ToolError(f'topic {t} has no messages')
-    return out
+    return RawTopics(out, {t: np.array(v, dtype=np.int64) for t, v in times.items()})
 
 
 def _read_raw_mcap(reader, out):
@@ -119,28 +141,35 @@ def _read_raw_mcap(reader, out):
         got = read_topics(files[0], set(out))
     except (McapFormatError, OSError, struct.error, ValueError):
         return None
-    res = {}
+    res, times = {}, {}
     for t, (msgtype, _) in out.items():
         lt, msgs = got[t]
         if not len(msgs):
             return None
+        lt = np.asarray(lt, dtype=np.int64)
         if (np.diff(lt) < 0).any():
             order = np.argsort(lt, kind='stable')
             msgs = msgs[order] if isinstance(msgs, np.ndarray) else [msgs[i] for i in order]
-        res[t] = (msgtype, msgs)
-    return res
+            lt = lt[order]
+        res[t], times[t] = (msgtype, msgs), lt
+    return RawTopics(res, times)
 
 
-def read_imu(reader, topic, progress=None, raws=None):
-    """All messages of an Imu topic as ``ImuArrays`` (bulk decode where the layout is fixed)."""
+def read_imu(reader, topic, progress=None, raws=None, record_ns=None):
+    """All messages of an Imu topic as ``ImuArrays`` (bulk decode where the layout is fixed);
+    ``raws`` and ``record_ns`` from ``read_raw``, else read here."""
     if raws is None:
-        raws = read_raw(reader, {topic: (IMU,)}, progress)[topic][1]
+        got = read_raw(reader, {topic: (IMU,)}, progress)
+        raws, record_ns = got[topic][1], got.record_ns[topic]
     fixed = _fixed_layout(raws, 37)
     if fixed is not None:
         stamps, dbl, frame = fixed
-        return ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0,
-                         np.full(len(raws), frame, dtype=object), dbl)
-    return _read_imu_slow(reader, IMU, _messages(raws))
+        out = ImuArrays(stamps, dbl[:, 13:16].copy(), dbl[:, 25:28].copy(), dbl[:, 16] != -1.0,
+                        np.full(len(raws), frame, dtype=object), dbl)
+    else:
+        out = _read_imu_slow(reader, IMU, _messages(raws))
+    out.record_ns = record_ns
+    return out
 
 
 def _read_imu_slow(reader, msgtype, raws):
@@ -178,7 +207,7 @@ def _fixed_layout(raws, n_doubles):
     if len(first) < 16 or first[:4] != b'\x00\x01\x00\x00':
         return None
     n = struct.unpack_from('<I', first, 12)[0]
-    off = 4 + ((12 + n + 7) // 8) * 8
+    off = cdr.data_offset(n)
     if off + n_doubles * 8 != len(first) or not (buf[:, 12:16 + n] == buf[0, 12:16 + n]).all():
         return None
     head = buf[:, 4:12].copy().view('<i4').reshape(-1, 2)
@@ -193,21 +222,24 @@ def _messages(raws):
 
 
 class MagArrays:
-    """Columns of a MagneticField topic: stamps (ns), field (tesla, message frame), frame ids."""
+    """Columns of a MagneticField topic: stamps (ns), field (tesla, message frame), frame ids,
+    record times (ns, or None)."""
 
-    def __init__(self, stamps, fields, frame_ids):
+    def __init__(self, stamps, fields, frame_ids, record_ns=None):
         """All arrays row-aligned."""
-        self.stamps, self.fields, self.frame_ids = stamps, fields, frame_ids
+        self.stamps, self.fields, self.frame_ids, self.record_ns = stamps, fields, frame_ids, record_ns
 
 
-def read_mag(reader, topic, raws=None):
-    """All messages of a MagneticField topic as ``MagArrays`` (bulk decode where the layout is fixed)."""
+def read_mag(reader, topic, raws=None, record_ns=None):
+    """All messages of a MagneticField topic as ``MagArrays`` (bulk decode where the layout is
+    fixed); ``raws`` and ``record_ns`` from ``read_raw``, else read here."""
     if raws is None:
-        raws = read_raw(reader, {topic: (MAG,)})[topic][1]
+        got = read_raw(reader, {topic: (MAG,)})
+        raws, record_ns = got[topic][1], got.record_ns[topic]
     fixed = _fixed_layout(raws, 12)
     if fixed is not None:
         stamps, dbl, frame = fixed
-        return MagArrays(stamps, dbl[:, 0:3].copy(), np.full(len(raws), frame, dtype=object))
+        return MagArrays(stamps, dbl[:, 0:3].copy(), np.full(len(raws), frame, dtype=object), record_ns)
     n = len(raws)
     stamps, fields, frames = np.empty(n, dtype=np.int64), np.empty((n, 3)), np.empty(n, dtype=object)
     for k, raw in enumerate(_messages(raws)):
@@ -219,7 +251,7 @@ def read_mag(reader, topic, raws=None):
         f = m.magnetic_field
         fields[k] = (f.x, f.y, f.z)
         frames[k] = m.header.frame_id
-    return MagArrays(stamps, fields, frames)
+    return MagArrays(stamps, fields, frames, record_ns)
 
 
 def read_orientations(reader, topic, raws=None, msgtype=None):
@@ -248,25 +280,13 @@ def read_orientations(reader, topic, raws=None, msgtype=None):
 
 # --- writing -------------------------------------------------------------------------------
 
-def _string(s):
-    b = s.encode() + b'\x00'
-    return struct.pack('<I', len(b)) + b
-
-
-def _header_block(frame_id):
-    """CDR bytes after the stamp: the frame id, padded so doubles start 8-aligned."""
-    s = _string(frame_id)
-    used = 8 + len(s)
-    return s + b'\x00' * ((-used) % 8)
-
-
 def encode_stamped(stamps, frame_id, doubles):
     """CDR messages ``header + doubles`` (PoseStamped, Vector3Stamped, Imu) in bulk.
 
     ``doubles`` (N, k): every double of the message body in field order.
     """
     n, k = doubles.shape
-    tail = _header_block(frame_id)
+    tail = cdr.header_block(frame_id)
     rec = np.zeros(n, dtype=np.dtype([('enc', 'u1', 4), ('sec', '<i4'), ('nsec', '<u4'),
                                       ('hdr', 'u1', len(tail)), ('d', '<f8', k)], align=False))
     rec['enc'] = (0, 1, 0, 0)
@@ -279,29 +299,16 @@ def encode_stamped(stamps, frame_id, doubles):
     return [raw[i * size:(i + 1) * size] for i in range(n)]
 
 
-def _tf_message(ts, items):
-    T = ts.types
-    return T[TF](transforms=[T['geometry_msgs/msg/TransformStamped'](
-        header=T['std_msgs/msg/Header'](
-            stamp=T['builtin_interfaces/msg/Time'](sec=int(s // 1_000_000_000), nanosec=int(s % 1_000_000_000)),
-            frame_id=parent),
-        child_frame_id=child, transform=T['geometry_msgs/msg/Transform'](
-            translation=T['geometry_msgs/msg/Vector3'](x=float(p[0]), y=float(p[1]), z=float(p[2])),
-            rotation=T['geometry_msgs/msg/Quaternion'](x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0]))))
-        for s, parent, child, q, p in items])
-
-
 def encode_tf(stamps, parent, child, q, p):
-    """One TFMessage per stamp: ``child`` in ``parent`` with (N, 4) wxyz ``q`` and (N, 3) ``p``."""
-    ts = typestore()
-    return [bytes(ts.serialize_cdr(_tf_message(ts, [(int(s), parent, child, qq, pp)]), TF))
-            for s, qq, pp in zip(stamps.tolist(), q, p)]
+    """One TFMessage per stamp: ``child`` in ``parent`` with (N, 4) wxyz ``q`` and (N, 3) ``p``
+    (the node's encoder, ``cdr.TfEncoder``)."""
+    enc = cdr.TfEncoder(parent, child)
+    return [enc.encode(s, pp, qq) for s, qq, pp in zip(stamps.tolist(), q.tolist(), p.tolist())]
 
 
 def encode_tf_many(stamp, edges):
     """One TFMessage holding every (parent, child, q, p) edge at ``stamp``."""
-    ts = typestore()
-    return bytes(ts.serialize_cdr(_tf_message(ts, [(stamp, a, b, q, p) for a, b, q, p in edges]), TF))
+    return cdr.encode_tf([(stamp, a, b, p, q) for a, b, q, p in edges])
 
 
 def read_tf_static(reader):

@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 
+from ..core.checks import check_quaternion
 from ..core.euler import euler_from_quaternion
-from ..core.quaternion import angle_between
 
 
 def match(stamps_a, stamps_b):
@@ -16,8 +16,14 @@ def match(stamps_a, stamps_b):
 
 
 def errors_deg(q_est, q_ref):
-    """Sign-invariant attitude error per row, degrees."""
-    return np.degrees(angle_between(q_est, q_ref))
+    """Sign-invariant attitude error per row, degrees: ``4 atan2(|a - b|, |a + b|)`` of the
+    normalised rows, ``b`` signed so that ``a . b >= 0`` (half the rotation angle lies between
+    them in 4-space). Identical rows give exactly 0, where ``angle_between``'s product ``a* b``
+    leaves its rounding (1e-17 rad); other rows agree with it to rounding."""
+    a = check_quaternion(q_est, 'errors_deg', 'q_est')
+    b = check_quaternion(q_ref, 'errors_deg', 'q_ref')
+    b = np.where(np.einsum('...i,...i->...', a, b)[..., None] < 0.0, -b, b)
+    return np.degrees(4.0 * np.arctan2(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1)))
 
 
 def heading_inclination_deg(q_est, q_ref):

@@ -4,7 +4,7 @@
 latencies, concurrent service clients, and the node's memory. Used by the soak tests and the
 node benchmark.
 
-``python loadgen.py hammer N [trigger]`` runs N service clients in a process of their own (what
+``python test/support/loadgen.py hammer N [trigger]`` runs N service clients in a process of their own (what
 ``HammerProcess`` starts): the other nodes of a robot calling the service, without taking the
 GIL of the process that drives and records the IMU stream."""
 import json

@@ -7,11 +7,11 @@ import time
 
 import numpy as np
 
-from conftest import REPO
 from frames_kin.core.frames_config import load_frames
 from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
 from frames_kin.core.motions import coning
-from rosproc import NodeProcess
+from support.env import REPO
+from support.rosproc import NodeProcess
 
 T0 = 1_700_000_000_000_000_000
 FRAMES = REPO / 'config' / 'frames.yaml'

@@ -8,14 +8,16 @@
     references: refs          # optional: a case without reference/truth_topic compares with refs/<name>
     cases:
       - {name: coning_100hz, bag: bags/coning, reference: refs/coning}
-      - {name: broad_02, bag: data/broad_02, truth_topic: /ground_truth/pose,
-         init_from_truth: true, bias_from_rest: 30, at: [10, 30, 60], tolerance_deg: 5}
+      - {name: broad_02, bag: data/broad_02, truth_topic: /ground_truth/pose, truth_frame: enu,
+         init_from_truth: true, bias_from_rest: 30, at: [46, 66, 96, 156], tolerance_deg: 9}
 
 Every ``frames-kin-replay`` option may appear per case or under ``defaults``, spelled with
 underscores (``--truth-topic`` is ``truth_topic``); ``reference`` is ``--compare``;
 ``timeout_s`` (default 600) stops a case that hangs. Paths are relative to the suite file.
-An unknown key, a missing name or bag, or two cases of one name is a ``SuiteError``.
+An unknown key (with the nearest known one, if close), a missing name or bag, or two cases of
+one name is a ``SuiteError``.
 """
+import difflib
 import math
 import pathlib
 import re
@@ -47,37 +49,32 @@ class Case:
 
 def _replay_options():
     """{dest: action} of frames-kin-replay's options."""
-    from .replay import parser
+    from ..replay import parser
     return {a.dest: a for a in parser()._actions if a.option_strings and a.dest not in ('help', 'version')}
 
 
-def _argv(name, values, base, opts):
-    argv = [str(values['bag'])]
-    for key, v in values.items():
-        if key in OWN_KEYS and key != 'reference':
-            continue
-        dest = 'compare' if key == 'reference' else key
-        act = opts[dest]
-        flag = act.option_strings[-1] if dest != 'compare' else '--compare'
-        flag = next((o for o in act.option_strings if o.startswith('--')), flag)
-        if act.nargs == 0:                                  # store_true
-            if not isinstance(v, bool):
-                raise SuiteError(f'case {name!r}: {key} must be true or false, got {v!r}')
-            if v:
-                argv.append(flag)
-            continue
-        if isinstance(v, (list, tuple)):
-            v = ','.join(f'{x:g}' if isinstance(x, float) else str(x) for x in v)
-        elif isinstance(v, bool) or v is None:
-            raise SuiteError(f'case {name!r}: {key} must be a value, got {v!r}')
-        argv += [flag, str(v)]
-    return argv
+def _argv(name, values):
+    # the case's replay options as its command line (what the workers receive)
+    from ..errors import ToolError
+    from ..replay import from_values
+    opts = {('compare' if k == 'reference' else k): v for k, v in values.items()
+            if k not in OWN_KEYS or k == 'reference'}
+    try:
+        return from_values(values['bag'], opts)
+    except ToolError as exc:
+        raise SuiteError(f'case {name!r}: {exc}') from None
+
+
+def _hint(key, known):
+    """' (did you mean ...?)' for a near miss ('' for none), as the params file's warning."""
+    close = difflib.get_close_matches(str(key).replace('-', '_'), sorted(known), n=1)
+    return f' (did you mean {close[0]!r}?)' if close else ''
 
 
 def load_suite(path):
     """The cases of a suite file, in file order (``SuiteError`` naming the case and the key)."""
     import yaml
-    from ..core.yamlio import safe_load
+    from ...core.yamlio import safe_load
     path = pathlib.Path(path)
     try:
         data = safe_load(path.read_text(encoding='utf-8'))
@@ -87,9 +84,10 @@ def load_suite(path):
         raise SuiteError(f'suite {path}: not valid YAML: {exc}') from None
     if not isinstance(data, dict) or not isinstance(data.get('cases'), list) or not data['cases']:
         raise SuiteError(f'suite {path}: expected a mapping with a non-empty list "cases"')
-    unknown = set(data) - {'defaults', 'cases', 'references'}
+    unknown = sorted(set(data) - {'defaults', 'cases', 'references'}, key=str)
     if unknown:
-        raise SuiteError(f'suite {path}: unknown top-level keys {sorted(unknown)}')
+        raise SuiteError(f'suite {path}: unknown top-level key {unknown[0]!r}'
+                         f'{_hint(unknown[0], ("defaults", "cases", "references"))}')
     defaults = data.get('defaults') or {}
     if not isinstance(defaults, dict):
         raise SuiteError(f'suite {path}: defaults must be a mapping')
@@ -108,10 +106,10 @@ def load_suite(path):
             raise SuiteError(f'suite {path}: two cases are named {name!r}')
         names.add(name)
         for where, d in (('defaults', defaults), (f'case {name!r}', raw)):
-            bad = sorted(set(d) - allowed)
+            bad = sorted(set(d) - allowed, key=str)
             if bad:
-                raise SuiteError(f'suite {path}: {where}: unknown key {bad[0]!r} (frames-kin-replay options '
-                                 'with underscores, or name, bag, reference, timeout_s)')
+                raise SuiteError(f'suite {path}: {where}: unknown key {bad[0]!r}{_hint(bad[0], allowed)} '
+                                 '(frames-kin-replay options with underscores, or name, bag, reference, timeout_s)')
         values = {**defaults, **raw}
         if 'bag' not in values:
             raise SuiteError(f'suite {path}: case {name!r} has no bag')
@@ -124,5 +122,5 @@ def load_suite(path):
         if isinstance(t, bool) or not isinstance(t, (int, float)) or not (0 < t < math.inf):
             raise SuiteError(f'suite {path}: case {name!r}: timeout_s must be a positive number, got {t!r}')
         values.setdefault('quiet', True)
-        cases.append(Case(name, _argv(name, values, base, opts), float(t), values.get('reference')))
+        cases.append(Case(name, _argv(name, values), float(t), values.get('reference')))
     return cases

@@ -6,7 +6,6 @@ started from the first ground-truth orientation, the error at motion start + T t
 ground-truth sample nearest to that time. Shared by the tests and the benchmarks."""
 import functools
 import math
-import pathlib
 
 import numpy as np
 import yaml
@@ -15,8 +14,8 @@ from frames_kin.core import quaternion as Q
 from frames_kin.core.batch import propagate
 from frames_kin.core.integrator import IntegratorConfig
 from frames_kin.core.timing import estimate_time_offset
+from support.env import DATA
 
-DATA = pathlib.Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'real'
 #: The data README's table: exp, degrees at 10/30/60/120 s after motion start.
 README_FIGURES = {
     'broad_02_undisturbed_slow_rotation_B': (1.21, 1.36, 3.86, 6.32),

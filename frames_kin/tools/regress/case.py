@@ -28,7 +28,7 @@ def _context():
         _CTX = multiprocessing.get_context('forkserver')
         # everything a case imports, once in the forkserver: each case process (a new one per
         # pool thread and run) starts warm instead of importing 0.18 s of it on its first case
-        _CTX.set_forkserver_preload(['frames_kin.tools.case', 'frames_kin.tools.replay',
+        _CTX.set_forkserver_preload(['frames_kin.tools.regress.case', 'frames_kin.tools.replay',
                                      'frames_kin.tools.pipeline', 'frames_kin.tools.compare',
                                      'frames_kin.tools.fastmcap', 'frames_kin.core.yamlio', 'numpy',
                                      'rosbags.highlevel', 'rosbags.typesys.stores.ros2_jazzy',
@@ -54,38 +54,37 @@ def _start_forkserver():
 
 def run_case(case):
     """The case in this process: the result dict (never raises)."""
-    from .errors import ToolError
-    from .replay import parser, replay
+    from ..errors import ToolError
+    from ..replay import parse, replay
     out = io.StringIO()
     res = {'name': case['name'], 'status': 'error', 'message': '', 'figures': {}}
     try:
-        args = parser().parse_args(case['argv'])
-    except SystemExit:
-        res['message'] = f'bad options: {" ".join(case["argv"])}'
+        args = parse(case['argv'])
+    except ToolError as exc:
+        res['message'] = str(exc)
         return res
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
-            rc = replay(args)
+            r = replay(args)
     except ToolError as exc:
         res['message'] = str(exc)
         return res
     except Exception as exc:                                   # a crash is this case's error only
         res['message'] = f'{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}'
         return res
-    r = getattr(args, 'result', {})
-    s = r.get('summary') or {}
+    s = r.summary or {}
     res['figures'] = {'max_deg': s.get('max_deg'), 'rms_deg': s.get('rms_deg'), 'samples': s.get('samples'),
                       'at': {f'{a:g}': e for a, (_, e) in s.get('at', {}).items()},
-                      'attitudes': r.get('attitudes'), 'counts': r.get('counts', {})}
-    tol = next((case['argv'][i + 1] for i, a in enumerate(case['argv']) if a == '--tolerance-deg'), None)
-    if rc == 0:
+                      'attitudes': r.attitudes, 'counts': r.counts}
+    tol = None if args.tolerance_deg is None else f'{args.tolerance_deg:g}'
+    if r.rc == 0:
         res['status'] = 'passed'
         res['message'] = (f'max {s["max_deg"]:.6g} deg within {tol} deg' if tol and s else 'done')
     else:
         res['status'] = 'failed'
         res['message'] = f'max {s.get("max_deg", float("nan")):.6g} deg outside the tolerance {tol} deg ' \
                          f'(RMS {s.get("rms_deg", float("nan")):.6g} deg, {s.get("samples")} samples against ' \
-                         f'{r.get("label")})'
+                         f'{r.label})'
     return res
 
 

@@ -5,7 +5,7 @@
 Each case runs in its own process (crash, hang and bad input stay in their case) and reports
 passed, failed (outside the tolerance, with the figures) or error. Exit codes: 0 all passed,
 1 any case failed or erred, 2 the suite file or an option cannot be used. Output files
-(--junit, --json, --report) appear whole or not at all. The suite format: tools/suite.py and
+(--junit, --json, --report) appear whole or not at all. The suite format: tools/regress/suite.py and
 the README.
 """
 import argparse
@@ -19,9 +19,9 @@ import time
 
 from . import reports
 from .case import run_guarded
-from .errors import ToolError
 from .suite import load_suite, SuiteError
-from .. import __version__
+from ..errors import ToolError
+from ... import __version__
 
 EPILOG = """examples:
   frames-kin-regress suite.yaml --junit results.xml --json results.json --report report/
@@ -46,7 +46,7 @@ def parser():
     ap.add_argument('--json', metavar='FILE', help='JSON results (statuses, messages, figures)')
     ap.add_argument('--report', metavar='DIR', help='a PNG per comparing case and index.html (replaced whole)')
     ap.add_argument('--record-references', metavar='DIR', help="(re)write each case's output bag as DIR/<name> "
-                    'and say which changed and by how much, instead of comparing')
+                    '(truth cases too: docs/regress.md) and say which changed and by how much, instead of comparing')
     ap.add_argument('--workers', type=int, default=_cpus(), help='local case processes at once (default: the '
                     'CPUs this process may use, %(default)s)')
     ap.add_argument('--scheduler', metavar='tcp://HOST:PORT', help='run the cases on this Dask cluster')
@@ -139,10 +139,11 @@ def regress(args):
         parent = pathlib.Path(args.record_references).resolve().parent
         work = pathlib.Path(tempfile.mkdtemp(prefix='.refs-', dir=parent))
         for d in dicts:
-            d['argv'] = _strip(d['argv'], ('--compare', '--tolerance-deg', '--at', '--plot', '--output'))
+            # the case's own output as it runs: the truth options that shape it (the start from
+            # the truth) stay, the comparison goes (docs/regress.md, "References")
+            d['argv'] = _strip(d['argv'], ('--compare', '--tolerance-deg', '--at', '--plot', '--output'),
+                               ('--estimate-time-offset',))
             d['argv'] += ['--output', str(work / d['name'])]
-            if '--truth-topic' in d['argv']:
-                d['argv'] = _strip(d['argv'], ('--truth-topic',), ('--init-from-truth', '--estimate-time-offset'))
     elif args.report:
         work = pathlib.Path(tempfile.mkdtemp(prefix='.report-', dir=pathlib.Path(args.report).resolve().parent))
         for d in dicts:
@@ -189,7 +190,7 @@ def _replace_dir(new, target):
 
 def _finish_references(args, results, work):
     """Move the new reference bags into place; say which changed and by how much."""
-    from . import bagio, compare
+    from .. import bagio, compare
     dest = pathlib.Path(args.record_references)
     dest.mkdir(exist_ok=True)
     rc = 0

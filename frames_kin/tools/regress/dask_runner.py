@@ -30,7 +30,7 @@ def _task(case):
 
 def run_on_cluster(cases, address, progress=None, timeout=30.0):
     """Results in ``cases`` order; ToolError when the scheduler cannot be reached."""
-    from .errors import ToolError
+    from ..errors import ToolError
     try:
         from distributed import as_completed, Client
     except ImportError:

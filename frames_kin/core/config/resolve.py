@@ -1,0 +1,89 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""From parameter values to the core's config objects, and the combinations one parameter
+would silently cancel (refused: ``config_errors``; warned about: ``config_warnings``)."""
+from dataclasses import fields
+
+from .schema import AUTO_RATE_MODEL, defaults, initial_attitude_set, PARAMETERS, validate
+from ..aiding import AidingConfig
+from ..errors import ConfigError
+from ..integrator import IntegratorConfig
+
+__all__ = ['aiding_config', 'config_errors', 'config_warnings', 'explicit_initial', 'integrator_config',
+           'resolved_rate_model']
+
+INTEGRATOR_KEYS = tuple(f.name for f in fields(IntegratorConfig))
+AIDING_KEYS = tuple(f.name for f in fields(AidingConfig))
+
+
+def resolved_rate_model(values):
+    """``rate_model`` with ``auto`` resolved by ``correction`` (schema.AUTO_RATE_MODEL):
+    ``instantaneous`` for pure propagation, ``average`` with correction on (docs/aiding.md)."""
+    m = values.get('rate_model', PARAMETERS['rate_model'].default)
+    if m != 'auto':
+        return m
+    return AUTO_RATE_MODEL[validate('correction', values.get('correction', PARAMETERS['correction'].default))]
+
+
+def integrator_config(values):
+    """IntegratorConfig from a parameter dict (raises ConfigError naming the parameter)."""
+    d = {k: values[k] for k in INTEGRATOR_KEYS if k in values}
+    d['rate_model'] = resolved_rate_model(values)
+    return IntegratorConfig.from_dict(d)
+
+
+def aiding_config(values):
+    """AidingConfig from a parameter dict (raises ConfigError naming the parameter)."""
+    return AidingConfig.from_dict({k: values[k] for k in AIDING_KEYS if k in values})
+
+
+def explicit_initial(values):
+    """Whether the parameters set the initial attitude (else, with correction on, the data
+    gives it)."""
+    return bool(initial_attitude_set(values))
+
+
+def config_errors(values):
+    """Combinations refused because one parameter would silently cancel another."""
+    v = dict(defaults(), **values)
+    if v['bias_estimation_duration'] > 0.0 and any(b != 0.0 for b in v['gyro_bias']):
+        raise ConfigError(f"gyro_bias {v['gyro_bias']} is set but bias_estimation_duration "
+                          f"{v['bias_estimation_duration']:g} s replaces it with the rest-period "
+                          'estimate: set one of them')
+
+
+def config_warnings(values):
+    """Parameters that have no effect under the others (each message names both)."""
+    v = dict(defaults(), **values)
+    d = defaults()
+    out = []
+    try:
+        src = integrator_config(v).initial_attitude_source        # 'auto' resolved
+    except ConfigError:
+        src = v['initial_attitude_source']
+    if v['leveling_duration'] != d['leveling_duration'] and src != 'accelerometer':
+        out.append(f"leveling_duration {v['leveling_duration']:g} s has no effect: "
+                   f"initial_attitude_source is {src!r}, not 'accelerometer'")
+    if v['latitude_deg'] != d['latitude_deg'] and not v['earth_rate']:
+        out.append(f"latitude_deg {v['latitude_deg']:g} has no effect: earth_rate is false")
+    if v['dcm_orthonormalize_every'] != d['dcm_orthonormalize_every'] and v['integrator'] != 'dcm':
+        out.append(f"dcm_orthonormalize_every has no effect: integrator is {v['integrator']!r}, not 'dcm'")
+    if v['bias_estimation_duration'] == 0.0:
+        for k in ('stationarity_max_std', 'moving_start'):
+            if v[k] != d[k]:
+                out.append(f'{k} has no effect: bias_estimation_duration is 0 (no rest period)')
+    aid = [k for k in AIDING_KEYS if k != 'correction' and v[k] != d[k]]
+    if v['correction'] == 'none' and aid:
+        out.append(f"{', '.join(aid)} {'has' if len(aid) == 1 else 'have'} no effect: correction is 'none'")
+    elif v['correction'] == 'gravity':
+        mag = [k for k in aid if k.startswith('mag') or k == 'magnetic_declination_deg']
+        if mag:
+            out.append(f"{', '.join(mag)} {'has' if len(mag) == 1 else 'have'} no effect: correction is "
+                       "'gravity', not 'gravity_mag'")
+    if v['correction'] != 'none' and v['orientation_stddev'] != d['orientation_stddev']:
+        out.append('orientation_stddev has no effect: with correction on the covariances are the '
+                   "filter's own")
+    if v['constant_dt'] > 0.0 and v['max_dt'] != d['max_dt']:
+        out.append(f"max_dt has no effect: constant_dt {v['constant_dt']:g} s integrates every "
+                   'sample with that step, gaps included')
+    return out

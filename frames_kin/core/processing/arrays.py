@@ -1,0 +1,160 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The node's rules over a whole recording (frames-kin-replay), the array forms of the rules
+``stream.Processor`` applies a sample at a time, in the same order:
+
+start-up checks; the sensor frame and its mounting (an unknown frame is counted, a non-finite
+value passes to the integrator's and the filter's own rules); the integrator (``correction:
+none``) or the filter, in C where built (bit for bit the per-sample path); the outputs of
+every accepted sample and the ``output_decimation`` choice of those that go out.
+"""
+import numpy as np
+
+from . import decimation
+from .enu import EnuPose
+from .imu_data import covariance_rows, ImuDataOrientation
+from .mounting import Mounts, rotate_rows, sensor_frames
+from .startup import check_frames
+from .stream import NODE_REJECTS
+from .tf_out import TfOut
+from ..aiding import FILTER_COUNTS
+from ..batch import filter_run, propagate
+from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
+from ..euler import euler321_from_quaternion
+from ..frames_config import load_frames
+from ..integrator import ACCEPTED_STATUSES
+from ..quaternion import _mul_np
+from ..tf_ingest import TfIngest, TfRejected
+
+__all__ = ['Outputs', 'Result', 'run']
+
+_INTEGRATED = ('accepted', 'time_jump_reset', 'gap_restart')
+
+
+class Result:
+    """Every accepted sample: ``index`` into the input, ``stamps``, ``q`` (N, 4) q_frd_ned,
+    ``w`` (N, 3) rad/s, ``frames`` and ``q_mount`` of the sensor, ``q_imu_world`` (the sensor
+    frame in world_frame, for truth comparisons), ``stddev`` (N, 2) rad or None; ``counts``
+    (the node's ``count_*``), ``integrated``, ``params``, ``tree``, ``warnings``."""
+
+    def __init__(self, **kw):
+        """Plain attribute bag."""
+        self.__dict__.update(kw)
+
+    def outputs(self):
+        """The ``Outputs`` of the samples that go out (``output_decimation``)."""
+        return Outputs(self, decimation.kept(len(self.stamps), self.params['output_decimation']))
+
+
+class Outputs:
+    """What the node publishes for the kept samples ``keep`` (indices into the Result):
+    ``stamps``, ``q``, ``w``, ``euler`` (N, 3) rad, ``index`` into the input, ``frames``,
+    ``imu_q`` (N, 4) and ``imu_cov`` (N, 9) of imu/data, ``enu_q`` (N, 4) or None,
+    ``tf`` ((N, 3), (N, 4)) or None."""
+
+    def __init__(self, res, keep):
+        """Computed with the same rule objects as the node's (``imu_data``, ``enu``, ``tf_out``)."""
+        p, tree = res.params, res.tree
+        self.keep = keep
+        self.stamps, self.q, self.w = res.stamps[keep], res.q[keep], res.w[keep]
+        self.index, self.frames = res.index[keep], res.frames[keep]
+        self.euler = euler321_from_quaternion(self.q) if len(keep) else np.zeros((0, 3))
+        self.imu_q = ImuDataOrientation(tree, p).rows(self.q, res.q_mount[keep])
+        self.imu_cov = covariance_rows(None if res.stddev is None else res.stddev[keep],
+                                       p['orientation_stddev'], len(keep))
+        enu = EnuPose(tree, p)
+        self.enu_q = enu.rows(self.q) if enu.on else None
+        self.tf = TfOut(tree, p).rows(self.q) if p['publish_tf'] else None
+
+
+def _tree(p, frames_file, tf_static, counts, warnings):
+    tree = load_frames(frames_file, history_s=p['history_s'])
+    if tf_static:
+        ing = TfIngest(tree, protected=(p['body_frame'],))
+        for parent, child, pos, q in tf_static:
+            counts['tf_received'] = counts.get('tf_received', 0) + 1
+            try:
+                ing.add(parent, child, 0, pos, q, True)
+            except TfRejected as exc:
+                counts[f'tf_{exc.reason}'] = counts.get(f'tf_{exc.reason}', 0) + 1
+                warnings.append(f'/tf_static: {exc}')
+    return tree
+
+
+def _arrival(imu, idx, mag, keep):
+    """The IMU sample (index into ``idx``) each kept field arrives before, from the record times
+    (a field recorded with an IMU message, after it: as a node drains them), or None (the
+    filter's stamp rule) where the recording has none."""
+    ri, rm = getattr(imu, 'record_ns', None), getattr(mag, 'record_ns', None)
+    if ri is None or rm is None:
+        return None
+    return np.maximum.accumulate(np.searchsorted(ri[idx], rm[keep], side='right'))
+
+
+def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
+    """A recording through the node's rules; returns a ``Result``.
+
+    ``imu``: columns of an Imu topic (``stamps`` (N,) int ns, ``rates``, ``accel`` (N, 3) in the
+    messages' frames, ``rates_valid``, ``frame_ids``); ``params``: node parameters (the rest at
+    their defaults); ``initial_q`` (w, x, y, z): the start attitude instead of the configured
+    one; ``mag``: columns of a MagneticField topic (``stamps``, ``fields``, ``frame_ids``) for
+    ``gravity_mag``, queued as they arrive (their ``record_ns`` against the IMU's, where both
+    have them: as ``frames-kin-play`` delivers them to a node); ``tf_static``: (parent, child,
+    p, q) edges taken as the node takes /tf_static with ``tf_listen``. Raises FramesKinError
+    (ConfigError for parameters and frames).
+    """
+    p = defaults()
+    p.update(params)
+    if initial_q is not None:
+        p['initial_attitude_source'] = 'quaternion'
+        p['initial_quaternion'] = list(initial_q)
+        p['initial_euler_deg'] = [0.0, 0.0, 0.0]
+    cfg, aid = integrator_config(p), aiding_config(p)
+    config_errors(p)
+    counts, warnings = {}, []
+    tree = _tree(p, frames_file, tf_static if p['tf_listen'] else (), counts, warnings)
+    check_frames(tree, p)
+    enu = EnuPose(tree, p)
+    if enu.warning:
+        warnings.append(enu.warning)
+    frames = sensor_frames(imu.frame_ids, p['imu_frame'])
+    if p['imu_frame']:
+        for f in sorted(set(imu.frame_ids.tolist()) - {p['imu_frame']}):
+            warnings.append(f"imu_frame {p['imu_frame']!r} overrides header.frame_id {f!r} of the IMU messages")
+    mounts = Mounts(tree, p['body_frame'])
+    q_m, known = mounts.rows(frames)
+    idx = np.nonzero(known)[0]
+    rates, accel = rotate_rows(q_m[idx], imu.rates[idx]), rotate_rows(q_m[idx], imu.accel[idx])
+    stddev = None
+    if aid.correction == 'none':
+        q, status, w = propagate(imu.stamps[idx], rates, cfg, accel=accel, rates_valid=imu.rates_valid[idx],
+                                 with_rates=True, counts=counts)
+    else:
+        ms = mf = mb = None
+        n_mag_unknown = 0
+        if mag is not None and aid.correction == 'gravity_mag' and len(mag.stamps):
+            mq, mk = mounts.rows(mag.frame_ids)
+            ms, mf = mag.stamps[mk], rotate_rows(mq[mk], mag.fields[mk])
+            n_mag_unknown = int(np.count_nonzero(~mk))
+            mb = _arrival(imu, idx, mag, mk)
+        q, status, w, stddev, c = filter_run(
+            imu.stamps[idx], rates, cfg, aid, accel=accel, rates_valid=imu.rates_valid[idx],
+            mag_stamps=ms, mag_fields=mf, explicit_initial=explicit_initial(p), initial_q=initial_q,
+            mag_before=mb)
+        counts.update(c)
+        counts['mag_unknown_frame'] = n_mag_unknown
+    status = status.astype(str)
+    pub = np.isin(status, ACCEPTED_STATUSES)
+    counts['unknown_frame'] = int(len(frames) - len(idx))
+    for k in NODE_REJECTS:
+        counts.setdefault(k, 0)
+    if aid.correction == 'none':
+        for k in FILTER_COUNTS + ('mag_unknown_frame',):
+            counts.pop(k, None)
+    out_idx = idx[pub]
+    q, w = q[pub], w[pub]
+    q_mount = q_m[out_idx]
+    return Result(index=out_idx, stamps=imu.stamps[out_idx], q=q, w=w, frames=frames[out_idx],
+                  q_mount=q_mount, q_imu_world=_mul_np(q, q_mount), stddev=None if stddev is None else stddev[pub],
+                  counts=counts, integrated=int(np.count_nonzero(np.isin(status, _INTEGRATED))), params=p,
+                  tree=tree, warnings=warnings)

@@ -1,0 +1,85 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The sensor's frame and its mounting: vectors in the message's frame into the body frame.
+
+The frame is ``imu_frame`` when set, else the message's ``header.frame_id``. Its mounting is
+``q_body_sensor`` from the frame tree (the frames file, and TF with ``tf_listen``), looked up
+again whenever the tree changes. Non-finite values pass through unchanged in both forms, so
+that the integrator and the filter reject them by their own rules (``non_finite``,
+``mag_invalid``) instead of the whole recording failing.
+"""
+import numpy as np
+
+from ..errors import FramesKinError
+from ..quaternion import _rotate_tuple
+
+__all__ = ['Mounts', 'rotate', 'rotate_rows', 'sensor_frame', 'sensor_frames']
+
+
+def sensor_frame(header_frame, imu_frame):
+    """The frame a message's vectors are read in: ``imu_frame`` when set, else the header's."""
+    return imu_frame or header_frame
+
+
+def sensor_frames(header_frames, imu_frame):
+    """``sensor_frame`` of an (N,) object array of frame ids."""
+    if not imu_frame:
+        return header_frames
+    return np.full(len(header_frames), imu_frame, dtype=object)
+
+
+#: ``q (x) v (x) q*`` of a unit 4-sequence and a 3-sequence (no checks: NaN passes through).
+rotate = _rotate_tuple
+
+
+def rotate_rows(q_body_sensor, v):
+    """``rotate`` of (N, 4) mountings and (N, 3) vectors: the same operations in the same
+    order, so each row equals the single-sample form to the last bit."""
+    w, x, y, z = (q_body_sensor[:, k] for k in range(4))
+    vx, vy, vz = (v[:, k] for k in range(3))
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return np.stack([vx + w * tx + y * tz - z * ty,
+                     vy + w * ty + z * tx - x * tz,
+                     vz + w * tz + x * ty - y * tx], axis=1)
+
+
+class Mounts:
+    """``q_body_sensor`` by frame id, cached until the tree's structure changes."""
+
+    def __init__(self, tree, body):
+        """``tree``: the FrameTree; ``body``: the body frame (the integrator's)."""
+        self.tree, self.body = tree, body
+        self._cache, self._version = {}, tree.version
+
+    def of(self, frame, stamp_ns=0):
+        """(q_body_sensor, static) of ``frame``; FramesKinError for a frame not joined to the body.
+        A static mounting is cached; a moving one (a TF edge with history) is looked up at the stamp."""
+        if self._version != self.tree.version:
+            self._cache.clear()
+            self._version = self.tree.version
+        m = self._cache.get(frame)
+        if m is not None:
+            return m
+        q = self.tree.lookup(self.body, frame, stamp_ns).q
+        static = self.tree.is_static(self.body, frame)
+        if static:
+            self._cache[frame] = (q, True)
+        return q, static
+
+    def rows(self, frames):
+        """((N, 4) mountings, (N,) known) of an (N,) frame-id array; unknown frames get NaN
+        rows and ``known`` False (the replay's recordings hold static mountings only)."""
+        n = len(frames)
+        q = np.full((n, 4), np.nan)
+        known = np.zeros(n, dtype=bool)
+        for f in set(frames.tolist()):
+            try:
+                qf, _ = self.of(f)
+            except FramesKinError:
+                continue
+            sel = frames == f
+            q[sel] = qf
+            known[sel] = True
+        return q, known

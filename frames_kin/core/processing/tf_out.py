@@ -1,0 +1,67 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The ``/tf`` edge of ``publish_tf``: ``tf_child_frame`` in ``tf_parent_frame`` at each sample.
+
+With static paths parent -> world and body -> child (the usual case) it is
+``M_parent_world . (q_frd_ned, 0) . M_body_child``; otherwise a lookup at the sample's stamp
+(TF may bring the parent later: until then nothing is published). The rotation's sign is
+chosen with ``w >= 0``, as ``attitude/pose_enu``.
+"""
+import numpy as np
+
+from .mounting import rotate, rotate_rows
+from ..errors import FramesKinError
+from ..quaternion import _mul_np, _mul_tuple
+
+__all__ = ['TfOut']
+
+
+class TfOut:
+    """The ``/tf`` rule for one tree and parameter set."""
+
+    def __init__(self, tree, p):
+        """``p``: the node's parameters (tf_parent_frame, tf_child_frame, world and body)."""
+        self.tree = tree
+        self.parent, self.child = p['tf_parent_frame'], p['tf_child_frame']
+        self.world, self.body = p['world_frame'], p['body_frame']
+        self._version, self._ends = None, None
+
+    def _static_ends(self):
+        if self._version != self.tree.version:
+            self._version, self._ends = self.tree.version, None
+            t = self.tree
+            try:
+                if t.is_static(self.parent, self.world) and t.is_static(self.body, self.child):
+                    self._ends = (t.lookup(self.parent, self.world), t.lookup(self.body, self.child))
+            except FramesKinError:
+                pass                            # a frame TF has not given yet
+        return self._ends
+
+    def edge(self, q_frd_ned, stamp_ns):
+        """((x, y, z) m, (w, x, y, z)) of the child in the parent, or None when not known."""
+        ends = self._static_ends()
+        if ends is not None:
+            pw, bc = ends
+            a = _mul_tuple(pw.q, q_frd_ned)
+            q = _mul_tuple(a, bc.q)
+            r = rotate(a, bc.p)
+            p = (pw.p[0] + r[0], pw.p[1] + r[1], pw.p[2] + r[2])
+        else:
+            try:
+                m = self.tree.lookup(self.parent, self.child, stamp_ns)
+            except FramesKinError:
+                return None
+            p, q = m.p, m.q
+        return p, (q if q[0] >= 0.0 else (-q[0], -q[1], -q[2], -q[3]))
+
+    def rows(self, q_frd_ned):
+        """((N, 3), (N, 4)) of (N, 4) attitudes (FramesKinError when the ends are not static)."""
+        ends = self._static_ends()
+        if ends is None:
+            raise FramesKinError(f'publish_tf: {self.parent!r} -> {self.world!r} and {self.body!r} -> '
+                                 f'{self.child!r} must be static paths of the frames file')
+        pw, bc = ends
+        a = _mul_np(np.asarray(pw.q)[None, :], q_frd_ned)
+        q = _mul_np(a, np.asarray(bc.q)[None, :])
+        p = np.asarray(pw.p)[None, :] + rotate_rows(a, np.broadcast_to(np.asarray(bc.p, dtype=float), (len(a), 3)))
+        return p, np.where(q[:, :1] < 0.0, -q, q)
