@@ -56,18 +56,25 @@ class ImuView:
 _IMU_FIELDS = struct.Struct('<3d9d3d')   # angular_velocity, its covariance, linear_acceleration
 
 
-def decode_imu(raw):
-    """``(view, (wx, wy, wz), cov0, (ax, ay, az))`` of serialized Imu bytes, or None when the
-    bytes are not little-endian CDR of that type (the caller then uses rclpy's deserializer)."""
+def _header(raw, n_doubles):
+    # (stamp ns, frame id, offset of the doubles) of a header + n doubles message, or None
     if len(raw) < 16 or raw[0] != 0 or raw[1] != 1:
         return None
     sec, nsec, n = _HEAD.unpack_from(raw, 4)
     off = data_offset(n)
-    if n < 1 or off + 8 * IMU_DOUBLES != len(raw):
+    if n < 1 or off + 8 * n_doubles != len(raw):
         return None
-    frame = raw[16:16 + n - 1].decode('utf-8', 'replace')
-    f = _IMU_FIELDS.unpack_from(raw, off + 8 * 13)
-    view = ImuView(raw, sec * 1_000_000_000 + nsec, frame, off)
+    return sec * 1_000_000_000 + nsec, raw[16:16 + n - 1].decode('utf-8', 'replace'), off
+
+
+def decode_imu(raw):
+    """``(view, (wx, wy, wz), cov0, (ax, ay, az))`` of serialized Imu bytes, or None when the
+    bytes are not little-endian CDR of that type (the caller then uses rclpy's deserializer)."""
+    h = _header(raw, IMU_DOUBLES)
+    if h is None:
+        return None
+    f = _IMU_FIELDS.unpack_from(raw, h[2] + 8 * 13)
+    view = ImuView(raw, *h)
     return view, (f[0], f[1], f[2]), f[3], (f[12], f[13], f[14])
 
 
@@ -149,11 +156,7 @@ def imu_in_frame(view, encoder, q_xyzw, cov9):
 def decode_stamped(raw, n_doubles):
     """``(stamp_ns, frame_id, doubles)`` of a ``header + n doubles`` message (PoseStamped 7,
     TwistStamped 6, Vector3Stamped 3), or None when the bytes are not that layout."""
-    if len(raw) < 16 or raw[0] != 0 or raw[1] != 1:
+    h = _header(raw, n_doubles)
+    if h is None:
         return None
-    sec, nsec, n = _HEAD.unpack_from(raw, 4)
-    off = data_offset(n)
-    if n < 1 or off + 8 * n_doubles != len(raw):
-        return None
-    return (sec * 1_000_000_000 + nsec, raw[16:16 + n - 1].decode('utf-8', 'replace'),
-            struct.unpack_from(f'<{n_doubles}d', raw, off))
+    return h[0], h[1], struct.unpack_from(f'<{n_doubles}d', raw, h[2])

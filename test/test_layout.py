@@ -85,3 +85,22 @@ def test_every_benchmark_imports_with_only_its_own_folder_on_the_path():
                        env=dict(os.environ, PYTHONPATH=os.pathsep.join(keep)))
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.strip() == str(SUPPORT / 'env.py')
+
+
+def test_every_exception_of_the_package_is_a_frames_kin_error():
+    # one base for callers to catch (tf2's tf2::TransformException, rosbags' own base)
+    import importlib
+    import inspect
+    import pkgutil
+    import frames_kin
+    from frames_kin.core.errors import FramesKinError
+    found = []
+    for m in pkgutil.walk_packages(frames_kin.__path__, 'frames_kin.'):
+        if m.name.endswith('__main__'):
+            continue                              # runs its command when imported
+        mod = importlib.import_module(m.name)
+        for name, obj in vars(mod).items():
+            if inspect.isclass(obj) and issubclass(obj, BaseException) and obj.__module__ == mod.__name__:
+                found.append(obj)
+                assert issubclass(obj, FramesKinError), f'{mod.__name__}.{name}'
+    assert len(found) >= 20

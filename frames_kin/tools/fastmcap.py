@@ -9,6 +9,8 @@ back to rosbags.
 """
 import struct
 
+from ..core.errors import FramesKinError
+
 _MAGIC = b'\x89MCAP0\r\n'
 _U16 = struct.Struct('<H').unpack_from
 _U32 = struct.Struct('<I').unpack_from
@@ -16,8 +18,8 @@ _U64 = struct.Struct('<Q').unpack_from
 _REC = struct.Struct('<BQ').unpack_from
 
 
-class McapFormatError(Exception):
-    """The file is not a plain MCAP this reader handles."""
+class McapFormatError(FramesKinError):
+    """The file is not a plain MCAP this reader handles (the caller falls back to rosbags)."""
 
 
 def _decompress(kind, data, size):

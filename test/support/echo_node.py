@@ -10,10 +10,10 @@ import sys
 
 from geometry_msgs.msg import PoseStamped
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
+from serve import spin  # noqa: I100 (the helper beside this script)
 
 
 def main():
@@ -34,18 +34,7 @@ def main():
             out.header = msg.header
             pub.publish(out)
     node.create_subscription(Imu, 'imu/data_raw', cb, qos_profile_sensor_data, raw=raw)
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    print('echo_node up', flush=True)
-    try:
-        ex.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        ex.shutdown(timeout_sec=1.0)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin(node, 'echo_node up')
 
 
 if __name__ == '__main__':

@@ -8,8 +8,8 @@ import os
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from std_srvs.srv import Trigger
+from serve import spin  # noqa: I100 (the helper beside this script)
 
 
 def main():
@@ -28,17 +28,7 @@ def main():
         res.vector.x, res.vector.y, res.vector.z = req.vector.x, req.vector.y, req.vector.z
         return res
     node.create_service(TransformVector, 'bare_transform_vector', tv)
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    print('trigger_server up', flush=True)
-    try:
-        ex.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin(node, 'trigger_server up')
 
 
 if __name__ == '__main__':

@@ -22,6 +22,8 @@ import math
 import pathlib
 import re
 
+from ..errors import ToolError
+
 __all__ = ['Case', 'load_suite', 'SuiteError']
 
 #: Keys that name files (made absolute against the suite's folder).
@@ -31,7 +33,7 @@ OWN_KEYS = ('name', 'bag', 'reference', 'timeout_s')
 DEFAULT_TIMEOUT_S = 600.0
 
 
-class SuiteError(Exception):
+class SuiteError(ToolError):
     """The suite file cannot be used (exit 2)."""
 
 
