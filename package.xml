@@ -7,7 +7,7 @@
   <maintainer email="frames-kin@example.org">frames_kin developers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- the optional C kernels (frames_kin/core/_kernels.c) build against the Python headers -->
+  <!-- the optional C kernels (frames_kin/core/*.c) build against the Python headers -->
   <build_depend>python3-dev</build_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -197,7 +197,7 @@ def cost_table():
                  'exp <= 1.2x a bare inline loop of the same formula (plain Python, the floor for Python code); '
                  'magnus4 <= 3x exp; both >= 20x faster than ahrs AngularRate per sample; magnus6 <= 2x magnus4 on '
                  'the compiled path and on the Python path alike. '
-                 + ('update() runs its compiled hot path (frames_kin/core/_kernels.c) for a good sample in order; '
+                 + ('update() runs its compiled hot path (frames_kin/core/_integrator.c) for a good sample in order; '
                     'the "pure Python" rows are the same class with its Python twin of that path.'
                     if kernels is not None else 'The compiled kernels are not built: Python hot path.'))
     n = 20000

@@ -1,6 +1,6 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""The compiled kernels (frames_kin/core/_kernels.c) against their Python/numpy twins.
+"""The compiled kernels (frames_kin/core/*.c) against their Python/numpy twins.
 
 The integrator's hot path must be bit-identical to the Python one on every stream, good or
 bad; the batch conversions equal the numpy path to rounding and raise the same errors.

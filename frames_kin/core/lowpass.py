@@ -8,7 +8,7 @@ for the sample period ``dt`` of each step. A filter that has not yet seen ``tau`
 input outputs the running mean instead and then starts from that mean in steady state, so
 the output does not depend on one first sample. ``dt`` may change between steps (stamped
 samples): the state is carried over assuming steady state, so a changed ``dt`` causes no
-jump. Plain floats throughout (the compiled twin in ``_kernels.c`` does the same
+jump. Plain floats throughout (the compiled twin in ``_filter.c`` does the same
 arithmetic in the same order).
 """
 import math

@@ -24,7 +24,7 @@ rate, or the exact increment under ``average``), whose weights are all positive.
 windows need near-even spacing (a dropped sample falls back to the cubic): measured on noisy
 streams, their noise gain grows fast with uneven spacing (docs/accuracy.md).
 
-Plain floats and an operation order fixed for the compiled twin (``_kernels.c``): this is
+Plain floats and an operation order fixed for the compiled twin (``_integrator.c``): this is
 the integrator's per-sample hot path.
 """
 import math
