@@ -330,3 +330,54 @@ def test_every_diagnostics_value(ros):
         assert c.diag[-1].level == b'\x00' and c.diag[-1].hardware_id == 'frames_kin'
     finally:
         n.close()
+
+
+def test_failures_carry_tf2s_error_codes_and_the_client_raises_their_types(ros):
+    # each refusal of transform_vector and set_attitude with its code (tf2_msgs/TF2Error's
+    # numbers) and its text; FrameClient raises the core type the code names
+    from frames_kin.core import errors
+    from frames_kin.ros.client import FrameClient
+    from frames_kin_interfaces.srv import SetAttitude, TransformVector
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from tf2_msgs.msg import TFMessage
+    R = TransformVector.Response
+    # a detached tree on /tf_static: island is in the registry but joined to nothing of ours
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    pub = ros.create_publisher(TFMessage, '/tf_static', latched)
+    t = TransformStamped()
+    t.header.frame_id, t.child_frame_id, t.transform.rotation.w = 'map', 'island', 1.0
+    pub.publish(TFMessage(transforms=[t]))
+    n = Running(ros, '-p', 'tf_listen:=true', '-p', 'history_s:=0.2')
+    fc = FrameClient(ros)
+    try:
+        c = n.c
+        samples = stream(100)
+        assert c.send_stream(samples)
+        cases = [(('nowhere', 'ned', 1), R.LOOKUP_ERROR, errors.FrameLookupError),
+                 (('frd', 'ned', 1, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), samples[5][0]), R.EXTRAPOLATION_ERROR,
+                  errors.ExtrapolationError),
+                 (('frd', 'ned', 7), R.INVALID_ARGUMENT_ERROR, errors.InvalidInputError),
+                 (('frd', 'ned', 1, (math.nan, 0.0, 0.0)), R.INVALID_ARGUMENT_ERROR, errors.InvalidInputError)]
+        # the detached frame: its edge arrives over /tf_static, then the pair is not connected
+        assert c.spin(10.0, lambda: c.transform('island', 'map', 1).success)
+        cases.append((('island', 'ned', 1), R.CONNECTIVITY_ERROR, errors.ConnectivityError))
+        for args, code, exc in cases:
+            res = c.transform(*args)
+            assert not res.success and res.error_code == code and res.message, (args, res.error_code, res.message)
+            if args[2] in (0, 1) and len(args) <= 4:
+                with pytest.raises(exc):
+                    fc.transform_vector(args[0], args[1], args[3] if len(args) > 3 else (1.0, 0.0, 0.0))
+        ok = c.transform('imu_link', 'ned', 1, (1.0, 0.0, 0.0))
+        assert ok.success and ok.error_code == R.NO_ERROR
+        req = SetAttitude.Request(mode=SetAttitude.Request.QUATERNION)
+        req.orientation.w = 2.0                                     # off unit norm
+        res = c.call(c.sa, req)
+        assert not res.success and res.error_code == SetAttitude.Response.INVALID_ARGUMENT_ERROR
+        req.orientation.w = 1.0
+        res = c.call(c.sa, req)
+        assert res.success and res.error_code == SetAttitude.Response.NO_ERROR
+    finally:
+        fc.destroy()
+        ros.destroy_publisher(pub)
+        n.close()

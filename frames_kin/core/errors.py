@@ -69,3 +69,23 @@ class ConfigError(FramesKinError, ValueError):
 
 class StationarityError(FramesKinError):
     """The rest period for bias estimation was not at rest."""
+
+
+#: The code a service answer carries for an error, as tf2_msgs/TF2Error numbers them.
+NO_ERROR, LOOKUP_ERROR, CONNECTIVITY_ERROR, EXTRAPOLATION_ERROR = 0, 1, 2, 3
+INVALID_ARGUMENT_ERROR, TRANSFORM_ERROR = 4, 6
+_CODES = ((FrameLookupError, LOOKUP_ERROR), (ConnectivityError, CONNECTIVITY_ERROR),
+          (ExtrapolationError, EXTRAPOLATION_ERROR), (InvalidInputError, INVALID_ARGUMENT_ERROR),
+          (ValueError, INVALID_ARGUMENT_ERROR), (OverflowError, INVALID_ARGUMENT_ERROR))
+
+
+def error_code(exc):
+    """The service code of an exception (``TRANSFORM_ERROR`` for any other refusal)."""
+    return next((code for cls, code in _CODES if isinstance(exc, cls)), TRANSFORM_ERROR)
+
+
+def error_from_code(code, message):
+    """The exception a client raises for a failed answer: the type of ``code``, with ``message``."""
+    cls = {LOOKUP_ERROR: FrameLookupError, CONNECTIVITY_ERROR: ConnectivityError,
+           EXTRAPOLATION_ERROR: ExtrapolationError, INVALID_ARGUMENT_ERROR: InvalidInputError}.get(code, TransformError)
+    return cls(message)

@@ -13,7 +13,7 @@
  * - request_to_tuple(msg): the C request -> (source_frame, target_frame, kind, vx, vy, vz,
  *   px, py, pz, sec, nanosec);
  * - response_from_tuple(obj, msg): a 5-tuple (x, y, z, sec, nanosec) -> a successful C
- *   response (success true; message left as created: empty).
+ *   response (success true, error_code NO_ERROR; message left as created: empty).
  *
  * They are handed to rclpy as capsules (``capsules()``). The struct layouts below are the
  * rosidl C mapping of TransformVector.srv, written out so that building needs only Python.h.
@@ -56,6 +56,7 @@ typedef struct {            /* frames_kin_interfaces__srv__TransformVector_Respo
     fk_string message;
     fk_xyz vector;
     fk_time stamp;
+    uint8_t error_code;
 } fk_tv_response;
 
 static PyObject *
@@ -100,6 +101,7 @@ response_from_tuple(PyObject *obj, void *raw)
         return false;
     }
     m->success = true;
+    m->error_code = 0;        /* NO_ERROR */
     m->vector.x = v[0];
     m->vector.y = v[1];
     m->vector.z = v[2];
@@ -124,7 +126,7 @@ capsules(PyObject *self, PyObject *args)
 }
 
 #define REQUEST_HASH "RIHS01_fd138a4435df41caf8c8b6b8539e90b3c41862d5bc245b590ef7c56882e1103e"
-#define RESPONSE_HASH "RIHS01_61da8c5ab4d923eaa33e6f488adeda5642f7ee2ae03d4417590173b9b41b9b2e"
+#define RESPONSE_HASH "RIHS01_684f71d4e134df9ed4c1acd90ade4c8eeb43cff90a1fc7eb2bbf4d7280e071ff"
 
 static PyMethodDef methods[] = {
     {"capsules", capsules, METH_NOARGS,

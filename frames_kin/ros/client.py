@@ -52,18 +52,11 @@ class ServiceTimeout(errors.FramesKinError, TimeoutError):
     """The service did not answer within the timeout."""
 
 
-# The service reports "<ExceptionType>: <message>": raised as that type of the core tree.
-_TYPES = {'FrameLookupError': errors.FrameLookupError, 'ConnectivityError': errors.ConnectivityError,
-          'ExtrapolationError': errors.ExtrapolationError, 'ValueError': errors.InvalidInputError,
-          'OverflowError': errors.InvalidInputError}
-
-
-def _error_from(message):
-    name, _, text = message.partition(': ')
-    cls = _TYPES.get(name)
-    if cls is None:
-        return TransformFailed(message)
-    return cls(text)
+def _error_from(res):
+    # the answer's error_code (tf2_msgs/TF2Error's numbers) gives the type, its message the text
+    # ("<ExceptionType>: <reason>", the type's name dropped)
+    exc = errors.error_from_code(res.error_code, res.message.partition(': ')[2] or res.message)
+    return TransformFailed(res.message) if type(exc) is errors.TransformError else exc
 
 
 def _stamp_ns(stamp):
@@ -157,7 +150,7 @@ class FrameClient:
         req.stamp.sec, req.stamp.nanosec = divmod(_stamp_ns(stamp), 1_000_000_000)
         res = self._cli.call(req, timeout)
         if not res.success:
-            raise _error_from(res.message)
+            raise _error_from(res)
         self.last_stamp_ns = res.stamp.sec * 1_000_000_000 + res.stamp.nanosec
         return (res.vector.x, res.vector.y, res.vector.z)
 

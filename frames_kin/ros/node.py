@@ -42,7 +42,7 @@ from .. import cdr
 from ..core.checks import QUATERNION_NORM_TOLERANCE
 from ..core.config import (aiding_config, config_errors, config_warnings, describe, integrator_config,
                            NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model, unknown_keys_warning, validate)
-from ..core.errors import ConfigError, FramesKinError
+from ..core.errors import ConfigError, error_code, FramesKinError
 from ..core.euler import euler321_from_quaternion, quaternion_from_euler321
 from ..core.frames_config import load_frames
 from ..core.integrator import REJECT_REASONS
@@ -331,6 +331,7 @@ class AttitudeNode(Node):
         except (FramesKinError, ValueError, OverflowError) as exc:
             res.success = False
             res.message = f'{type(exc).__name__}: {exc}'
+            res.error_code = error_code(exc)
         return res
 
     def _srv_transform_tuple(self, req):
@@ -341,7 +342,8 @@ class AttitudeNode(Node):
                                         sec * 1_000_000_000 + nsec)
             return self._fast.Response((out[0], out[1], out[2], *divmod(used, 1_000_000_000)))
         except (FramesKinError, ValueError, OverflowError) as exc:
-            return TransformVector.Response(success=False, message=f'{type(exc).__name__}: {exc}')
+            return TransformVector.Response(success=False, message=f'{type(exc).__name__}: {exc}',
+                                            error_code=error_code(exc))
 
     def _srv_set(self, req, res):
         try:
@@ -375,7 +377,7 @@ class AttitudeNode(Node):
             quat_to_msg(q, res.orientation)
             res.success, res.message = True, 'attitude set'
         except ValueError as exc:
-            res.success, res.message = False, str(exc)
+            res.success, res.message, res.error_code = False, str(exc), res.INVALID_ARGUMENT_ERROR
             quat_to_msg(self.integrator.q_at_stamp, res.orientation)
         return res
 

@@ -69,7 +69,7 @@ def _agrees(srv_type, fast):
     got = deserialize_message(serialize_message(fast.Response((0.5, -1.5, 2.5, 2_000_000_000, 999_999_999))),
                               srv_type.Response)
     v = got.vector
-    return (got.success is True and got.message == '' and (v.x, v.y, v.z) == (0.5, -1.5, 2.5)
+    return (got.success is True and got.message == '' and got.error_code == 0 and (v.x, v.y, v.z) == (0.5, -1.5, 2.5)
             and (got.stamp.sec, got.stamp.nanosec) == (2_000_000_000, 999_999_999))
 
 
