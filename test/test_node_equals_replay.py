@@ -26,9 +26,11 @@ from support.rosproc import NodeProcess
 
 RATE = 285.714285714
 START_S, LENGTH_S = 36.0, 9.0
-#: magnetometer messages are recorded this many IMU periods before their stamp, so that each
-#: reaches the node before the IMU sample it belongs to (two DDS topics are not ordered)
-MAG_AHEAD = 5
+#: magnetometer messages are recorded this many IMU periods (175 ms) before their stamp, so
+#: that each reaches the node before the IMU sample it belongs to: two DDS topics are not
+#: ordered, and on a busy machine one lagged the other by more than 5 periods (17 ms). A field
+#: that comes after a later IMU sample is applied at the next one (issue 32, item 1).
+MAG_AHEAD = 50
 #: (topic, message type, doubles after the header) of the fixed-layout outputs
 STAMPED = (('/attitude/pose', 'geometry_msgs/msg/PoseStamped', 7),
            ('/attitude/euler', 'geometry_msgs/msg/Vector3Stamped', 3),
