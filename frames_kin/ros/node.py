@@ -34,26 +34,22 @@ from std_srvs.srv import Trigger
 from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
 from .client import RESPONSE_QOS
-from .convert import quat_from_msg, quat_to_msg, vec_from_msg
+from .convert import quat_to_msg, vec_from_msg
 from .health import EventLog, judge, Window
 from .pump import Pump
 from .srvconv import fast_transform_vector
 from .. import cdr
-from ..core.checks import QUATERNION_NORM_TOLERANCE
 from ..core.config import (aiding_config, config_errors, config_warnings, describe, integrator_config,
                            NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model, unknown_keys_warning, validate)
 from ..core.errors import ConfigError, error_code, FramesKinError
-from ..core.euler import euler321_from_quaternion, quaternion_from_euler321
+from ..core.euler import euler321_from_quaternion
 from ..core.frames_config import load_frames
 from ..core.integrator import REJECT_REASONS
-from ..core.processing import Processor
+from ..core.processing import Processor, services
 from ..core.processing.imu_data import covariance, UNKNOWN
 from ..core.processing.startup import check_output_frames
 from ..core.processing.stream import Sample
 from ..paths import share_file
-
-#: builtin_interfaces/Time's range (int32 seconds, nanoseconds below 1e9), ns
-_TIME_MIN_NS, _TIME_MAX_NS = -2 ** 31 * 1_000_000_000, (2 ** 31 - 1) * 1_000_000_000 + 999_999_999
 
 
 class AttitudeNode(Node):
@@ -293,29 +289,7 @@ class AttitudeNode(Node):
     # -- services -------------------------------------------------------------------------
 
     def _transform(self, source, target, kind, vec, pt, stamp):
-        """(result, stamp used) of one transform_vector request (raises FramesKinError,
-        ValueError or OverflowError with the caller's message)."""
-        if kind > 2:
-            raise ValueError(f'kind {kind} is not POINT (0), VECTOR (1) or VELOCITY (2)')
-        fin = math.isfinite
-        if not (fin(vec[0]) and fin(vec[1]) and fin(vec[2])):
-            raise ValueError('vector holds a non-finite value')
-        # `point` is read for VELOCITY only, so only then must it be finite
-        if kind == 2 and not (fin(pt[0]) and fin(pt[1]) and fin(pt[2])):
-            raise ValueError('point holds a non-finite value')
-        tree = self.tree
-        if kind == 0:
-            out = tree.transform_point(target, source, vec, stamp)
-        elif kind == 1:
-            out = tree.transform_vector(target, source, vec, stamp)
-        else:
-            out = tree.transform_velocity(target, source, vec, pt, stamp)
-        if not abs(out[0]) + abs(out[1]) + abs(out[2]) < math.inf:
-            raise ValueError('the result overflowed (values too large)')
-        used = stamp or tree.latest_stamp(target, source)
-        if not _TIME_MIN_NS <= used <= _TIME_MAX_NS:      # a static pair echoes any request stamp
-            raise ValueError(f'stamp {used} ns is outside builtin_interfaces/Time (int32 seconds)')
-        return out, used
+        return services.transform(self.tree, source, target, kind, vec, pt, stamp)
 
     def _srv_transform(self, req, res):
         # the message-class path (no compiled srvconv): each field read once
@@ -347,19 +321,8 @@ class AttitudeNode(Node):
 
     def _srv_set(self, req, res):
         try:
-            if req.mode == req.QUATERNION:
-                q = quat_from_msg(req.orientation)
-                n = math.sqrt(sum(c * c for c in q))
-                if not abs(n - 1.0) <= QUATERNION_NORM_TOLERANCE:
-                    raise ValueError(f'orientation norm {n:.6g} is not within {QUATERNION_NORM_TOLERANCE:g} of 1')
-                q = tuple(c / n for c in q)
-            elif req.mode == req.EULER_DEG:
-                e = vec_from_msg(req.euler_deg)
-                if not all(math.isfinite(x) for x in e):
-                    raise ValueError('euler_deg holds a non-finite value')
-                q = quaternion_from_euler321(*(math.radians(x) for x in e))
-            else:
-                raise ValueError(f'mode {req.mode} is not QUATERNION (0) or EULER_DEG (1)')
+            o = req.orientation
+            q = services.requested_attitude(req.mode, (o.x, o.y, o.z, o.w), vec_from_msg(req.euler_deg))
             body = self._p['body_frame']
             with self._lock:
                 self.integrator.set_attitude(q)
