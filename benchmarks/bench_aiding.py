@@ -112,8 +112,8 @@ def peers(imu, mag, meta):
 
 def run():
     """Return the tables."""
-    from frames_kin.core.aiding import AidingConfig
-    from frames_kin.core.batch import filter_run, propagate
+    from frames_kin.core.attitude.aiding import AidingConfig
+    from frames_kin.core.attitude.batch import filter_run, propagate
     from frames_kin.paths import share_file
     from frames_kin.ros.params import integrator_config
     from frames_kin.tools import pipeline
@@ -124,8 +124,9 @@ def run():
                   'are ours / peer. The imu_tools node equals ahrs Madgwick at beta 0.1 within 0.1 deg.')
     cost_t = Table('Aiding cost per sample (issue 15)',
                    'Seconds per IMU sample over a whole BROAD trial (53 240 samples), best of 3, measured in turn: the '
-                   'batch path of the replay (core.batch.filter_run, whose loop is compiled: core/_filter.c) against '
-                   "correction none's (core.batch.propagate). Target: correction on <= 2x correction none.")
+                   'batch path of the replay (core.attitude.batch.filter_run, whose loop is compiled: core/_filter.c) '
+                   "against correction none's (core.attitude.batch.propagate). Target: correction on <= 2x "
+                   'correction none.')
     time_t = Table('Aiding error over time (issue 15)',
                    'Error (deg) at 10, 30 and 60 s after the motion starts, and RMS over the whole trial (every '
                    'sample with truth): inclination for the 6D estimators (frames_kin gravity), total for the 9D ones '

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from common import ms, per_call, per_run, scaled, Table, us
-from frames_kin.core import euler as E, quaternion as Q
+from frames_kin.core.geometry import euler as E, quaternion as Q
 
 
 def inline_q2m(q):
@@ -104,7 +104,7 @@ def run():
         finally:
             kernels.set_threads(threads)
     c = Table('Computational considerations of seed 001 (issue 3)')
-    from frames_kin.core import dcm
+    from frames_kin.core.geometry import dcm
     Ms = [np.array(Q.matrix_from_quaternion(Q.normalize(tuple(x))))
           for x in np.random.default_rng(2).normal(size=(3, 4))]
     p = np.array([1.0, 2.0, 3.0])

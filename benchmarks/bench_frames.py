@@ -5,7 +5,7 @@ and the cost of writing a dynamic edge."""
 import numpy as np
 
 from common import per_call, Table, us
-from frames_kin.core.frame_tree import FrameTree
+from frames_kin.core.frames.frame_tree import FrameTree
 
 
 def build():
@@ -61,7 +61,7 @@ def run():
           f'{f[0] / dl[0]:.1f}x', '-', None)
     # the same two branches arriving over TF (issue 16): TfIngest puts them in, a /tf-fed
     # dynamic edge at the top of one branch, and lookups through them
-    from frames_kin.core.tf_ingest import TfIngest
+    from frames_kin.core.frames.tf_ingest import TfIngest
     tf_tree = FrameTree(history_s=1e6)
     ing = TfIngest(tf_tree)
     ing.add('root', 'b1', 1, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), False)

@@ -8,10 +8,10 @@ import math
 import numpy as np
 
 from common import per_run, rate, scaled, Table, us
-from frames_kin.core import quaternion as Q
 from frames_kin.core._native import kernels
-from frames_kin.core.batch import propagate
-from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS, PurePythonIntegrator
+from frames_kin.core.attitude.batch import propagate
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig, METHODS, PurePythonIntegrator
+from frames_kin.core.geometry import quaternion as Q
 from frames_kin.core.motions import coning, constant_rate, fixed_axis, tumbling
 from frames_kin.tools.simulate import interval_means
 

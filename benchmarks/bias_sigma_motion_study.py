@@ -14,9 +14,9 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core.aiding import AidingConfig
-from frames_kin.core.batch import filter_run
-from frames_kin.core.integrator import IntegratorConfig
+from frames_kin.core.attitude.aiding import AidingConfig
+from frames_kin.core.attitude.batch import filter_run
+from frames_kin.core.attitude.integrator import IntegratorConfig
 from frames_kin.paths import share_file
 from frames_kin.tools import bagio, pipeline
 from support.aiding import BROAD, broad_score, broad_trial, D2R, incl_head_deg, R_ENU_NED, simulate

@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """How far the gyro stream of each real recording lags its ground truth (docs/accuracy.md),
 with the estimator that ``frames-kin-replay --estimate-time-offset`` runs
-(``frames_kin.core.timing``). Run: ``python benchmarks/gyro_truth_lag.py`` (needs ../shared/data/real)."""
-from frames_kin.core.timing import estimate_time_offset
+(``frames_kin.core.attitude.timing``). Run: ``python benchmarks/gyro_truth_lag.py`` (needs ../shared/data/real)."""
+from frames_kin.core.attitude.timing import estimate_time_offset
 from support.env import DATA
 from support.realdata import recording
 

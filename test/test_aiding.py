@@ -1,6 +1,6 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""Gravity and magnetometer aiding (core/aiding.py).
+"""Gravity and magnetometer aiding (core/attitude/aiding.py).
 
 Oracles: exact truth of simulated motions (scipy rotations, the rates held over each interval
 so the propagation is exact), the `vqf` library on the same real samples, `ahrs`' Madgwick for
@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core.aiding import AidingConfig, AttitudeFilter, initial_attitude_explicit
-from frames_kin.core.batch import filter_run, propagate
+from frames_kin.core.attitude.aiding import AidingConfig, AttitudeFilter, initial_attitude_explicit
+from frames_kin.core.attitude.batch import filter_run, propagate
+from frames_kin.core.attitude.integrator import IntegratorConfig
 from frames_kin.core.errors import ConfigError
-from frames_kin.core.integrator import IntegratorConfig
 from support.aiding import (BROAD, broad_score, broad_trial, D2R, incl_head_deg, M_NED, R_ENU_NED, R_FRD_IMU,
                             simulate, wobble)
 from support.env import DATA, require_data

@@ -10,14 +10,14 @@ import sys
 
 import pytest
 
-from frames_kin.core import mag_heading
-from frames_kin.core.aiding import AidingConfig, AttitudeFilter, initial_attitude_explicit
+from frames_kin.core.attitude import mag_heading
+from frames_kin.core.attitude.aiding import AidingConfig, AttitudeFilter, initial_attitude_explicit
+from frames_kin.core.attitude.integrator import IntegratorConfig
 from frames_kin.core.config import (aiding_config, defaults, explicit_initial, integrator_config, load_params_yaml,
                                     PARAMETERS, resolved_rate_model, validate)
 from frames_kin.core.config.render import COMMAND, FILES
 from frames_kin.core.config.schema import AUTO_RATE_MODEL, field_default, SECTIONS
 from frames_kin.core.errors import ConfigError
-from frames_kin.core.integrator import IntegratorConfig
 from support.env import REPO
 
 # The contract, written here apart from the schema so that a range changed there fails a test:
@@ -173,8 +173,8 @@ def test_the_shipped_params_file_gives_every_parameter_its_default():
         above = line if line.strip().startswith('#') else ''
 
 
-@pytest.mark.parametrize('first', ['frames_kin.core.integrator', 'frames_kin.core.aiding', 'frames_kin.core.config',
-                                   'frames_kin.core.config.resolve', 'frames_kin.ros.params'])
+@pytest.mark.parametrize('first', ['frames_kin.core.attitude.integrator', 'frames_kin.core.attitude.aiding',
+                                   'frames_kin.core.config', 'frames_kin.core.config.resolve', 'frames_kin.ros.params'])
 def test_each_side_of_the_schema_imports_first(first):
     # integrator.py and aiding.py import the schema through config/, whose resolve.py imports them
     code = (f'import {first}\nfrom frames_kin.core.config import integrator_config\n'

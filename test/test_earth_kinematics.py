@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core import kinematics as K, rosframes as RF, transform as T
-from frames_kin.core.earth import ecef_from_geodetic, R_ecef_ned, WGS84_A, WGS84_F
-from frames_kin.core.frames_config import tree_from_config
-from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.frames.frames_config import tree_from_config
+from frames_kin.core.geometry import kinematics as K, rosframes as RF, transform as T
+from frames_kin.core.geometry.earth import ecef_from_geodetic, R_ecef_ned, WGS84_A, WGS84_F
 
 RNG = np.random.default_rng(20261214)
 SITES = [(0.0, 0.0), (45.0, 10.0), (-33.9, 151.2), (52.5, -13.4), (-80.0, -120.0), (89.9, 179.0), (10.0, -179.9)]

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core.aiding import AidingConfig, AttitudeFilter, FILTER_COUNTS
-from frames_kin.core.batch import filter_run
-from frames_kin.core.integrator import IntegratorConfig
+from frames_kin.core.attitude.aiding import AidingConfig, AttitudeFilter, FILTER_COUNTS
+from frames_kin.core.attitude.batch import filter_run
+from frames_kin.core.attitude.integrator import IntegratorConfig
 from support.aiding import BROAD, broad_trial, simulate, wobble
 
 
@@ -117,9 +117,9 @@ class BranchCount:
     """Counts, in the Python twin, the samples that reach the branches a stream is made for."""
 
     def __init__(self, monkeypatch):
-        from frames_kin.core import aiding, mag_heading
+        from frames_kin.core.attitude import aiding, mag_heading
         self.hits = {'wrap': 0, 'upside_down': 0, 'stale_before': 0}
-        wrap, mul, apply = mag_heading._wrap, aiding._mul_tuple, aiding.AttitudeFilter._apply_mags
+        wrap, mul, apply = mag_heading._wrap, aiding.multiply_tuples, aiding.AttitudeFilter._apply_mags
 
         def counted_wrap(a):
             self.hits['wrap'] += abs(a) > math.pi
@@ -134,7 +134,7 @@ class BranchCount:
             apply(flt, t_at, t_new, before)
             self.hits['stale_before'] += before and flt.counts['mag_stale'] > stale
         monkeypatch.setattr(mag_heading, '_wrap', counted_wrap)
-        monkeypatch.setattr(aiding, '_mul_tuple', counted_mul)
+        monkeypatch.setattr(aiding, 'multiply_tuples', counted_mul)
         monkeypatch.setattr(aiding.AttitudeFilter, '_apply_mags', counted_apply)
 
 

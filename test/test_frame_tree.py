@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core import quaternion as Q
 from frames_kin.core.errors import (ConfigError, ConnectivityError, ExtrapolationError,
                                     FrameLookupError, FrameTreeError, TransformError)
-from frames_kin.core.frame_tree import FrameTree
-from frames_kin.core.frames_config import load_frames, tree_from_config
+from frames_kin.core.frames.frame_tree import FrameTree
+from frames_kin.core.frames.frames_config import load_frames, tree_from_config
+from frames_kin.core.geometry import quaternion as Q
 from support.env import REPO
 
 S = 1_000_000_000
@@ -225,7 +225,7 @@ def test_velocity_transform_against_finite_differences():
 
 def test_transport_theorem_acceleration_terms_against_finite_differences():
     # Point C moving in b, b turning (varying rate) and moving in a: sum of the five terms
-    from frames_kin.core.kinematics import acceleration_terms, velocity_in_frame
+    from frames_kin.core.geometry.kinematics import acceleration_terms, velocity_in_frame
 
     def R_ab(t):
         return Rotation.from_rotvec([0.3 * t, -0.2 * t ** 2, 0.1 * t]).as_matrix()
@@ -261,7 +261,7 @@ def test_transport_theorem_acceleration_terms_against_finite_differences():
 # --- Earth frames, config, introspection, threads ----------------------------------------------
 
 def test_earth_frames():
-    from frames_kin.core.earth import ecef_from_geodetic
+    from frames_kin.core.geometry.earth import ecef_from_geodetic
     tree = tree_from_config({'frames': [{'name': 'frd', 'parent': 'ned', 'dynamic': True}],
                              'earth': {'latitude_deg': 45.0, 'longitude_deg': 10.0, 'altitude_m': 100.0}})
     # down in NED points towards the Earth's axis side: the origin of ned is on the ellipsoid

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from frames_kin.core import quaternion as Q
-from frames_kin.core.batch import propagate
+from frames_kin.core.attitude.batch import propagate
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
 from frames_kin.core.errors import ConfigError, StationarityError
-from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
+from frames_kin.core.geometry import quaternion as Q
 from support.motions import coning, MOTIONS
 
 T0 = 1_000_000_000_000
@@ -172,7 +172,7 @@ def test_bias_estimation_and_moving_start():
 
 
 def test_accelerometer_levelling():
-    from frames_kin.core.euler import quaternion_from_euler321
+    from frames_kin.core.geometry.euler import quaternion_from_euler321
     q_true = quaternion_from_euler321(math.radians(12), math.radians(-7), 0.0)
     f = Q.rotate_vector(Q.conjugate(q_true), (0.0, 0.0, -9.81))
     it = AttitudeIntegrator(IntegratorConfig(initial_attitude_source='accelerometer', leveling_duration=0.2))
@@ -183,7 +183,7 @@ def test_accelerometer_levelling():
 
 def test_earth_rate_compensation():
     lat = 45.0
-    from frames_kin.core.kinematics import earth_rate_ned
+    from frames_kin.core.geometry.kinematics import earth_rate_ned
     w_e = earth_rate_ned(math.radians(lat))
     # a gyro at rest, level, heading north, measures the Earth rate: w_frd_ned must be zero
     it, _ = feed([(T0 + k * 10_000_000, w_e, True) for k in range(6000)], earth_rate=True, latitude_deg=lat)

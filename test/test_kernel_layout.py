@@ -14,7 +14,7 @@ import types
 import pytest
 
 from frames_kin.core import _native
-from frames_kin.core.aiding import AttitudeFilter
+from frames_kin.core.attitude.aiding import AttitudeFilter
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 CORE = REPO / 'frames_kin' / 'core'
@@ -73,17 +73,17 @@ def test_a_module_whose_names_differ_is_refused(monkeypatch, c_names):
 
 def test_the_check_runs_at_import(built):
     # the module's names as a build from other sources would have them: aiding does not import
-    patch = 'import frames_kin.core._kernels as k; k.FILTER_PARAM_NAMES = {}; import frames_kin.core.aiding'
+    patch = 'import frames_kin.core._kernels as k; k.FILTER_PARAM_NAMES = {}; import frames_kin.core.attitude.aiding'
     r = run(patch.format('k.FILTER_PARAM_NAMES[:-1]'))
     last = AttitudeFilter._KERNEL_PARAM_ORDER[-1]
     assert r.returncode != 0 and 'ImportError' in r.stderr and f'only in Python [{last!r}]' in r.stderr, r.stderr
     # another order is followed, number for number
-    r = run(patch.format('k.FILTER_PARAM_NAMES[::-1]') + '; print(repr(frames_kin.core.aiding.AttitudeFilter()'
+    r = run(patch.format('k.FILTER_PARAM_NAMES[::-1]') + '; print(repr(frames_kin.core.attitude.aiding.AttitudeFilter()'
             '._kernel_params()))')
     assert r.returncode == 0, r.stderr
     assert ast.literal_eval(r.stdout) == AttitudeFilter()._kernel_params()[::-1]
     # without the kernels there is nothing to hold the names to
-    r = run('import frames_kin.core.aiding as a; print(a.kernels, len(a.AttitudeFilter._KERNEL_PARAM_ORDER))',
+    r = run('import frames_kin.core.attitude.aiding as a; print(a.kernels, len(a.AttitudeFilter._KERNEL_PARAM_ORDER))',
             FRAMES_KIN_PURE_PYTHON='1')
     assert r.returncode == 0 and r.stdout.split() == ['None', str(len(AttitudeFilter._KERNEL_PARAMS))], r.stderr
 

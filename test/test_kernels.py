@@ -15,11 +15,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core import quaternion as Q
 from frames_kin.core._native import kernels
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig, METHODS, PurePythonIntegrator
 from frames_kin.core.errors import InvalidInputError
-from frames_kin.core.integrator import (AttitudeIntegrator, IntegratorConfig, METHODS,
-                                        PurePythonIntegrator)
+from frames_kin.core.geometry import quaternion as Q
 from frames_kin.core.motions import coning
 from support.env import REPO
 
@@ -239,7 +238,7 @@ def test_other_layouts_take_the_numpy_path(need_kernels, monkeypatch):
 
 def test_pure_python_switch():
     env = dict(os.environ, FRAMES_KIN_PURE_PYTHON='1', PYTHONPATH=f'{REPO}:{os.environ.get("PYTHONPATH", "")}')
-    code = ('from frames_kin.core import _native, integrator as I; '
+    code = ('from frames_kin.core import _native; from frames_kin.core.attitude import integrator as I; '
             'print(_native.kernels, I.AttitudeIntegrator.__mro__[2].__name__)')
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
@@ -271,7 +270,8 @@ def test_build_without_a_compiler_falls_back_to_python(tmp_path):
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     lib = next((tmp_path / 'b').glob('lib*'))
     assert not list(lib.rglob('_kernels*')), 'a kernel was built with a failing compiler'
-    code = ('from frames_kin.core import _native, integrator as I, quaternion as Q; import numpy as np; '
+    code = ('from frames_kin.core import _native; from frames_kin.core.attitude import integrator as I; '
+            'from frames_kin.core.geometry import quaternion as Q; import numpy as np; '
             'it = I.AttitudeIntegrator(); it.update(10**9, (0.0, 0.0, 2.5)); it.update(14 * 10**8, (0.0, 0.0, 2.5)); '
             'print(_native.kernels, round(it.euler321[2], 12), Q.matrix_from_quaternion(np.eye(4)).shape)')
     run = subprocess.run([sys.executable, '-c', code], cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(lib)),
@@ -284,7 +284,7 @@ def test_build_without_a_compiler_falls_back_to_python(tmp_path):
 def test_frame_lookup_fast_path_is_bit_identical_to_python(need_kernels, seed):
     # L o D o R through one moving edge, as FrameTree plans it: every kind, inverted or not,
     # with random rotations, offsets and rates; the sample's parts as tuples or lists
-    from frames_kin.core.frame_tree import _frame_apply, _matrix
+    from frames_kin.core.frames.frame_tree import _frame_apply, _matrix
     rng = np.random.default_rng(seed)
 
     def unit():
@@ -313,5 +313,5 @@ def test_frame_lookup_fast_path_is_bit_identical_to_python(need_kernels, seed):
 
 
 def test_frame_tree_uses_the_compiled_lookup(need_kernels):
-    from frames_kin.core import frame_tree
+    from frames_kin.core.frames import frame_tree
     assert frame_tree._APPLY is kernels.frame_apply

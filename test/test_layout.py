@@ -104,3 +104,49 @@ def test_every_exception_of_the_package_is_a_frames_kin_error():
                 found.append(obj)
                 assert issubclass(obj, FramesKinError), f'{mod.__name__}.{name}'
     assert len(found) >= 20
+
+
+#: what frames_kin/core/ holds beside its subpackages: the modules every domain uses, the
+#: simulation, and the C kernels' sources (the extension stays frames_kin.core._kernels)
+CORE_SUBPACKAGES = {'attitude', 'config', 'frames', 'geometry', 'processing'}
+CORE_MODULES = {'__init__.py', '_native.py', 'errors.py', 'motions.py', 'yamlio.py'}
+CORE_C = {'_kernels.c', '_rotations.c', '_rotations.h', '_integrator.c', '_integrator.h', '_filter.c', '_filter.h',
+          '_frames.c', '_frames.h', 'fk_quat.h', 'fk_args.h'}
+#: private names a module may import from another module of the package (dunders are not private)
+SHARED_PRIVATE = {'_native', '_kernels', '_srvconv', '__version__'}
+
+
+def test_core_holds_only_its_subpackages_the_c_files_and_the_kept_modules():
+    core = REPO / 'frames_kin' / 'core'
+    found = {p.name for p in core.iterdir() if p.name != '__pycache__' and not p.name.endswith('.so')}
+    assert found == CORE_SUBPACKAGES | CORE_MODULES | CORE_C, (
+        f'unexpected: {sorted(found - CORE_SUBPACKAGES - CORE_MODULES - CORE_C)}, '
+        f'missing: {sorted(CORE_SUBPACKAGES | CORE_MODULES | CORE_C - found)}')
+    for sub in CORE_SUBPACKAGES:
+        init = core / sub / '__init__.py'
+        assert init.is_file() and ast.get_docstring(ast.parse(init.read_text())), f'{sub}/__init__.py: a docstring'
+
+
+def test_the_former_flat_names_of_core_still_import():
+    # the README's `from frames_kin.core import euler, frame_tree, integrator, quaternion`
+    import frames_kin.core as core
+    for name, sub in core.MOVED.items():
+        assert getattr(core, name).__name__ == f'frames_kin.core.{sub}.{name}'
+        assert (REPO / 'frames_kin' / 'core' / sub / f'{name}.py').is_file()
+
+
+def test_no_module_imports_a_private_name_from_another_module():
+    found = []
+    for p in _py(REPO / 'frames_kin'):
+        for node in ast.walk(ast.parse(p.read_text(), str(p))):
+            if isinstance(node, ast.ImportFrom):
+                names = [a.name for a in node.names]
+                if node.module:
+                    names += node.module.split('.')
+            elif isinstance(node, ast.Import):
+                names = [part for a in node.names for part in a.name.split('.')]
+            else:
+                continue
+            found += [f'{_rel(p)}:{node.lineno} imports {n}' for n in names
+                      if n.startswith('_') and not n.endswith('__') and n not in SHARED_PRIVATE]
+    assert not found, 'give a helper used by another module a public name there: ' + '; '.join(found)

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core.aiding import AidingConfig
-from frames_kin.core.batch import filter_run
-from frames_kin.core.integrator import IntegratorConfig
+from frames_kin.core.attitude.aiding import AidingConfig
+from frames_kin.core.attitude.batch import filter_run
+from frames_kin.core.attitude.integrator import IntegratorConfig
 from support.aiding import incl_head_deg, simulate, wobble
 
 LOOP_S = 8.0

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
-from frames_kin.core import quaternion as Q
-from frames_kin.core.euler import quaternion_from_euler321
-from frames_kin.core.frames_config import load_frames
-from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.frames.frames_config import load_frames
+from frames_kin.core.geometry import quaternion as Q
+from frames_kin.core.geometry.euler import quaternion_from_euler321
 from support.env import require_ros
 from support.rosclient import FRAMES, offline, quat, Running, stamp_ns, stream
 from support.rosproc import NodeProcess
@@ -315,7 +315,7 @@ def test_every_diagnostics_value(ros):
         k0 = len(c.diag)
         assert c.spin(3.0, lambda: len(c.diag) > k0 + 2)         # idle periods after the stream
         v = c.values()
-        from frames_kin.core.integrator import EVENTS, REJECT_REASONS
+        from frames_kin.core.attitude.integrator import EVENTS, REJECT_REASONS
         want = {'integrator': 'exp', 'rate_model': 'instantaneous', 'last_dt_s': '0.005000000',
                 'received': '108', 'rejected': '8', 'window_received': '0', 'window_accepted': '0',
                 'bias_rad_s': '0.001 -0.002 0.003', 'initialized': 'True', 'imu_publishers': '1',

@@ -292,7 +292,7 @@ def _stream(values, bag):
     """The node's single-sample form over the bag's messages in record order (as play sends
     them), with the node's own decoder: (stamps, q, w, imu q and covariance, enu q, tf, counts)."""
     from frames_kin.core.config import defaults
-    from frames_kin.core.frames_config import load_frames
+    from frames_kin.core.frames.frames_config import load_frames
     from frames_kin.core.processing import Processor
     from frames_kin.core.processing.imu_data import covariance
     from frames_kin.paths import share_file

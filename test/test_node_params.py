@@ -9,10 +9,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from frames_kin.core import quaternion as Q
-from frames_kin.core.euler import quaternion_from_euler321
-from frames_kin.core.integrator import METHODS
-from frames_kin.core.kinematics import earth_rate_ned
+from frames_kin.core.attitude.integrator import METHODS
+from frames_kin.core.geometry import quaternion as Q
+from frames_kin.core.geometry.euler import quaternion_from_euler321
+from frames_kin.core.geometry.kinematics import earth_rate_ned
 from frames_kin.ros.params import coerce, PARAMETERS
 from support.env import REPO, require_ros
 from support.rosclient import offline, quat, Running, stamp_ns, stream

@@ -5,7 +5,7 @@ own figures (so its start sample, bias window and stamp matching are those of th
 then each method is held to independent bounds: those figures, and `exp` on the same samples."""
 import pytest
 
-from frames_kin.core.integrator import IntegratorConfig
+from frames_kin.core.attitude.integrator import IntegratorConfig
 from support.env import require_data
 from support.realdata import README_FIGURES, recording
 

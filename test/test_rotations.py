@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core import angle_axis as AA, dcm, euler as E, quaternion as Q, vectors as V
 from frames_kin.core.errors import (NonFiniteError, NotRotationMatrixError, NotUnitQuaternionError,
                                     ShapeError, UnknownSequenceError)
+from frames_kin.core.geometry import angle_axis as AA, dcm, euler as E, quaternion as Q, vectors as V
 
 D = math.radians
 RNG = np.random.default_rng(12345)
@@ -23,12 +23,12 @@ def wxyz(r):
 # --- the decks' worked examples: one row per slide ---------------------------------------------
 
 def _T(R, p):
-    from frames_kin.core.transform import transform_from
+    from frames_kin.core.geometry.transform import transform_from
     return transform_from(R, p)
 
 
 def _point(T, p):
-    from frames_kin.core.transform import transform_point
+    from frames_kin.core.geometry.transform import transform_point
     return transform_point(T, p)
 
 
@@ -311,7 +311,7 @@ def test_quaternion_properties(x):
 @settings(max_examples=100, deadline=None)
 @given(st.lists(st.floats(-10, 10), min_size=6, max_size=6))
 def test_point_vs_vector_rules(x):
-    from frames_kin.core.transform import transform_from, transform_point, transform_vector
+    from frames_kin.core.geometry.transform import transform_from, transform_point, transform_vector
     T = transform_from(Rotation.from_rotvec(np.array(x[:3]) / 10).as_matrix(), x[3:])
     p1, p2 = np.array([1.0, 2.0, 3.0]), np.array([-1.0, 0.5, 2.0])
     # a free vector is the difference of two points: translation cancels

@@ -8,11 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from frames_kin.core import magnus, quaternion as Q
-from frames_kin.core.integrator import (AttitudeIntegrator, IntegratorConfig, METHODS, POLY_METHODS,
-                                        PurePythonIntegrator)
+from frames_kin.core.attitude import magnus
+from frames_kin.core.attitude.integrator import (AttitudeIntegrator, IntegratorConfig, METHODS, POLY_METHODS,
+                                                 PurePythonIntegrator)
+from frames_kin.core.attitude.timing import estimate_time_offset
+from frames_kin.core.geometry import quaternion as Q
 from frames_kin.core.motions import coning, fixed_axis, tumbling
-from frames_kin.core.timing import estimate_time_offset
 from frames_kin.ros.params import PARAMETERS
 from frames_kin.tools.simulate import interval_means, motion, simulate
 
@@ -297,7 +298,7 @@ def test_set_attitude_always_holds(method, when):
         s -= 100_000_000_000
     for k in range(2):
         it.update(s + k * 5_000_000, (0.0, 0.0, 0.0))
-    from frames_kin.core.euler import quaternion_from_euler321
+    from frames_kin.core.geometry.euler import quaternion_from_euler321
     q90 = quaternion_from_euler321(0.0, 0.0, math.radians(90))
     it.set_attitude(q90)
     for k in range(2, 200):

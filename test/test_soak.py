@@ -10,8 +10,8 @@ import time
 import numpy as np
 import pytest
 
-from frames_kin.core.frames_config import load_frames
-from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.frames.frames_config import load_frames
 from support.env import REPO
 from support.rosproc import NodeProcess
 

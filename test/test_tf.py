@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
-from frames_kin.core.frame_tree import FrameTree
-from frames_kin.core.tf_ingest import static_edges, TfIngest, TfRejected
+from frames_kin.core.frames.frame_tree import FrameTree
+from frames_kin.core.frames.tf_ingest import static_edges, TfIngest, TfRejected
 from support.env import REPO, require_ros, SUPPORT
 from support.rosclient import quat, Running, stamp_ns, stream
 

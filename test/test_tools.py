@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from frames_kin.core import quaternion as Q
+from frames_kin.core.geometry import quaternion as Q
 from frames_kin.core.motions import SCENARIOS
 from frames_kin.tools import bagio
 from frames_kin.tools.replay import main as replay
@@ -30,7 +30,7 @@ def test_scenario_rates_match_the_attitude(name):
     h = 1e-6
     q, w = SCENARIOS[name](t)
     dq = (SCENARIOS[name](t + h)[0] - SCENARIOS[name](t - h)[0]) / (2 * h)
-    w_fd = 2 * Q._mul_np(q * np.array([1, -1, -1, -1]), dq)[:, 1:]
+    w_fd = 2 * Q.multiply_arrays(q * np.array([1, -1, -1, -1]), dq)[:, 1:]
     np.testing.assert_allclose(w, w_fd, atol=1e-7)
 
 
@@ -55,7 +55,7 @@ def test_golden_coning(tmp_path, capsys):
     assert topics == {'/attitude/pose': bagio.POSE, '/attitude/euler': bagio.V3STAMPED,
                       '/attitude/twist': bagio.TWIST, '/imu/data': bagio.IMU, '/attitude/pose_enu': bagio.POSE}
     assert np.array_equal(imu.stamps, t_ref)
-    from frames_kin.core.euler import euler321_from_quaternion
+    from frames_kin.core.geometry.euler import euler321_from_quaternion
     for m, q in zip(eul, q_new):
         assert (m.vector.x, m.vector.y, m.vector.z) == pytest.approx(euler321_from_quaternion(tuple(q)), abs=1e-12)
 
@@ -109,7 +109,7 @@ def test_sqlite3_output_and_plot(tmp_path):
 def test_plot_holds_the_plotted_data_and_breaks_at_wraps():
     # the figure's lines hold the Euler angles of both attitudes; a roll that wraps through
     # +-180 deg gets a gap, not a vertical stroke across the panel
-    from frames_kin.core.euler import quaternion_from_euler321
+    from frames_kin.core.geometry.euler import quaternion_from_euler321
     from frames_kin.tools import compare
     t = np.linspace(0.0, 4.0, 401)
     roll = np.radians(170.0 + 20.0 * t)                      # crosses 180 deg at t = 0.5 s

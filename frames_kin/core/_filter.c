@@ -1,7 +1,7 @@
 /* Copyright 2026 frames_kin developers
  * SPDX-License-Identifier: Apache-2.0
  *
- * filter_batch: the compiled twin of core.batch.filter_run, i.e. aiding.AttitudeFilter's
+ * filter_batch: the compiled twin of core.attitude.batch.filter_run, i.e. aiding.AttitudeFilter's
  * update/add_mag over whole arrays, with the excursion gate off (accel_rejection_deg 0, the
  * default; with the gate on the Python loop runs). The integrator is stepped as
  * AttitudeIntegrator.update does, through _integrator.h: its hot path, or else its Python

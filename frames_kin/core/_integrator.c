@@ -663,7 +663,7 @@ static PyType_Slot Base_slots[] = {
     {Py_tp_getset, Base_getset},
     {Py_tp_members, Base_members},
     {Py_tp_methods, Base_methods},
-    {Py_tp_doc, "Compiled hot path of AttitudeIntegrator.update (frames_kin.core.integrator)."},
+    {Py_tp_doc, "Compiled hot path of AttitudeIntegrator.update (frames_kin.core.attitude.integrator)."},
     {0, NULL}
 };
 

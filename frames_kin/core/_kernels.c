@@ -7,7 +7,7 @@
  * - _rotations.c: quat_to_matrix, rotate_vectors and set_threads (batches across threads);
  * - _integrator.c: IntegratorBase, the hot path of AttitudeIntegrator.update and run;
  * - _frames.c: frame_apply, frame_tree._frame_apply;
- * - _filter.c: filter_batch, the loop of core.batch.filter_run (through _integrator.h);
+ * - _filter.c: filter_batch, the loop of core.attitude.batch.filter_run (through _integrator.h);
  * - fk_quat.h: the quaternion primitives they share.
  * Each kernel repeats, operation for operation, a Python/numpy path that stays in the package
  * as the fallback and as the oracle in the tests. Only the Python C API is used: arrays come in

@@ -16,7 +16,7 @@
 #define FK_INLINE static inline
 #endif
 
-/* p (x) q: quaternion._mul_tuple */
+/* p (x) q: quaternion.multiply_tuples */
 FK_INLINE void
 fk_qmul(const double *p, const double *q, double *out)
 {
@@ -27,7 +27,7 @@ fk_qmul(const double *p, const double *q, double *out)
     out[3] = pw * qz + px * qy - py * qx + pz * qw;
 }
 
-/* v rotated by the unit quaternion q: v + w t + u x t with t = 2 u x v (quaternion._rotate_tuple) */
+/* v rotated by the unit quaternion q: v + w t + u x t with t = 2 u x v (quaternion.rotate_tuple) */
 FK_INLINE void
 fk_qrotate(const double *q, const double *v, double *out)
 {

@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 
-from .euler import body_rates_from_euler321_rates, quaternion_from_euler321
-from .quaternion import _mul_np, rotate_vector
+from .geometry.euler import body_rates_from_euler321_rates, quaternion_from_euler321
+from .geometry.quaternion import multiply_arrays, rotate_vector
 
 
 def constant_rate(t, w=(0.3, -0.2, 0.5)):
@@ -35,7 +35,7 @@ def coning(t, om=2 * math.pi * 1.0, beta=math.radians(10)):
     t = np.asarray(t)
     A = np.stack([np.cos(om * t / 2), 0 * t, 0 * t, np.sin(om * t / 2)], axis=1)
     B = np.array([math.cos(beta / 2), math.sin(beta / 2), 0.0, 0.0])
-    q = _mul_np(_mul_np(A, B[None, :]), A * np.array([1, -1, -1, -1]))
+    q = multiply_arrays(multiply_arrays(A, B[None, :]), A * np.array([1, -1, -1, -1]))
     w = np.stack([-om * math.sin(beta) * np.sin(om * t), om * math.sin(beta) * np.cos(om * t),
                   np.full_like(t, om * (math.cos(beta) - 1))], axis=1)
     return q, w
@@ -54,9 +54,9 @@ def tumbling(t, w1=0.7, w2=-1.3, w3=2.1):
         q[:, axis + 1] = np.sin(a / 2)
         return q
     A, B, C = rot(2, w1 * t), rot(1, w2 * t), rot(0, w3 * t)
-    q = _mul_np(_mul_np(A, B), C)
+    q = multiply_arrays(multiply_arrays(A, B), C)
     conj = np.array([1, -1, -1, -1])
-    BC = _mul_np(B, C)
+    BC = multiply_arrays(B, C)
     wz = rotate_vector(BC * conj, np.tile([0.0, 0.0, w1], (len(t), 1)))
     wy = rotate_vector(C * conj, np.tile([0.0, w2, 0.0], (len(t), 1)))
     return q, wz + wy + np.array([w3, 0.0, 0.0])

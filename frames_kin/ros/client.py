@@ -25,7 +25,7 @@ from rclpy.type_support import check_for_type_support
 
 from .. import cdr
 from ..core import errors
-from ..core.frame_tree import FrameTree
+from ..core.frames.frame_tree import FrameTree
 
 __all__ = ['FrameClient', 'FrameListener', 'RESPONSE_QOS', 'ServiceUnavailable', 'ServiceTimeout',
            'TransformFailed']

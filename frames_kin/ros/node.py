@@ -39,13 +39,13 @@ from .health import EventLog, judge, Window
 from .pump import Pump
 from .srvconv import fast_transform_vector
 from .. import cdr
-from ..core.checks import QUATERNION_NORM_TOLERANCE
+from ..core.attitude.integrator import REJECT_REASONS
 from ..core.config import (aiding_config, config_errors, config_warnings, describe, integrator_config,
                            NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model, unknown_keys_warning, validate)
 from ..core.errors import ConfigError, FramesKinError
-from ..core.euler import euler321_from_quaternion, quaternion_from_euler321
-from ..core.frames_config import load_frames
-from ..core.integrator import REJECT_REASONS
+from ..core.frames.frames_config import load_frames
+from ..core.geometry.checks import QUATERNION_NORM_TOLERANCE
+from ..core.geometry.euler import euler321_from_quaternion, quaternion_from_euler321
 from ..core.processing import Processor
 from ..core.processing.imu_data import covariance, UNKNOWN
 from ..core.processing.startup import check_output_frames

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """TF on the wire for attitude_node: ``/tf_static`` and ``/tf`` into the frame tree
 (``tf_listen``), the attitude out on ``/tf`` (``publish_tf``), the frames file's static edges
-on ``/tf_static`` (``publish_tf_static``). Messages only; the rules are core.tf_ingest's.
+on ``/tf_static`` (``publish_tf_static``). Messages only; the rules are core.frames.tf_ingest's.
 
 QoS as tf2 uses it: ``/tf`` reliable, volatile, depth 100; ``/tf_static`` reliable, transient
 local (late joiners get it), depth 100 for the listener and 1 for the broadcaster.
@@ -12,7 +12,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from tf2_msgs.msg import TFMessage
 
 from ..cdr import TfEncoder
-from ..core.tf_ingest import REASONS, static_edges, TfIngest, TfRejected
+from ..core.frames.tf_ingest import REASONS, static_edges, TfIngest, TfRejected
 
 __all__ = ['TfBridge', 'TF_COUNTS']
 
@@ -65,7 +65,7 @@ class TfBridge:
     @staticmethod
     def static_message(tree, stamp_ns, tf_parent=None, tf_child=None):
         """The tree's static edges (the frames file's) as one TFMessage; hung off the /tf edge
-        ``tf_parent`` -> ``tf_child`` when given (core.tf_ingest.static_edges)."""
+        ``tf_parent`` -> ``tf_child`` when given (core.frames.tf_ingest.static_edges)."""
         msg = TFMessage()
         for parent, child, q, p in static_edges(tree, tf_parent, tf_child):
             _transform(msg, parent, child, stamp_ns, q, p)

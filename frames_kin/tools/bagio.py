@@ -85,7 +85,8 @@ def connection(reader, topic, types):
     return cons
 
 
-def _iter(reader, cons, what):
+def iter_messages(reader, cons, what):
+    """The reader's (connection, timestamp, raw) of cons; a corrupt bag as a ToolError naming what."""
     try:
         yield from reader.messages(connections=cons)
     except Exception as exc:
@@ -115,7 +116,7 @@ def read_raw(reader, wanted, progress=None):
         return fast
     k = 0
     times = {t: [] for t in wanted}
-    for con, ts, raw in _iter(reader, cons, ', '.join(wanted)):
+    for con, ts, raw in iter_messages(reader, cons, ', '.join(wanted)):
         out[con.topic][1].append(bytes(raw))
         times[con.topic].append(ts)
         k += 1
@@ -315,7 +316,7 @@ def read_tf_static(reader):
     """(parent, child, p, q) of every transform on the bag's /tf_static (none without it)."""
     cons = [c for c in reader.connections if c.topic == '/tf_static' and c.msgtype == TF]
     out = []
-    for con, _, raw in _iter(reader, cons, '/tf_static'):
+    for con, _, raw in iter_messages(reader, cons, '/tf_static'):
         for t in reader.deserialize(raw, con.msgtype).transforms:
             tr, r = t.transform.translation, t.transform.rotation
             out.append((t.header.frame_id, t.child_frame_id, (tr.x, tr.y, tr.z), (r.w, r.x, r.y, r.z)))

@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 
-from ..core.checks import check_quaternion
-from ..core.euler import euler_from_quaternion
+from ..core.geometry.checks import check_quaternion
+from ..core.geometry.euler import euler_from_quaternion
 
 
 def match(stamps_a, stamps_b):
@@ -30,8 +30,8 @@ def heading_inclination_deg(q_est, q_ref):
     """(heading, inclination) error per row, degrees, of ``e = q_est (x) q_ref^-1`` (both map
     the body into a world whose z axis is vertical, up or down): BROAD's split, heading
     ``2 atan|e_z / e_w|`` and inclination ``2 acos sqrt(e_w^2 + e_z^2)``."""
-    from ..core.quaternion import _mul_np, conjugate
-    e = _mul_np(np.asarray(q_est, dtype=float), conjugate(np.asarray(q_ref, dtype=float)))
+    from ..core.geometry.quaternion import multiply_arrays, conjugate
+    e = multiply_arrays(np.asarray(q_est, dtype=float), conjugate(np.asarray(q_ref, dtype=float)))
     w, z = np.abs(e[:, 0]), e[:, 3]
     head = 2.0 * np.arctan2(np.abs(z), w)
     incl = 2.0 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0.0, 1.0))

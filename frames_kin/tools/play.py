@@ -72,7 +72,7 @@ def main(argv=None):
             missing = set(a.wait_for or ()) - {c.topic for c in cons}
             if missing:
                 raise ToolError(f'--wait-for {", ".join(sorted(missing))}: not among the played topics')
-            msgs = [(con.topic, ts, bytes(raw)) for con, ts, raw in bagio._iter(reader, cons, 'the bag')]
+            msgs = [(con.topic, ts, bytes(raw)) for con, ts, raw in bagio.iter_messages(reader, cons, 'the bag')]
             types = {c.topic: c.msgtype for c in cons}
     except ToolError as exc:
         print(f'frames-kin-play: error: {exc}', file=sys.stderr)

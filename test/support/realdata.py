@@ -10,10 +10,10 @@ import math
 import numpy as np
 import yaml
 
-from frames_kin.core import quaternion as Q
-from frames_kin.core.batch import propagate
-from frames_kin.core.integrator import IntegratorConfig
-from frames_kin.core.timing import estimate_time_offset
+from frames_kin.core.attitude.batch import propagate
+from frames_kin.core.attitude.integrator import IntegratorConfig
+from frames_kin.core.attitude.timing import estimate_time_offset
+from frames_kin.core.geometry import quaternion as Q
 from support.env import DATA
 
 #: The data README's table: exp, degrees at 10/30/60/120 s after motion start.
@@ -80,7 +80,7 @@ class Recording:
     def error_vectors(self, q):
         """Small-angle error rotation vectors (rad) of ``q`` against the truth, at every truth
         sample: the vector part of conj(q_truth) q, doubled."""
-        e = Q._mul_np(Q.conjugate(self.gt_q[self.ib]), q[self.ia])
+        e = Q.multiply_arrays(Q.conjugate(self.gt_q[self.ib]), q[self.ia])
         e[e[:, 0] < 0] *= -1.0
         return 2.0 * e[:, 1:]
 

@@ -7,8 +7,8 @@ import time
 
 import numpy as np
 
-from frames_kin.core.frames_config import load_frames
-from frames_kin.core.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig
+from frames_kin.core.frames.frames_config import load_frames
 from frames_kin.core.motions import coning
 from support.env import REPO
 from support.rosproc import NodeProcess

@@ -5,9 +5,9 @@ would silently cancel (refused: ``config_errors``; warned about: ``config_warnin
 from dataclasses import fields
 
 from .schema import AUTO_RATE_MODEL, defaults, initial_attitude_set, PARAMETERS, validate
-from ..aiding import AidingConfig
+from ..attitude.aiding import AidingConfig
+from ..attitude.integrator import IntegratorConfig
 from ..errors import ConfigError
-from ..integrator import IntegratorConfig
 
 __all__ = ['aiding_config', 'config_errors', 'config_warnings', 'explicit_initial', 'integrator_config',
            'resolved_rate_model']

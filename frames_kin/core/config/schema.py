@@ -79,7 +79,7 @@ PARAMETERS = {
                   unit='rad/s'),
     'dcm_orthonormalize_every': P(10, 'steps between Gram-Schmidt for integrator dcm', range=(1, 100000),
                                   unit='steps'),
-    # aiding (core/aiding.py): VQF's published defaults where VQF has the same quantity
+    # aiding (core/attitude/aiding.py): VQF's published defaults where VQF has the same quantity
     'correction': P('none', 'aiding: none (pure propagation), gravity (roll/pitch and an online gyro bias), '
                     'gravity_mag (also heading from imu/mag)', True, choices=('none', 'gravity', 'gravity_mag')),
     'magnetic_declination_deg': P(0.0, 'magnetic north east of true north', range=(-180.0, 180.0), unit='deg'),

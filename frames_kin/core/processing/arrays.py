@@ -17,14 +17,14 @@ from .mounting import Mounts, rotate_rows, sensor_frames
 from .startup import check_frames
 from .stream import NODE_REJECTS
 from .tf_out import TfOut
-from ..aiding import FILTER_COUNTS
-from ..batch import filter_run, propagate
+from ..attitude.aiding import FILTER_COUNTS
+from ..attitude.batch import filter_run, propagate
+from ..attitude.integrator import ACCEPTED_STATUSES
 from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
-from ..euler import euler321_from_quaternion
-from ..frames_config import load_frames
-from ..integrator import ACCEPTED_STATUSES
-from ..quaternion import _mul_np
-from ..tf_ingest import TfIngest, TfRejected
+from ..frames.frames_config import load_frames
+from ..frames.tf_ingest import TfIngest, TfRejected
+from ..geometry.euler import euler321_from_quaternion
+from ..geometry.quaternion import multiply_arrays
 
 __all__ = ['Outputs', 'Result', 'run']
 
@@ -155,6 +155,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     q, w = q[pub], w[pub]
     q_mount = q_m[out_idx]
     return Result(index=out_idx, stamps=imu.stamps[out_idx], q=q, w=w, frames=frames[out_idx],
-                  q_mount=q_mount, q_imu_world=_mul_np(q, q_mount), stddev=None if stddev is None else stddev[pub],
+                  q_mount=q_mount, q_imu_world=multiply_arrays(q, q_mount),
+                  stddev=None if stddev is None else stddev[pub],
                   counts=counts, integrated=int(np.count_nonzero(np.isin(status, _INTEGRATED))), params=p,
                   tree=tree, warnings=warnings)

@@ -9,7 +9,7 @@ lookup at the stamp; the sign is chosen with ``w >= 0`` (one hemisphere, as plot
 import numpy as np
 
 from ..errors import FramesKinError
-from ..quaternion import _mul_np, _mul_tuple
+from ..geometry.quaternion import multiply_arrays, multiply_tuples
 
 __all__ = ['EnuPose']
 
@@ -41,7 +41,7 @@ class EnuPose:
         try:
             ends = self._static_ends()
             if ends is not None:
-                q = _mul_tuple(_mul_tuple(ends[0], q_frd_ned), ends[1])
+                q = multiply_tuples(multiply_tuples(ends[0], q_frd_ned), ends[1])
             else:
                 q = self.tree.lookup('enu', 'flu', stamp_ns).q
         except FramesKinError:
@@ -53,5 +53,5 @@ class EnuPose:
         ends = self._static_ends()
         if ends is None:
             raise FramesKinError('attitude/pose_enu: enu or flu is not a static frame of the world and body')
-        q = _mul_np(_mul_np(np.asarray(ends[0])[None, :], q_frd_ned), np.asarray(ends[1])[None, :])
+        q = multiply_arrays(multiply_arrays(np.asarray(ends[0])[None, :], q_frd_ned), np.asarray(ends[1])[None, :])
         return np.where(q[:, :1] < 0.0, -q, q)

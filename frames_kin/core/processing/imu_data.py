@@ -11,9 +11,9 @@ inclination and heading variances with it on (``aiding.orientation_variances``).
 """
 import numpy as np
 
-from ..aiding import orientation_variances
+from ..attitude.aiding import orientation_variances
 from ..errors import FramesKinError
-from ..quaternion import _mul_np, _mul_tuple
+from ..geometry.quaternion import multiply_arrays, multiply_tuples
 
 __all__ = ['ImuDataOrientation', 'UNKNOWN', 'covariance', 'covariance_rows']
 
@@ -42,7 +42,7 @@ class ImuDataOrientation:
         try:
             q_W = self._q_W_world()
             if q_W is not None and static_mount:
-                return _mul_tuple(_mul_tuple(q_W, q_frd_ned), q_body_sensor)
+                return multiply_tuples(multiply_tuples(q_W, q_frd_ned), q_body_sensor)
             return self.tree.lookup(self.W, frame, stamp_ns).q
         except FramesKinError:
             return None
@@ -54,7 +54,7 @@ class ImuDataOrientation:
         if q_W is None:
             raise FramesKinError(f'imu_data_world_frame {self.W!r}: not a static frame of world_frame '
                                  f'{self.world!r}')
-        return _mul_np(_mul_np(np.asarray(q_W)[None, :], q_frd_ned), q_body_sensor)
+        return multiply_arrays(multiply_arrays(np.asarray(q_W)[None, :], q_frd_ned), q_body_sensor)
 
 
 def covariance(stddev, orientation_stddev):

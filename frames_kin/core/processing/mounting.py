@@ -11,7 +11,7 @@ that the integrator and the filter reject them by their own rules (``non_finite`
 import numpy as np
 
 from ..errors import FramesKinError
-from ..quaternion import _rotate_tuple
+from ..geometry.quaternion import rotate_tuple
 
 __all__ = ['Mounts', 'rotate', 'rotate_rows', 'sensor_frame', 'sensor_frames']
 
@@ -29,7 +29,7 @@ def sensor_frames(header_frames, imu_frame):
 
 
 #: ``q (x) v (x) q*`` of a unit 4-sequence and a 3-sequence (no checks: NaN passes through).
-rotate = _rotate_tuple
+rotate = rotate_tuple
 
 
 def rotate_rows(q_body_sensor, v):

@@ -14,10 +14,10 @@ from .imu_data import ImuDataOrientation
 from .mounting import Mounts, rotate, sensor_frame
 from .startup import check_frames
 from .tf_out import TfOut
-from ..aiding import AttitudeFilter, FILTER_COUNTS
+from ..attitude.aiding import AttitudeFilter, FILTER_COUNTS
+from ..attitude.integrator import ACCEPTED_STATUSES
 from ..config import aiding_config, explicit_initial, integrator_config
 from ..errors import FramesKinError
-from ..integrator import ACCEPTED_STATUSES
 
 __all__ = ['Processor', 'Sample']
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from .mounting import rotate, rotate_rows
 from ..errors import FramesKinError
-from ..quaternion import _mul_np, _mul_tuple
+from ..geometry.quaternion import multiply_arrays, multiply_tuples
 
 __all__ = ['TfOut']
 
@@ -42,8 +42,8 @@ class TfOut:
         ends = self._static_ends()
         if ends is not None:
             pw, bc = ends
-            a = _mul_tuple(pw.q, q_frd_ned)
-            q = _mul_tuple(a, bc.q)
+            a = multiply_tuples(pw.q, q_frd_ned)
+            q = multiply_tuples(a, bc.q)
             r = rotate(a, bc.p)
             p = (pw.p[0] + r[0], pw.p[1] + r[1], pw.p[2] + r[2])
         else:
@@ -61,7 +61,7 @@ class TfOut:
             raise FramesKinError(f'publish_tf: {self.parent!r} -> {self.world!r} and {self.body!r} -> '
                                  f'{self.child!r} must be static paths of the frames file')
         pw, bc = ends
-        a = _mul_np(np.asarray(pw.q)[None, :], q_frd_ned)
-        q = _mul_np(a, np.asarray(bc.q)[None, :])
+        a = multiply_arrays(np.asarray(pw.q)[None, :], q_frd_ned)
+        q = multiply_arrays(a, np.asarray(bc.q)[None, :])
         p = np.asarray(pw.p)[None, :] + rotate_rows(a, np.broadcast_to(np.asarray(bc.p, dtype=float), (len(a), 3)))
         return p, np.where(q[:, :1] < 0.0, -q, q)

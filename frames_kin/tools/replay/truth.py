@@ -13,7 +13,7 @@ __all__ = ['init_from_truth', 'print_time_offset', 'start_from_truth', 'truth_in
 
 def print_time_offset(imu, truth, params):
     """Estimate gyro_time_offset against the truth and print the line for the params file."""
-    from ...core.timing import estimate_time_offset
+    from ...core.attitude.timing import estimate_time_offset
     t_t, q_t, _ = truth
     model = resolved_rate_model(params)
     try:
@@ -30,8 +30,8 @@ def print_time_offset(imu, truth, params):
 def truth_in_world(truth, frame, params, frames):
     """The truth orientations re-expressed in world_frame: from ``frame`` (--truth-frame), else
     from the truth's header.frame_id when the frames file has it, else taken as world_frame."""
-    from ...core.frames_config import load_frames
-    from ...core.quaternion import _mul_np
+    from ...core.frames.frames_config import load_frames
+    from ...core.geometry.quaternion import multiply_arrays
     t_t, q_t, header = truth
     world = params.get('world_frame', 'ned')
     try:
@@ -42,7 +42,7 @@ def truth_in_world(truth, frame, params, frames):
         raise ToolError(f'--truth-frame: {exc}') from None
     if src == world:
         return truth
-    return t_t, _mul_np(q_w[None, :], q_t), world
+    return t_t, multiply_arrays(q_w[None, :], q_t), world
 
 
 def start_from_truth(args, imu, truth, params, frames):
@@ -55,8 +55,8 @@ def start_from_truth(args, imu, truth, params, frames):
 def init_from_truth(imu, truth, params, frames):
     """(q_frd_ned, k): the IMU frame starts at the first truth orientation (truth world = ned)
     at IMU message k, the first one not before the truth."""
-    from ...core.frames_config import load_frames
-    from ...core.quaternion import conjugate, multiply
+    from ...core.frames.frames_config import load_frames
+    from ...core.geometry.quaternion import conjugate, multiply
     t_t, q_t, _ = truth
     try:
         tree = load_frames(frames)

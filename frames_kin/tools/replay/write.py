@@ -73,7 +73,7 @@ def write_outputs(writer, imu, res, quiet=False):
             encoded.append(('/tf', bagio.encode_tf(out.stamps, p['tf_parent_frame'], p['tf_child_frame'],
                                                    out.tf[1], out.tf[0])))
         if p.get('publish_tf_static') and n:
-            from ...core.tf_ingest import static_edges
+            from ...core.frames.tf_ingest import static_edges
             w.add('/tf_static', bagio.TF)
             ends = (p['tf_parent_frame'], p['tf_child_frame']) if p.get('publish_tf') else ()
             t0 = int(out.stamps[0])

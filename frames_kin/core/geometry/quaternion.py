@@ -13,16 +13,16 @@ import math
 
 import numpy as np
 
-from ._native import kernels
 from .checks import (check_array, check_matrix, check_quaternion, check_vector,
                      QUATERNION_NORM_TOLERANCE, scalar_quaternion, scalar_vector)
-from .errors import InvalidInputError
+from .._native import kernels
+from ..errors import InvalidInputError
 
 __all__ = [
     'angle_between', 'canonical', 'conjugate', 'identity', 'inverse', 'matrix_from_quaternion',
-    'multiply', 'norm', 'normalize', 'quaternion_exp', 'quaternion_from_matrix',
-    'quaternion_from_rotation_vector', 'quaternion_log', 'rotate_vector',
-    'rotation_vector_from_quaternion', 'slerp',
+    'multiply', 'multiply_arrays', 'multiply_tuples', 'norm', 'normalize', 'quaternion_exp', 'quaternion_from_matrix',
+    'quaternion_from_rotation_vector', 'quaternion_log', 'rotate_tuple',
+    'rotate_vector', 'rotation_vector_from_quaternion', 'slerp',
 ]
 
 IDENTITY = (1.0, 0.0, 0.0, 0.0)
@@ -37,8 +37,8 @@ def _is_scalar(a):
     return type(a) is tuple or type(a) is list
 
 
-def _mul_tuple(p, q):
-    # Hamilton product of two 4-sequences, no checks: the kernel of every scalar product.
+def multiply_tuples(p, q):
+    """Hamilton product ``p (x) q`` of two 4-sequences as a tuple, no checks (every scalar product)."""
     pw, px, py, pz = p
     qw, qx, qy, qz = q
     return (pw * qw - px * qx - py * qy - pz * qz,
@@ -47,8 +47,8 @@ def _mul_tuple(p, q):
             pw * qz + px * qy - py * qx + pz * qw)
 
 
-def _rotate_tuple(q, v):
-    # q (x) v (x) q* for a unit 4-sequence q and a 3-sequence v, no checks:
+def rotate_tuple(q, v):
+    """``q (x) v (x) q*`` for a unit 4-sequence q and a 3-sequence v as a tuple, no checks."""
     # v' = v + 2w (u x v) + 2 u x (u x v) (u = vector part), 15 mul + 15 add.
     w, x, y, z = q
     vx, vy, vz = v
@@ -63,13 +63,14 @@ def _rotate_tuple(q, v):
 def multiply(p, q):
     """Hamilton product ``p (x) q`` (no unit-norm requirement)."""
     if _is_scalar(p) and _is_scalar(q):
-        return _mul_tuple(p, q)
+        return multiply_tuples(p, q)
     p = check_array(p, (4,), 'multiply', 'p')
     q = check_array(q, (4,), 'multiply', 'q')
-    return _mul_np(p, q)
+    return multiply_arrays(p, q)
 
 
-def _mul_np(p, q):
+def multiply_arrays(p, q):
+    """Hamilton product ``p (x) q`` of numpy arrays (..., 4), broadcast, no checks."""
     pw, px, py, pz = np.moveaxis(p, -1, 0)
     qw, qx, qy, qz = np.moveaxis(q, -1, 0)
     return np.stack([pw * qw - px * qx - py * qy - pz * qz,
@@ -164,7 +165,7 @@ def rotate_vector(q, v):
             w, x, y, z = scalar_quaternion(q, 'rotate_vector')
         if not abs(vx) + abs(vy) + abs(vz) < math.inf:
             scalar_vector(v, 'rotate_vector', 'v')
-        # _rotate_tuple's formula, inlined: calling it costs 0.25 us here (1.57x the bare
+        # rotate_tuple's formula, inlined: calling it costs 0.25 us here (1.57x the bare
         # formula against the 1.5x target of issue 3)
         tx = 2.0 * (y * vz - z * vy)
         ty = 2.0 * (z * vx - x * vz)
@@ -386,7 +387,7 @@ def slerp(q0, q1, t):
         return multiply(a, quaternion_from_rotation_vector((t * rv[0], t * rv[1], t * rv[2])))
     t = np.asarray(t, dtype=float)
     steps = quaternion_from_rotation_vector(t[:, None] * np.asarray(rv))
-    return _mul_np(np.asarray(a)[None, :], steps)
+    return multiply_arrays(np.asarray(a)[None, :], steps)
 
 
 def angle_between(q1, q2):
@@ -398,5 +399,5 @@ def angle_between(q1, q2):
         return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
     a = check_quaternion(q1, 'angle_between', 'q1')
     b = check_quaternion(q2, 'angle_between', 'q2')
-    r = _mul_np(a * np.array([1.0, -1.0, -1.0, -1.0]), b)
+    r = multiply_arrays(a * np.array([1.0, -1.0, -1.0, -1.0]), b)
     return 2.0 * np.arctan2(np.linalg.norm(r[..., 1:], axis=-1), np.abs(r[..., 0]))

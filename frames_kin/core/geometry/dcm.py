@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from .checks import check_array, check_matrix, check_vector, ROTATION_TOLERANCE
-from .errors import InvalidInputError, NotRotationMatrixError
+from ..errors import InvalidInputError, NotRotationMatrixError
 
 __all__ = [
     'apply_chain', 'cayley_from_matrix', 'compose', 'compose_24', 'elementary', 'inverse',

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .quaternion import _mul_np, rotation_vector_from_quaternion
+from ..errors import InvalidInputError
+from ..geometry.quaternion import multiply_arrays, rotation_vector_from_quaternion
 
 __all__ = ['estimate_time_offset']
 
@@ -53,7 +53,7 @@ def estimate_time_offset(stamps_ns, rates, truth_stamps_ns, truth_q, rate_model=
     d = np.diff(tt)
     pair = (d > 0) & (d <= 1.5 * period)           # consecutive truth samples, no gap
     conj = qt[:-1][pair] * np.array([1.0, -1.0, -1.0, -1.0])
-    dq = _mul_np(conj, qt[1:][pair])
+    dq = multiply_arrays(conj, qt[1:][pair])
     w_truth = np.asarray(rotation_vector_from_quaternion(dq)) / (d[pair, None] * 1e-9)
     mid = (tt[:-1][pair] + tt[1:][pair]) * 0.5
     use = (np.linalg.norm(w_truth, axis=1) > min_rate) & (mid > t[0] + max_lag_samples * period) \

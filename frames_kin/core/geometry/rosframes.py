@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from .quaternion import _mul_np, multiply
+from .quaternion import multiply, multiply_arrays
 
 __all__ = ['Q_ENU_NED', 'Q_FRD_FLU', 'euler_enu_from_ned', 'flu_from_frd', 'frd_from_flu',
            'enu_from_ned', 'ned_from_enu', 'q_flu_enu_from_q_frd_ned', 'q_frd_ned_from_q_flu_enu']
@@ -49,7 +49,7 @@ def q_flu_enu_from_q_frd_ned(q_frd_ned):
         w, x, y, z = multiply(multiply(Q_ENU_NED, tuple(q_frd_ned)), Q_FRD_FLU)
         return (w, x, y, z) if w >= 0.0 else (-w, -x, -y, -z)
     q = np.asarray(q_frd_ned, dtype=float)
-    out = _mul_np(_mul_np(np.asarray(Q_ENU_NED), q), np.asarray(Q_FRD_FLU))
+    out = multiply_arrays(multiply_arrays(np.asarray(Q_ENU_NED), q), np.asarray(Q_FRD_FLU))
     return np.where(out[..., :1] < 0.0, -out, out)
 
 

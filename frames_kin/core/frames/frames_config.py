@@ -6,11 +6,11 @@ Every error is a ``ConfigError`` naming the entry (``frames[3] 'imu_link'``) and
 """
 import math
 
-from .earth import ecef_from_geodetic, R_ecef_ned_quaternion
-from .errors import ConfigError, FramesKinError, InvalidInputError
-from .euler import quaternion_from_euler
 from .frame_tree import FrameTree
-from .kinematics import EARTH_RATE
+from ..errors import ConfigError, FramesKinError, InvalidInputError
+from ..geometry.earth import ecef_from_geodetic, R_ecef_ned_quaternion
+from ..geometry.euler import quaternion_from_euler
+from ..geometry.kinematics import EARTH_RATE
 
 __all__ = ['load_frames', 'tree_from_config']
 
@@ -18,7 +18,7 @@ __all__ = ['load_frames', 'tree_from_config']
 def load_frames(path, history_s=10.0):
     """Read a frames YAML file into a new ``FrameTree``."""
     import yaml
-    from .yamlio import safe_load
+    from ..yamlio import safe_load
     try:
         with open(path, encoding='utf-8') as f:
             data = safe_load(f)

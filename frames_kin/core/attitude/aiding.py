@@ -42,13 +42,13 @@ from dataclasses import dataclass, fields
 import math
 
 from . import mag_heading as mh
-from ._native import c_order, kernels
-from .config.schema import field_default as _d, initial_attitude_set, PARAMETERS, validate_fields
 from .gyro_bias import BiasEstimator, SIGMA_FORGET
 from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, IntegratorConfig
 from .lowpass import LowPass
-from .quaternion import _mul_tuple, _rotate_tuple
 from .rest import RestDetector
+from .._native import c_order, kernels
+from ..config.schema import field_default as _d, initial_attitude_set, PARAMETERS, validate_fields
+from ..geometry.quaternion import multiply_tuples, rotate_tuple
 
 __all__ = ['AidingConfig', 'AttitudeFilter', 'CORRECTIONS', 'initial_attitude_explicit',
            'orientation_variances']
@@ -281,7 +281,7 @@ class AttitudeFilter:
 
     @property
     def compiled_batch(self):
-        """Whether ``core.batch.filter_run`` can run this filter in C: the kernels are built,
+        """Whether ``core.attitude.batch.filter_run`` can run this filter in C: the kernels are built,
         the correction is on and the excursion gate is off (the default)."""
         return (self.on and self._cos_reject < -1.0 and kernels is not None
                 and type(self.it) is AttitudeIntegrator
@@ -355,13 +355,13 @@ class AttitudeFilter:
     def _accel_step(self, f, dt):
         self.rest.accel(f, dt)
         q_g = self.it.q_at_stamp
-        f_g = _rotate_tuple(q_g, f)
+        f_g = rotate_tuple(q_g, f)
         if self._cos_reject < -1.0 or self._acc_lp.s0 is None:
             self._feed(f_g, dt, q_g, self.rest.at_rest, self.rest.gyro_lp)
             return
         # an excursion: from a sample whose direction is off by more than accel_rejection_deg,
         # samples are held back while the horizontal velocity they add up to is followed
-        u = _rotate_tuple(self.q_incl, f_g)
+        u = rotate_tuple(self.q_incl, f_g)
         off = -u[2] < self._cos_reject * math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
         exc = self._exc
         if exc is None:
@@ -398,9 +398,9 @@ class AttitudeFilter:
         if self._known and self._acc_lp.s0 is None and self._acc_lp.count == 0:
             # a set attitude: the filter starts at the direction it implies (no correction yet)
             n = math.sqrt(f_g[0] * f_g[0] + f_g[1] * f_g[1] + f_g[2] * f_g[2])
-            self._acc_lp.seed(_rotate_tuple(_conj(self.q_incl), (0.0, 0.0, -n)))
+            self._acc_lp.seed(rotate_tuple(_conj(self.q_incl), (0.0, 0.0, -n)))
         lp = self._acc_lp.step(f_g, dt)
-        u = _rotate_tuple(self.q_incl, lp)
+        u = rotate_tuple(self.q_incl, lp)
         n = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
         if n == 0.0:
             return
@@ -408,7 +408,7 @@ class AttitudeFilter:
         # the shortest rotation taking (ax, ay, az) to (0, 0, -1), applied from the left
         cw = math.sqrt(max(0.5 * (1.0 - az), 0.0))
         c = (cw, -0.5 * ay / cw, 0.5 * ax / cw, 0.0) if cw > 1e-6 else (0.0, 1.0, 0.0, 0.0)
-        q = _mul_tuple(c, self.q_incl)
+        q = multiply_tuples(c, self.q_incl)
         qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
         self.q_incl = (q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn)
         self._correct_variance(dt, ax, ay)
@@ -417,7 +417,7 @@ class AttitudeFilter:
 
     def _bias_step(self, dt, ax, ay, q_g, at_rest, gyro_lp):
         b = self.bias_kf.b
-        r = _matrix(_mul_tuple(self.q_incl, q_g))       # body -> levelled
+        r = _matrix(multiply_tuples(self.q_incl, q_g))  # body -> levelled
         rb = [r[0] * b[0] + r[1] * b[1] + r[2] * b[2], r[3] * b[0] + r[4] * b[1] + r[5] * b[2]]
         R = self._R_lp.step(r, dt)
         rb = self._Rb_lp.step(rb, dt)
@@ -451,8 +451,8 @@ class AttitudeFilter:
             self._mag_step(m, dt)
 
     def _mag_step(self, m, dt):
-        q6 = _mul_tuple(self.q_incl, self.it.q_at_stamp)
-        m_l = _rotate_tuple(q6, m)
+        q6 = multiply_tuples(self.q_incl, self.it.q_at_stamp)
+        m_l = rotate_tuple(q6, m)
         g = self.rest.gyro_lp
         self.mag.update(m_l, dt, math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]))
         if self.mag.rejected:
@@ -500,10 +500,10 @@ class AttitudeFilter:
     # -- outputs ----------------------------------------------------------------------------
 
     def _compose(self):
-        q = _mul_tuple(self.q_incl, self.it.q_at_stamp)
+        q = multiply_tuples(self.q_incl, self.it.q_at_stamp)
         d = self.mag.delta
         if d:
-            q = _mul_tuple((math.cos(0.5 * d), 0.0, 0.0, math.sin(0.5 * d)), q)
+            q = multiply_tuples((math.cos(0.5 * d), 0.0, 0.0, math.sin(0.5 * d)), q)
         return q
 
     @property

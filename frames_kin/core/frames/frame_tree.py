@@ -20,11 +20,11 @@ from collections import deque
 import math
 import threading
 
-from ._native import kernels
-from .checks import QUATERNION_NORM_TOLERANCE
-from .errors import (ConnectivityError, ExtrapolationError, FrameLookupError, FrameTreeError)
-from .quaternion import _mul_tuple as _qmul, _rotate_tuple as _rot, slerp
-from .vectors import _cross_tuple as _cross
+from .._native import kernels
+from ..errors import (ConnectivityError, ExtrapolationError, FrameLookupError, FrameTreeError)
+from ..geometry.checks import QUATERNION_NORM_TOLERANCE
+from ..geometry.quaternion import multiply_tuples as _qmul, rotate_tuple as _rot, slerp
+from ..geometry.vectors import cross_tuple as _cross
 
 __all__ = ['FrameTree', 'Motion']
 
@@ -102,7 +102,7 @@ class _Edge:
             return (0, self.q, self.p, self.w, self.v)
         if self.kind == 'rate':
             dt = (t - self.t_ref) * 1e-9
-            from .quaternion import quaternion_from_rotation_vector
+            from ..geometry.quaternion import quaternion_from_rotation_vector
             q = _qmul(self.q, quaternion_from_rotation_vector(
                 (self.w[0] * dt, self.w[1] * dt, self.w[2] * dt)))
             p = tuple(a + b * dt for a, b in zip(self.p, self.v))

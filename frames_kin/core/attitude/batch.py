@@ -8,9 +8,9 @@ attitudes the node computes sample by sample.
 """
 import numpy as np
 
-from ._native import kernels
-from .errors import InvalidInputError
-from .integrator import _STATUS_CODE, ACCEPTED_STATUSES, AttitudeIntegrator, STATUSES
+from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, STATUS_CODE, STATUSES
+from .._native import kernels
+from ..errors import InvalidInputError
 
 __all__ = ['filter_run', 'propagate']
 
@@ -76,8 +76,8 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
         codes = np.empty(n, dtype=np.int8)
         counts = kernels.filter_batch(
             f.it, f._kernel_params(),
-            (f._known, f.explicit_initial, len(ACCEPTED_STATUSES), _STATUS_CODE['time_jump_reset']),
-            st, r, a, None if ok is None else ok.view(np.uint8), ms, mf, mb, q, w, sd, codes, _STATUS_CODE)
+            (f._known, f.explicit_initial, len(ACCEPTED_STATUSES), STATUS_CODE['time_jump_reset']),
+            st, r, a, None if ok is None else ok.view(np.uint8), ms, mf, mb, q, w, sd, codes, STATUS_CODE)
         for k, v in zip(FILTER_COUNTS, counts):
             f.counts[k] += v
         return q, _STATUS_NAMES[codes].astype(str), w, sd, dict(f.counts)

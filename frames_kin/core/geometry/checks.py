@@ -9,8 +9,7 @@ import math
 
 import numpy as np
 
-from .errors import (NonFiniteError, NotRotationMatrixError, NotUnitQuaternionError,
-                     ShapeError)
+from ..errors import NonFiniteError, NotRotationMatrixError, NotUnitQuaternionError, ShapeError
 
 #: tf2 rejects quaternions whose norm is further than this from 1.
 QUATERNION_NORM_TOLERANCE = 1e-3

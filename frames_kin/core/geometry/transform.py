@@ -10,7 +10,7 @@ Arrays: (4, 4) or (N, 4, 4); points/vectors (3,) or (N, 3).
 import numpy as np
 
 from .checks import check_array, check_matrix, check_vector, ROTATION_TOLERANCE
-from .errors import InvalidInputError, NotTransformError
+from ..errors import InvalidInputError, NotTransformError
 
 __all__ = ['check_transform', 'compose_transforms', 'invert_transform', 'rotation_operator',
            'solve_transform_equation', 'transform_from', 'transform_operator',

@@ -9,9 +9,9 @@ import math
 import numpy as np
 
 from .checks import check_array, check_vector, scalar_vector
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 
-__all__ = ['angle_between_vectors', 'cross', 'dot', 'norm', 'normalize', 'project', 'reject',
+__all__ = ['angle_between_vectors', 'cross', 'cross_tuple', 'dot', 'norm', 'normalize', 'project', 'reject',
            'scalar_triple_product', 'skew', 'triple_product', 'unskew']
 
 
@@ -26,15 +26,15 @@ def dot(u, v):
     return np.sum(check_vector(u, 'dot', 'u') * check_vector(v, 'dot', 'v'), axis=-1)
 
 
-def _cross_tuple(u, v):
-    # u x v of two 3-sequences, no checks: the kernel of every scalar cross product.
+def cross_tuple(u, v):
+    """``u x v`` of two 3-sequences as a tuple, no checks (every scalar cross product)."""
     return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
 
 
 def cross(u, v):
     """``u x v`` (right-handed)."""
     if _s(u) and _s(v):
-        return _cross_tuple(u, v)
+        return cross_tuple(u, v)
     return np.cross(check_vector(u, 'cross', 'u'), check_vector(v, 'cross', 'v'))
 
 

@@ -11,9 +11,9 @@ import math
 import numpy as np
 
 from .checks import check_matrix, check_vector, scalar_vector
-from .errors import InvalidInputError
 from .quaternion import (quaternion_from_matrix, quaternion_from_rotation_vector,
                          rotation_vector_from_quaternion)
+from ..errors import InvalidInputError
 
 __all__ = ['alternate_axis_angle', 'axis_angle_from_matrix', 'axis_angle_from_quaternion',
            'matrix_from_axis_angle', 'quaternion_from_axis_angle',

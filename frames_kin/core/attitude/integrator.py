@@ -8,7 +8,7 @@ with a reason; a rejected sample never changes the attitude. Counts by reason ar
 ``counts``. Methods (``IntegratorConfig.integrator``):
 
 - ``magnus6`` (default): causal 6th-order Magnus step on the quintic rate through the last six
-  samples (``core.magnus``); ``magnus4``: the same on the cubic through four. Both handle
+  samples (``core.attitude.magnus``); ``magnus4``: the same on the cubic through four. Both handle
   coning and fall back to fewer samples where the stamps are unevenly spaced.
 - ``exp``: exact exponential step with the previous rate held over dt (zero-order hold).
 - ``rk4``: classical RK4 on q' = 1/2 q (x) w, w linear between samples, renormalised.
@@ -28,15 +28,14 @@ from dataclasses import dataclass, field, fields
 import math
 
 from . import magnus
-from ._native import kernels
-from .checks import QUATERNION_NORM_TOLERANCE
-from .config.schema import (AUTO_RATE_MODEL, field_default as _d, initial_attitude_set, PARAMETERS,
-                            validate_fields)
-from .errors import ConfigError, InvalidInputError, StationarityError
-from .euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
-                    quaternion_from_euler321)
-from .kinematics import body_rate_relative_to_ned
-from .quaternion import exp_coefficients, matrix_from_quaternion, quaternion_from_matrix
+from .._native import kernels
+from ..config.schema import AUTO_RATE_MODEL, field_default as _d, initial_attitude_set, PARAMETERS, validate_fields
+from ..errors import ConfigError, InvalidInputError, StationarityError
+from ..geometry.checks import QUATERNION_NORM_TOLERANCE
+from ..geometry.euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
+                              quaternion_from_euler321)
+from ..geometry.kinematics import body_rate_relative_to_ned
+from ..geometry.quaternion import exp_coefficients, matrix_from_quaternion, quaternion_from_matrix
 
 METHODS = PARAMETERS['integrator'].choices
 #: The Magnus methods: rate coefficients of the full window, Gauss points of the step.
@@ -221,7 +220,7 @@ class _PyIntegratorBase:
             w_out[k] = self.angular_velocity
 
 
-_STATUS_CODE = {s: i for i, s in enumerate(STATUSES)}
+STATUS_CODE = {s: i for i, s in enumerate(STATUSES)}
 
 
 class _IntegratorLogic:
@@ -557,7 +556,7 @@ class _IntegratorLogic:
         q = np.empty((n, 4))
         w_out = np.empty((n, 3))
         codes = np.empty(n, dtype=np.int8)
-        self._run_batch(stamps, w, a, v, q, w_out, codes, _STATUS_CODE)
+        self._run_batch(stamps, w, a, v, q, w_out, codes, STATUS_CODE)
         return q, w_out, codes
 
     # -- introspection --------------------------------------------------------------------

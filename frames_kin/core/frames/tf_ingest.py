@@ -24,8 +24,8 @@ caller counts them. Frames that arrive are usable at once by every lookup.
 import collections
 import math
 
-from .checks import QUATERNION_NORM_TOLERANCE
-from .errors import ExtrapolationError, FramesKinError, FrameTreeError
+from ..errors import ExtrapolationError, FramesKinError, FrameTreeError
+from ..geometry.checks import QUATERNION_NORM_TOLERANCE
 
 __all__ = ['REASONS', 'static_edges', 'TfIngest', 'TfRejected']
 

@@ -22,8 +22,8 @@ import math
 import numpy as np
 
 from .checks import check_array, check_matrix, scalar_quaternion
-from .errors import GimbalLockError, UnknownSequenceError
-from .quaternion import _mul_np, matrix_from_quaternion, quaternion_from_matrix
+from .quaternion import matrix_from_quaternion, multiply_arrays, quaternion_from_matrix
+from ..errors import GimbalLockError, UnknownSequenceError
 
 __all__ = [
     'SEQUENCES', 'body_rates_from_euler321_rates', 'euler321_from_matrix',
@@ -79,7 +79,7 @@ def quaternion_from_euler(angles, seq, *, extrinsic=False):
         q[..., 0] = np.cos(0.5 * a[..., k])
         q[..., axes[k] + 1] = np.sin(0.5 * a[..., k])
         qs.append(q)
-    return _mul_np(_mul_np(qs[0], qs[1]), qs[2])
+    return multiply_arrays(multiply_arrays(qs[0], qs[1]), qs[2])
 
 
 def matrix_from_euler(angles, seq, *, extrinsic=False):
