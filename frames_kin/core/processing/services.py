@@ -6,8 +6,8 @@ FramesKinError, ValueError or OverflowError with the text the answer carries
 (``errors.error_code`` gives its code)."""
 import math
 
-from ..checks import QUATERNION_NORM_TOLERANCE
-from ..euler import quaternion_from_euler321
+from ..geometry.checks import QUATERNION_NORM_TOLERANCE
+from ..geometry.euler import quaternion_from_euler321
 
 __all__ = ['requested_attitude', 'transform']
 
