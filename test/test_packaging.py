@@ -38,8 +38,11 @@ def test_srv_text_is_exactly_the_specified_one():
     fields = [ln.split('#')[0].strip() for ln in text.splitlines() if ln.split('#')[0].strip()]
     assert fields == ['uint8 POINT=0', 'uint8 VECTOR=1', 'uint8 VELOCITY=2', 'string source_frame',
                       'string target_frame', 'uint8 kind', 'geometry_msgs/Vector3 vector',
-                      'geometry_msgs/Point point', 'builtin_interfaces/Time stamp', '---', 'bool success',
-                      'string message', 'geometry_msgs/Vector3 vector', 'builtin_interfaces/Time stamp']
+                      'geometry_msgs/Point point', 'builtin_interfaces/Time stamp', '---',
+                      'uint8 NO_ERROR=0', 'uint8 LOOKUP_ERROR=1', 'uint8 CONNECTIVITY_ERROR=2',
+                      'uint8 EXTRAPOLATION_ERROR=3', 'uint8 INVALID_ARGUMENT_ERROR=4', 'uint8 TRANSFORM_ERROR=6',
+                      'bool success', 'string message', 'geometry_msgs/Vector3 vector',
+                      'builtin_interfaces/Time stamp', 'uint8 error_code']
 
 
 def test_package_xml_declares_dependencies():
