@@ -13,11 +13,10 @@ import numpy as np
 from . import decimation
 from .enu import EnuPose
 from .imu_data import covariance_rows, ImuDataOrientation
-from .mounting import Mounts, rotate_rows, sensor_frames
+from .mounting import Mounts, override_warning, rotate_rows, sensor_frames
 from .startup import check_frames
-from .stream import NODE_REJECTS
+from .stream import NODE_REJECTS, shown_counts
 from .tf_out import TfOut
-from ..attitude.aiding import FILTER_COUNTS
 from ..attitude.batch import filter_run, propagate
 from ..attitude.integrator import ACCEPTED_STATUSES
 from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
@@ -120,7 +119,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     frames = sensor_frames(imu.frame_ids, p['imu_frame'])
     if p['imu_frame']:
         for f in sorted(set(imu.frame_ids.tolist()) - {p['imu_frame']}):
-            warnings.append(f"imu_frame {p['imu_frame']!r} overrides header.frame_id {f!r} of the IMU messages")
+            warnings.append(override_warning(p['imu_frame'], f))
     mounts = Mounts(tree, p['body_frame'])
     q_m, known = mounts.rows(frames)
     idx = np.nonzero(known)[0]
@@ -148,9 +147,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     counts['unknown_frame'] = int(len(frames) - len(idx))
     for k in NODE_REJECTS:
         counts.setdefault(k, 0)
-    if aid.correction == 'none':
-        for k in FILTER_COUNTS + ('mag_unknown_frame',):
-            counts.pop(k, None)
+    shown_counts(counts, aid.correction != 'none')
     out_idx = idx[pub]
     q, w = q[pub], w[pub]
     q_mount = q_m[out_idx]

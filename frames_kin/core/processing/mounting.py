@@ -13,12 +13,17 @@ import numpy as np
 from ..errors import FramesKinError
 from ..geometry.quaternion import rotate_tuple
 
-__all__ = ['Mounts', 'rotate', 'rotate_rows', 'sensor_frame', 'sensor_frames']
+__all__ = ['Mounts', 'override_warning', 'rotate', 'rotate_rows', 'sensor_frame', 'sensor_frames']
 
 
 def sensor_frame(header_frame, imu_frame):
     """The frame a message's vectors are read in: ``imu_frame`` when set, else the header's."""
     return imu_frame or header_frame
+
+
+def override_warning(imu_frame, header_frame):
+    """The one-off warning for IMU messages whose frame ``imu_frame`` overrides."""
+    return f'imu_frame {imu_frame!r} overrides header.frame_id {header_frame!r} of the IMU messages'
 
 
 def sensor_frames(header_frames, imu_frame):

@@ -11,7 +11,7 @@ whole recording; test/test_node_equals_replay.py holds the two equal over real D
 from . import decimation
 from .enu import EnuPose
 from .imu_data import ImuDataOrientation
-from .mounting import Mounts, rotate, sensor_frame
+from .mounting import Mounts, override_warning, rotate, sensor_frame
 from .startup import check_frames
 from .tf_out import TfOut
 from ..attitude.aiding import AttitudeFilter, FILTER_COUNTS
@@ -86,7 +86,7 @@ class Processor:
         frame = sensor_frame(header_frame, self.p['imu_frame'])
         if frame != header_frame and header_frame not in self._override_warned:
             self._override_warned.add(header_frame)
-            self.warn(f'imu_frame {frame!r} overrides header.frame_id {header_frame!r} of the IMU messages')
+            self.warn(override_warning(frame, header_frame))
         m = self._mount(frame, stamp, 'unknown_frame')
         if m is None:
             return None
@@ -137,7 +137,12 @@ class Processor:
         """Accepted, rejected and event counts by reason (the aiding's only when it runs)."""
         c = dict(self.filter.counts)
         c.update(self.rejected)
-        if not self.filter.on:
-            for k in FILTER_COUNTS + ('mag_unknown_frame',):
-                c.pop(k, None)
-        return c
+        return shown_counts(c, self.filter.on)
+
+
+def shown_counts(counts, aided):
+    """``counts`` without the aiding's counters where the aiding does not run (in place)."""
+    if not aided:
+        for k in FILTER_COUNTS + ('mag_unknown_frame',):
+            counts.pop(k, None)
+    return counts
