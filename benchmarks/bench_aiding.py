@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from common import per_run, Table
-from support.aiding import BROAD, broad_trial, R_ENU_NED
+from support.aiding import BROAD, broad_trial, movement_rows, R_ENU_NED
 
 HERE = pathlib.Path(__file__).resolve().parent
 R_ENU_NWU = Rotation.from_euler('z', 90.0, degrees=True)      # ahrs' Madgwick works in NWU
@@ -27,10 +27,11 @@ def error_split(stamps, R_imu_enu, truth):
             2 * np.arccos(np.clip(np.sqrt(w * w + z * z), 0, 1)))
 
 
-def score(stamps, R_imu_enu, truth, meta):
-    """BROAD's RMS (deg) over the movement samples with truth: total, heading, inclination."""
-    idx = np.concatenate([np.arange(a, b) for a, b in meta['movement_segments_index']])
-    _, *errs = error_split(stamps[idx], R_imu_enu[idx], truth)
+def score(stamps, R_imu_enu, truth, meta, index=None):
+    """BROAD's RMS (deg) over the movement samples with truth: total, heading, inclination.
+    ``stamps``: the input's; ``index``: the input sample of each row (support.aiding.movement_rows)."""
+    rows, idx = movement_rows(meta, index, len(stamps))
+    _, *errs = error_split(stamps[idx], R_imu_enu[rows], truth)
     return tuple(float(np.degrees(np.sqrt(np.mean(x ** 2)))) for x in errs)
 
 
@@ -143,8 +144,8 @@ def run():
         for corr in ('gravity', 'gravity_mag'):
             res = pipeline.run(imu, {'correction': corr}, frames, mag=mag)
             R = R_ENU_NED * _wxyz(res.q_imu_world)
-            ours[corr] = score(imu.stamps, R, truth, meta)
-            curves.append((f'frames_kin {corr}', over_time(imu.stamps, R, truth), int(corr == 'gravity_mag')))
+            ours[corr] = score(imu.stamps, R, truth, meta, res.index)
+            curves.append((f'frames_kin {corr}', over_time(res.stamps, R, truth), int(corr == 'gravity_mag')))
         rotations = peers(imu, mag, meta)
         figs = {k: (score(imu.stamps, r9, truth, meta), score(imu.stamps, r6, truth, meta))
                 for k, (r9, r6) in rotations.items()}

@@ -40,8 +40,8 @@ def real_data():
             p = {'bias_sigma_motion': s * D2R}
             g = pipeline.run(imu, {'correction': 'gravity', **p}, frames, mag=mag)
             gm = pipeline.run(imu, {'correction': 'gravity_mag', **p}, frames, mag=mag)
-            inc = broad_score(imu.stamps, R_ENU_NED * _r(g.q_imu_world), truth, meta)[0][2]
-            tot, head, _ = broad_score(imu.stamps, R_ENU_NED * _r(gm.q_imu_world), truth, meta)[0]
+            inc = broad_score(imu.stamps, R_ENU_NED * _r(g.q_imu_world), truth, meta, g.index)[0][2]
+            tot, head, _ = broad_score(imu.stamps, R_ENU_NED * _r(gm.q_imu_world), truth, meta, gm.index)[0]
             print(f'  frames_kin {s:.2f} deg/s: inclination {inc:.4f}, total {tot:.4f}, heading {head:.4f}')
         for s in (0.1, 0.05):
             v = vqf.VQF(1.0 / meta['timing']['sample_rate_hz'], biasSigmaMotion=s).updateBatch(

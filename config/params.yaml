@@ -89,7 +89,12 @@
     body_frame: frd                           # frame id of the body (the dynamic edge written) [read-only]
     frames_file: ''                           # frames YAML; '' = the installed config/frames.yaml [read-only]
     history_s: 10.0                           # of attitude history kept for stamped lookups [s; 0.01 to 3600; read-only]
-    imu_frame: ''                             # frame assumed for the IMU rates; '' = header.frame_id
+    # frame assumed for the IMU messages (and for imu/mag unless mag_frame is set); '' =
+    # header.frame_id
+    imu_frame: ''
+    # frame assumed for the imu/mag messages; '' = imu_frame (one chip), or header.frame_id when
+    # that is empty too
+    mag_frame: ''
     imu_data_world_frame: enu                 # world frame of the imu/data orientation (REP-145)
     publish_enu: true                         # also publish attitude/pose_enu (flu in enu)
     orientation_stddev: 0.01                  # 1-sigma put into the orientation covariances (correction none) [rad; 0 to 10]

@@ -155,7 +155,7 @@ def test_magnetometer_order_late_stale_and_missing():
 
     def go(schedule):
         flt = AttitudeFilter(cfg, aid)
-        out = []
+        out, flt.deltas = [], []
         for k in range(stamps.size):
             for j in schedule(k, 'before'):
                 flt.add_mag(int(stamps[j]), m[j])
@@ -163,14 +163,20 @@ def test_magnetometer_order_late_stale_and_missing():
             for j in schedule(k, 'after'):
                 flt.add_mag(int(stamps[j]), m[j])
             out.append(flt.q_at_stamp)
+            flt.deltas.append(flt.mag.delta)     # the heading offset after sample k
         return np.array(out), flt
     # sample k's field just before or just after the IMU sample of its stamp, or one IMU
-    # sample late: each is applied at the same point of the stream, so all three agree exactly
+    # sample late: each is levelled with the attitude of its own stamp, so the heading offsets
+    # agree exactly; a field that comes before its IMU sample is in that sample's output, one
+    # that comes after it in the next one's
     a, fa = go(lambda k, when: [k] if when == 'before' else [])
     b, fb = go(lambda k, when: [k] if when == 'after' else [])
     c, fc = go(lambda k, when: [k - 1] if when == 'before' and k else [])
-    assert np.array_equal(a, b) and np.array_equal(a, c)
-    assert fa.counts['mag_applied'] + fa.counts['mag_rejected'] == stamps.size - 1
+    assert np.array_equal(b, c)
+    da, db = np.array(fa.deltas), np.array(fb.deltas)
+    assert np.array_equal(da[:-1], db[1:])
+    assert fa.counts['mag_applied'] + fa.counts['mag_rejected'] == stamps.size
+    assert fb.counts['mag_applied'] + fb.counts['mag_rejected'] == stamps.size - 1
     # stale: more than mag_max_age old when it comes
     d, fd = go(lambda k, when: [k - 200] if when == 'before' and k >= 200 else [])
     assert fd.counts['mag_stale'] > 0 and fd.counts['mag_applied'] == 0
@@ -227,9 +233,11 @@ def broad_runs(broad):
     out = {}
     for corr in ('gravity', 'gravity_mag'):
         res = pipeline.run(imu, {'correction': corr}, frames, mag=mag)
-        assert len(res.stamps) == len(imu.stamps)
+        # every sample goes out, but those held until the first field is used (gravity_mag)
+        assert len(res.stamps) == len(imu.stamps) - res.counts.get('awaiting_heading', 0)
+        assert res.counts.get('awaiting_heading', 0) <= (1 if corr == 'gravity_mag' else 0)
         R = R_ENU_NED * Rotation.from_quat(res.q_imu_world[:, [1, 2, 3, 0]])
-        out[corr] = (res, broad_score(imu.stamps, R, truth, meta))
+        out[corr] = (res, broad_score(imu.stamps, R, truth, meta, res.index))
     q6, q9, _ = vqf_online(imu, mag, meta)
     out['vqf'] = (broad_score(imu.stamps, q6, truth, meta)[0], broad_score(imu.stamps, q9, truth, meta)[0])
     return out
@@ -348,16 +356,19 @@ def test_replay_applies_the_correction_from_the_yaml(tmp_path, capsys):
     assert '--mag-topic needs correction: gravity_mag' in capsys.readouterr().err
 
 
-def test_a_slow_vehicle_takes_a_steady_field_with_mag_new_min_rate_zero():
-    # VQF's rule (the default): a field becomes the reference only after 5 s of turning faster
-    # than 20 deg/s, so a slowly turning vehicle corrects its heading only at the start. With
-    # mag_new_min_rate 0 a steady field is taken without turning, and the z bias cannot drift.
+def test_a_slow_vehicle_takes_a_steady_field():
+    # a vehicle that never turns faster than mag_new_min_rate (20 deg/s): its first reference
+    # is the field that stays steady for 5 s (issue 32 item 3; VQF waits for 5 s of fast turns,
+    # and the heading drifted with the z bias), with the default as with mag_new_min_rate 0
     stamps, gyro, f, m, Rt = simulate(50.0, omega=lambda t: (0.0, 0.0, 0.1 * math.sin(0.1 * t)),
                                       bias=(0.0, 0.0, 0.3 * D2R))
     Rd, _, c_default = run(stamps, gyro, f, m, correction='gravity_mag')
     Re, _, c = run(stamps, gyro, f, m, correction='gravity_mag', mag_new_min_rate=0.0)
-    assert c_default['mag_applied'] == 0 and c['mag_applied'] > 0.8 * stamps.size, (c_default, c)
+    R0, _, _ = run(stamps, gyro, f, m, correction='gravity')
+    for cc in (c_default, c):       # every field but the last (it comes after the last IMU sample)
+        assert cc['mag_applied'] == stamps.size - 1 and cc['mag_rejected'] == 0, cc
     # the heading is then held to the field; without it the z bias turns it by 0.3 deg/s. (The
     # turns below 2 deg/s near each reversal pass for rest and disturb the bias on the way.)
-    head, head_default = incl_head_deg(Re, Rt)[1], incl_head_deg(Rd, Rt)[1]
-    assert head.max() < 12.0 and head[-1] < 3.0 and head_default[-1] > 15.0, (head.max(), head_default[-1])
+    head, head_default, head_6d = (incl_head_deg(x, Rt)[1] for x in (Re, Rd, R0))
+    assert np.array_equal(head, head_default)
+    assert head.max() < 12.0 and head[-1] < 3.0 and head_6d[-1] > 15.0, (head.max(), head_6d[-1])

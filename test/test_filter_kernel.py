@@ -12,7 +12,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from frames_kin.core.attitude.aiding import AidingConfig, AttitudeFilter, FILTER_COUNTS
-from frames_kin.core.attitude.batch import filter_run
+from frames_kin.core.attitude.batch import _mag_before, filter_run
 from frames_kin.core.attitude.integrator import IntegratorConfig
 from support.aiding import BROAD, broad_trial, simulate, wobble
 
@@ -87,6 +87,7 @@ CASES = {
     'rest bias and a declination': ({'bias_estimation_duration': 2.0},
                                     {'correction': 'gravity_mag', 'magnetic_declination_deg': -12.5}, {}),
     'fields at the IMU stamps': ({}, {'correction': 'gravity_mag'}, {'mag_offset_ns': 0}),
+    'fields that arrive 8 IMU samples late': ({}, {'correction': 'gravity_mag'}, {'late': 8}),
     'declination near 180 deg (heading wraps)': ({}, {'correction': 'gravity_mag',
                                                       'magnetic_declination_deg': 175.0}, {}),
     'upside down at the start': ({}, {'correction': 'gravity_mag'},
@@ -118,8 +119,9 @@ class BranchCount:
 
     def __init__(self, monkeypatch):
         from frames_kin.core.attitude import aiding, mag_heading
-        self.hits = {'wrap': 0, 'upside_down': 0, 'stale_before': 0}
+        self.hits = {'wrap': 0, 'upside_down': 0, 'stale': 0, 'late': 0}
         wrap, mul, apply = mag_heading._wrap, aiding.multiply_tuples, aiding.AttitudeFilter._apply_mags
+        state_at = aiding.AttitudeFilter._state_at
 
         def counted_wrap(a):
             self.hits['wrap'] += abs(a) > math.pi
@@ -129,10 +131,16 @@ class BranchCount:
             self.hits['upside_down'] += tuple(p) == (0.0, 1.0, 0.0, 0.0)
             return mul(p, q)
 
-        def counted_apply(flt, t_at, t_new, before):
+        def counted_apply(flt, t_at):
             stale = flt.counts['mag_stale']
-            apply(flt, t_at, t_new, before)
-            self.hits['stale_before'] += before and flt.counts['mag_stale'] > stale
+            apply(flt, t_at)
+            self.hits['stale'] += flt.counts['mag_stale'] > stale
+
+        def counted_state_at(flt, s):
+            h = flt._hist                       # levelled with an earlier state than the last
+            self.hits['late'] += len(h) > 1 and h[-2][0] >= s
+            return state_at(flt, s)
+        monkeypatch.setattr(aiding.AttitudeFilter, '_state_at', counted_state_at)
         monkeypatch.setattr(mag_heading, '_wrap', counted_wrap)
         monkeypatch.setattr(aiding, 'multiply_tuples', counted_mul)
         monkeypatch.setattr(aiding.AttitudeFilter, '_apply_mags', counted_apply)
@@ -142,18 +150,24 @@ class BranchCount:
 @pytest.mark.parametrize('seed', [1, 2])
 def test_compiled_filter_is_bit_identical_to_python(need_kernels, monkeypatch, case, seed):
     icfg, acfg, skw = CASES[case]
+    skw = dict(skw)
+    late = skw.pop('late', 0)
     stamps, gyro, f, valid, ms, mf = messy_aided_stream(seed, **skw)
+    # arrival: the stamp rule's IMU sample, or `late` samples after it
+    mb = np.minimum(_mag_before(stamps, ms, None) + late, len(stamps))
     cfg, aid = IntegratorConfig(**icfg), AidingConfig(**acfg)
     assert AttitudeFilter(cfg, aid).compiled_batch
     branches = BranchCount(monkeypatch)
-    c, p = both(stamps, gyro, cfg, aid, accel=f, rates_valid=valid, mag_stamps=ms, mag_fields=mf)
+    c, p = both(stamps, gyro, cfg, aid, accel=f, rates_valid=valid, mag_stamps=ms, mag_fields=mf, mag_before=mb)
     assert_identical(c, p)
+    if late:
+        assert branches.hits['late'] > 0
     if 'wraps' in case:
         assert branches.hits['wrap'] > 0
     if 'upside down' in case:
         assert branches.hits['upside_down'] > 0
     if 'bias_estimation_duration' in icfg:     # the old field waits out the rest period
-        assert branches.hits['stale_before'] > 0
+        assert branches.hits['stale'] > 0
     counts = c[4]
     # the stream reached what it was made for
     assert counts['time_jump_reset'] >= 1 and counts['accel_missing'] >= 10
@@ -182,8 +196,12 @@ def test_compiled_filter_is_bit_identical_on_broad(need_kernels):
     c, p = both(imu.stamps, body.apply(imu.rates), cfg, AidingConfig(correction='gravity_mag'),
                 accel=body.apply(imu.accel), mag_stamps=mag.stamps, mag_fields=body.apply(mag.fields))
     assert_identical(c, p)
-    # the field is taken as the reference once the rig turns (after the 33 s rest)
-    assert c[4]['mag_applied'] > 0.6 * len(imu.stamps) and c[4]['mag_rejected'] > 0
+    # an undisturbed trial: every field is used, from the 33 s rest at the start on (issue 32
+    # item 2), but the last, stamped with the last IMU sample, which arrives after it, and those
+    # of the first 5 s of fast turns, which confirm the reference learned at rest
+    applied, rejected = c[4]['mag_applied'], c[4]['mag_rejected']
+    rate = (len(imu.stamps) - 1) / ((imu.stamps[-1] - imu.stamps[0]) * 1e-9)
+    assert applied + rejected == len(mag.stamps) - 1 and abs(rejected / rate - 5.0) < 0.05, (applied, rejected)
 
 
 def test_the_gate_takes_the_python_loop(need_kernels):
@@ -211,16 +229,16 @@ def test_bad_arguments_raise(need_kernels):
     from frames_kin.core._native import kernels
     it = AttitudeFilter(IntegratorConfig(), AidingConfig(correction='gravity')).it
     with pytest.raises(TypeError, match='IntegratorBase'):
-        kernels.filter_batch(object(), (), (0, 0, 4, 2), *([None] * 11), {})
+        kernels.filter_batch(object(), (), (0, 0, 4, 2, 10), *([None] * 11), {})
     with pytest.raises(ValueError, match='numbers are needed'):
-        kernels.filter_batch(it, (1.0,), (0, 0, 4, 2), *([None] * 11), {})
+        kernels.filter_batch(it, (1.0,), (0, 0, 4, 2, 10), *([None] * 11), {})
     f = AttitudeFilter(IntegratorConfig(), AidingConfig(correction='gravity'))
     n = 5
     args = [np.zeros(n, np.int64), np.zeros((n, 3)), None, None, np.zeros(0, np.int64), np.zeros((0, 3)),
             np.zeros(0, np.int64), np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 2)), np.zeros(n - 1, np.int8),
             {'accepted': 0}]
     with pytest.raises(ValueError, match='code_out'):
-        kernels.filter_batch(f.it, f._kernel_params(), (0, 0, 4, 2), *args)
+        kernels.filter_batch(f.it, f._kernel_params(), (0, 0, 4, 2, 10), *args)
 
 
 def test_a_run_that_raises_raises_the_same_in_both(need_kernels):

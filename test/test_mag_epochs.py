@@ -40,9 +40,9 @@ def test_fields_of_a_new_pass_are_used_whichever_arrives_first(pure, ahead):
     mb = np.maximum(np.arange(n) + 1 - ahead, 0)
     q, status, _, _, counts = _run(stamps, gyro, f, stamps, m, mb, pure)
     assert counts['time_jump_reset'] == 1 and counts['mag_out_of_order'] == 0
-    # every field of both passes is used or judged, none lost to the jump (but the last one,
-    # which waits for an IMU sample after its stamp)
-    assert counts['mag_applied'] + counts['mag_rejected'] + counts['mag_stale'] == n - 1
+    # every field of both passes is used or judged, none lost to the jump (with ahead 0 the
+    # last one arrives after the last IMU sample)
+    assert counts['mag_applied'] + counts['mag_rejected'] + counts['mag_stale'] == n - (ahead == 0)
     assert counts['mag_stale'] <= ahead + 1
     # and the second pass finds north again: its heading as good as the first pass's
     incl, head = incl_head_deg(Rotation.from_quat(q[:, [1, 2, 3, 0]]), Rt)

@@ -24,7 +24,7 @@ def ros(ros_node):
     return ros_node
 
 
-def _send(c, pub_mag, stamps, gyro, f, m):
+def _send(c, pub_mag, stamps, gyro, f, m, held=0):
     # the fields run AHEAD samples ahead of the IMU messages: each is applied before the first
     # IMU sample later than its stamp, so it has AHEAD + 1 sample periods to arrive (DDS does not
     # order two topics; on a busy machine one message may lag the other by milliseconds)
@@ -46,7 +46,9 @@ def _send(c, pub_mag, stamps, gyro, f, m):
         c.send(int(stamps[k]), gyro[k] * FLIP, accel=tuple(f[k] * FLIP))
         c.spin(0.004)
     # every topic the tests read: the last imu/data may come a moment after the last pose
-    return c.spin(10.0, lambda: len(c.pose) >= n0 + len(stamps) and len(c.imu) >= i0 + len(stamps))
+    # (but `held`: the samples held back before a heading is known)
+    n = len(stamps) - held
+    return c.spin(10.0, lambda: len(c.pose) >= n0 + n and len(c.imu) >= i0 + n)
 
 
 @pytest.mark.parametrize('with_mag', [True, False], ids=['mag', 'no_mag'])
@@ -61,12 +63,19 @@ def test_gravity_mag_node_equals_the_batch_path(ros, with_mag):
         c = n.c
         if pub is not None:
             assert c.spin(20.0, lambda: pub.get_subscription_count() > 0)
-        assert _send(c, pub, stamps, gyro, f, m)
-        assert [stamp_ns(p.header) for p in c.pose] == stamps.tolist()
-        # the batch path on the values the node received (the messages carry float64 exactly)
-        q, _, _, sd, counts = filter_run(stamps, gyro, IntegratorConfig(rate_model='average'),
-                                         AidingConfig(correction='gravity_mag'), accel=f,
-                                         mag_stamps=stamps if with_mag else None, mag_fields=m if with_mag else None)
+        # without a field the first mag_max_age (0.5 s) is held back, waiting for one
+        held = 0 if with_mag else int(np.count_nonzero(stamps - stamps[0] <= 500_000_000))
+        assert _send(c, pub, stamps, gyro, f, m, held)
+        # the batch path on the values the node received (the messages carry float64 exactly),
+        # each field queued where _send sent it: AHEAD samples before its IMU sample
+        q, status, _, sd, counts = filter_run(
+            stamps, gyro, IntegratorConfig(rate_model='average'), AidingConfig(correction='gravity_mag'), accel=f,
+            mag_stamps=stamps if with_mag else None, mag_fields=m if with_mag else None,
+            mag_before=np.maximum(np.arange(len(stamps)) - AHEAD, 0) if with_mag else None)
+        out = status != 'awaiting_heading'
+        assert np.count_nonzero(~out) == held and out[held:].all()
+        q, sd, Rt = q[out], sd[out], Rt[np.nonzero(out)[0]]
+        assert [stamp_ns(p.header) for p in c.pose] == stamps[out].tolist()
         got = np.array([quat(p.pose.orientation) for p in c.pose])
         assert np.abs(got - q).max() < 1e-12, np.abs(got - q).max()
         # imu/data carries the filter's own covariance, diagonal, about ENU's axes

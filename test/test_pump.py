@@ -3,6 +3,7 @@
 """The node's Pump (frames_kin/ros/pump.py) over real DDS: every ready message taken in order,
 requests answered first, and a request that arrives during a burst of samples answered between
 two of them rather than after the burst."""
+import random
 import threading
 import time
 
@@ -74,3 +75,46 @@ def test_a_request_during_a_burst_is_answered_between_two_samples(ros):
     # came in late), not after all 30
     assert len(answered_after) == 1 and 1 <= answered_after[0] < 25, answered_after
     assert pump.served == 1 and pump.taken == 30
+
+
+def test_two_topics_are_handed_over_in_publication_order(ros):
+    # A backlog on two topics (the node fell behind the driver): the pump takes both and hands
+    # the messages over in the order they were published, not one topic drained first. Topic
+    # b is added first, as the node adds imu/mag before imu/data_raw.
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import UInt32
+
+    from frames_kin.ros.pump import Pump
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
+    server = ros.create_node('pump_order_server')
+    caller = ros.create_node('pump_order_caller')
+    pump = Pump(server)
+    seen = []
+    rng = random.Random(7)
+    order = [rng.choice('ab') for _ in range(150)]
+
+    def taker(topic):
+        return lambda raw: seen.append((topic, deserialize_message(raw, UInt32).data))
+    pump.add_subscription(UInt32, 'pump_order/b', qos, taker('b'))
+    pump.add_subscription(UInt32, 'pump_order/a', qos, taker('a'))
+    pubs = {t: caller.create_publisher(UInt32, f'pump_order/{t}', qos) for t in 'ab'}
+    try:
+        t_end = time.monotonic() + 20
+        while min(p.get_subscription_count() for p in pubs.values()) == 0 and time.monotonic() < t_end:
+            time.sleep(0.02)
+        t_end = time.monotonic() + 5
+        while min(pump.publisher_count(i) for i in (0, 1)) == 0 and time.monotonic() < t_end:
+            time.sleep(0.02)
+        for k, t in enumerate(order):     # queued before the pump starts: a backlog on both
+            pubs[t].publish(UInt32(data=k))
+        time.sleep(0.5)                   # delivered into the pump's readers
+        pump.start()
+        t_end = time.monotonic() + 10
+        while len(seen) < len(order) and time.monotonic() < t_end:
+            time.sleep(0.02)
+    finally:
+        pump.stop()
+        caller.destroy_node()
+        server.destroy_node()
+    assert seen == [(t, k) for k, t in enumerate(order)]

@@ -326,8 +326,8 @@ typedef struct {
     int reject;
     LP lp;
     double delta, k_init;
-    int disturbed, rejected;
-    double ref_norm, ref_dip, undisturbed_t, reject_t, cand_norm, cand_dip, cand_t;
+    int disturbed, rejected, provisional;
+    double ref_norm, ref_dip, undisturbed_t, reject_t, cand_norm, cand_dip, cand_t, cand_steady_t;
     Memo k_memo, kref_memo;
 } Mag;
 
@@ -341,7 +341,8 @@ mag_reset(Mag *g, double delta, int known)
     g->ref_norm = g->ref_dip = g->undisturbed_t = 0.0;
     g->reject_t = -1.0;
     g->cand_norm = -1.0;
-    g->cand_dip = g->cand_t = 0.0;
+    g->cand_dip = g->cand_t = g->cand_steady_t = 0.0;
+    g->provisional = 0;
     g->rejected = 0;
 }
 
@@ -387,6 +388,7 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
         double norm = nd[0], dip = nd[1];
         double nth = g->norm_threshold, dth = g->dip_threshold;
         double kref = gain(g->ref_tau, dt, &g->kref_memo);
+        int no_ref = g->ref_norm == 0.0;
         if (fabs(norm - g->ref_norm) < nth * g->ref_norm && fabs(dip - g->ref_dip) < dth) {
             g->undisturbed_t += dt;
             if (g->undisturbed_t >= g->min_undisturbed_time) {
@@ -401,22 +403,31 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
         if (fabs(norm - g->cand_norm) < nth * g->cand_norm && fabs(dip - g->cand_dip) < dth) {
             if (gyro_lp_norm >= g->new_min_rate)
                 g->cand_t += dt;
+            g->cand_steady_t += dt;
             g->cand_norm += kref * (norm - g->cand_norm);
             g->cand_dip += kref * (dip - g->cand_dip);
+            double first = g->new_first_time;
             if (g->disturbed && (g->cand_t >= g->new_time
-                                 || (g->ref_norm == 0.0 && g->cand_t >= g->new_first_time))) {
+                                 || ((no_ref || g->provisional) && g->cand_t >= first)
+                                 || (no_ref && g->cand_steady_t >= first))) {
                 g->ref_norm = g->cand_norm;
                 g->ref_dip = g->cand_dip;
+                g->provisional = g->cand_t < first;
                 g->disturbed = 0;
                 g->undisturbed_t = g->min_undisturbed_time;
+            } else if (g->provisional && !g->disturbed && g->cand_t >= first) {
+                g->provisional = 0;
             }
         } else {
             g->cand_t = 0.0;
+            g->cand_steady_t = 0.0;
             g->cand_norm = norm;
             g->cand_dip = dip;
         }
         g->rejected = 0;
-        if (g->disturbed) {
+        if (no_ref) {
+            /* nothing to reject against yet: the field is used */
+        } else if (g->disturbed) {
             if (g->reject_t <= g->max_rejection_time) {
                 g->reject_t += dt;
                 k = 0.0;
@@ -426,10 +437,14 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
             }
         } else {
             g->reject_t = PMAX(g->reject_t - g->rejection_factor * dt, 0.0);
+            if (g->provisional && gyro_lp_norm >= g->new_min_rate) {
+                k = 0.0;
+                g->rejected = 1;
+            }
         }
     }
     double dis = wrap(g->declination - atan2(m[1], m[0]) - g->delta);
-    if (g->k_init != 0.0) {
+    if (g->k_init != 0.0 && !g->rejected) {
         if (k < g->k_init)
             k = g->k_init;
         g->k_init = g->k_init / (g->k_init + 1.0);
@@ -442,7 +457,7 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
 /* -------------------------------------------------------- aiding.AttitudeFilter ---- */
 
 enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_INVALID,
-       C_MAG_OUT_OF_ORDER, C_MAG_STALE, N_COUNTS };
+       C_MAG_OUT_OF_ORDER, C_MAG_STALE, C_AWAITING_HEADING, N_COUNTS };
 
 /* The parameter block of filter_batch, in its order: (enum name, name in Python). One list
  * makes both the P_* index and FILTER_PARAM_NAMES, by which aiding.AttitudeFilter._kernel_params
@@ -492,6 +507,14 @@ enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_I
 enum { FILTER_PARAMS(P_ENUM) N_PARAMS };
 #undef P_ENUM
 
+/* (stamp, q6, |gyro_lp|) per accepted IMU sample, mag_max_age back (AttitudeFilter._hist):
+ * live entries [head, n) of arrays of cap */
+typedef struct {
+    long long *t;
+    double *q, *g;
+    Py_ssize_t head, n, cap;
+} Hist;
+
 typedef struct {
     Base *it;
     int online_bias, use_mag, known;
@@ -501,15 +524,56 @@ typedef struct {
     Bias kf;
     Mag mag;
     double q_incl[4], q[4], P_incl, P_head;
-    int aided_once, has_mag_stamp;
-    long long mag_stamp;
+    int aided_once, has_mag_stamp, heading_found;
+    long long mag_stamp, t_aided;
     /* indices into the magnetometer arrays: queued [qhead, qpark), parked [qpark, qtail) (fields
      * that jumped back: a new epoch, taken when the IMU's stamps jump back too) */
     Py_ssize_t *queue, qhead, qpark, qtail;
     long long counts[N_COUNTS];
     int pending;                /* a magnetometer step composed q (done lazily: see filter_update) */
     Memo acc_memo, mag_memo;    /* the gains of the two variance corrections */
+    Hist hist;
 } Filt;
+
+static void
+hist_free(Hist *h)
+{
+    PyMem_Free(h->t);
+    PyMem_Free(h->q);
+    PyMem_Free(h->g);
+}
+
+/* room for one more entry: the live window moved to the front, or the arrays doubled */
+static int
+hist_room(Hist *h)
+{
+    if (h->n < h->cap)
+        return 0;
+    Py_ssize_t live = h->n - h->head;
+    if (h->head > 0 && live <= h->cap / 2) {
+        memmove(h->t, h->t + h->head, live * sizeof(long long));
+        memmove(h->q, h->q + 4 * h->head, 4 * live * sizeof(double));
+        memmove(h->g, h->g + h->head, live * sizeof(double));
+        h->head = 0;
+        h->n = live;
+        return 0;
+    }
+    Py_ssize_t cap = h->cap ? 2 * h->cap : 64;
+    long long *t = PyMem_Realloc(h->t, cap * sizeof(long long));
+    if (t != NULL)
+        h->t = t;
+    double *q = t != NULL ? PyMem_Realloc(h->q, 4 * cap * sizeof(double)) : NULL;
+    if (q != NULL)
+        h->q = q;
+    double *g = q != NULL ? PyMem_Realloc(h->g, cap * sizeof(double)) : NULL;
+    if (g == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    h->g = g;
+    h->cap = cap;
+    return 0;
+}
 
 /* AttitudeFilter._compose with the integrator's q_at_stamp given */
 HOT void
@@ -551,7 +615,9 @@ reset_filters(Filt *F, int known)
     F->qhead = F->qpark;            /* the parked epoch is the queue now; the old one is dropped */
     F->qpark = F->qtail;
     F->has_mag_stamp = 0;
+    F->hist.head = F->hist.n;
     F->aided_once = 0;
+    F->heading_found = 0;
     F->P_incl = !known ? F->p_incl0 : 0.0;
     F->P_head = known ? 0.0 : F->p_head0;
     return compose(F);
@@ -637,20 +703,53 @@ grow(Filt *F, double dt)
     F->P_head += P[2][2] * dt * dt + 2.0 * sqrt(P[2][2] * F->P_head) * dt;
 }
 
+/* AttitudeFilter._remember */
 static int
-mag_step(Filt *F, const double *m, double dt)
+remember(Filt *F)
 {
-    double qa[4], q6[4], m_l[3];
-    if (fk_q_at_stamp(F->it, qa) < 0)
+    Hist *h = &F->hist;
+    double qa[4];
+    if (hist_room(h) < 0 || fk_q_at_stamp(F->it, qa) < 0)
         return -1;
-    fk_qmul(F->q_incl, qa, q6);
-    fk_qrotate(q6, m, m_l);
+    long long t = F->it->stamp_ns;
     const double *g = F->rest.gyro_lp;
-    mag_update(&F->mag, m_l, dt, sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]));
+    h->t[h->n] = t;
+    fk_qmul(F->q_incl, qa, h->q + 4 * h->n);
+    h->g[h->n] = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    h->n++;
+    long long oldest = t - (long long)(F->mag_max_age * 1e9) - 1;
+    while (h->t[h->head] < oldest)
+        h->head++;
+    return 0;
+}
+
+static int
+mag_step(Filt *F, long long s, const double *m, double dt)
+{
+    /* AttitudeFilter._state_at: the state at the first IMU stamp at or after s */
+    double q6[4], m_l[3], g_norm;
+    Hist *h = &F->hist;
+    if (h->n == h->head) {
+        double qa[4];
+        if (fk_q_at_stamp(F->it, qa) < 0)
+            return -1;
+        fk_qmul(F->q_incl, qa, q6);
+        const double *g = F->rest.gyro_lp;
+        g_norm = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    } else {
+        Py_ssize_t i = h->n - 1;
+        while (i > h->head && h->t[i - 1] >= s)
+            i--;
+        memcpy(q6, h->q + 4 * i, sizeof(q6));
+        g_norm = h->g[i];
+    }
+    fk_qrotate(q6, m, m_l);
+    mag_update(&F->mag, m_l, dt, g_norm);
     if (F->mag.rejected) {
         F->counts[C_MAG_REJECTED] += 1;
     } else {
         F->counts[C_MAG_APPLIED] += 1;
+        F->heading_found = 1;
         /* _correct_heading */
         double k = dt > 0.0 ? gain(F->mag_tau, dt, &F->mag_memo) : 1.0;
         if (F->mag.k_init != 0.0)
@@ -671,10 +770,9 @@ older_than(long long d, double limit)
 }
 
 static int
-apply_mags(Filt *F, long long t_at, long long t_new, int before, const long long *ms, const double *mf)
+apply_mags(Filt *F, long long t_at, const long long *ms, const double *mf)
 {
-    long long limit = before ? t_at : t_new - 1;
-    while (F->qhead < F->qpark && ms[F->queue[F->qhead]] <= limit) {
+    while (F->qhead < F->qpark && ms[F->queue[F->qhead]] <= t_at) {
         Py_ssize_t j = F->queue[F->qhead++];
         long long s = ms[j];
         if (older_than(t_at - s, F->mag_max_age * 1e9)) {
@@ -686,7 +784,7 @@ apply_mags(Filt *F, long long t_at, long long t_new, int before, const long long
         double dt = !F->has_mag_stamp ? 0.0 : (double)(s - F->mag_stamp) * 1e-9;
         F->mag_stamp = s;
         F->has_mag_stamp = 1;
-        if (mag_step(F, mf + 3 * j, dt) < 0)
+        if (mag_step(F, s, mf + 3 * j, dt) < 0)
             return -1;
     }
     return 0;
@@ -722,7 +820,7 @@ add_mag(Filt *F, Py_ssize_t j, const long long *ms, const double *mf)
 /* AttitudeFilter.update for row i (correction on, gate off); -1 with an exception set */
 static int
 filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok, PyObject *codes,
-              long code_accepted, long n_accepted, long code_jump, int explicit_initial,
+              long code_accepted, long n_accepted, long code_jump, long code_wait, int explicit_initial,
               const long long *ms, const double *mf, signed char *code_out)
 {
     Base *it = F->it;
@@ -731,7 +829,7 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
      * the integrator's attitude as it was then */
     double snap[4];
     F->pending = 0;
-    if (F->qhead < F->qpark && it->has_stamp && apply_mags(F, it->stamp_ns, stamp, 1, ms, mf) < 0)
+    if (F->qhead < F->qpark && it->has_stamp && apply_mags(F, it->stamp_ns, ms, mf) < 0)
         return -1;
     if (F->pending && fk_q_at_stamp(it, snap) < 0)
         return -1;
@@ -744,15 +842,16 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
     if (code < 0 || code >= n_accepted || (code != code_jump && !it->initialized)) {
         if (F->pending)
             compose_from(F, snap);
-        return 0;
+        return code >= 0 && code < n_accepted ? remember(F) : 0;
     }
     if (code == code_jump && reset_filters(F, explicit_initial) < 0)
         return -1;
     if (!it->initialized)
-        return 0;
+        return remember(F);
     if (!F->aided_once) {
         memcpy(F->kf.b, it->bias, sizeof(F->kf.b));
         F->aided_once = 1;
+        F->t_aided = stamp;
     }
     double dt = it->last_dt;
     rest_gyro(&F->rest, w, dt);
@@ -770,8 +869,16 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
         bias_update(&F->kf, dt, NULL, NULL, 0);
     }
     grow(F, dt);
-    if (F->qhead < F->qpark && apply_mags(F, stamp, stamp, 0, ms, mf) < 0)
+    if (remember(F) < 0)
         return -1;
+    if (F->qhead < F->qpark && apply_mags(F, stamp, ms, mf) < 0)
+        return -1;
+    /* AttitudeFilter._awaiting_heading */
+    if (code == code_accepted && F->use_mag && !F->known && !F->heading_found
+        && !older_than(stamp - F->t_aided, F->mag_max_age * 1e9)) {
+        F->counts[C_AWAITING_HEADING] += 1;
+        *code_out = (signed char)code_wait;
+    }
     return compose(F);
 }
 
@@ -840,10 +947,11 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
     }
     double p[N_PARAMS];
     int known, explicit_initial;
-    long n_accepted, code_jump;
+    long n_accepted, code_jump, code_wait;
     if (fk_doubles(args[A_PARAMS], p, N_PARAMS, "params must be a sequence of numbers",
                    "params: %zd numbers are needed") < 0
-        || !PyArg_ParseTuple(args[A_FLAGS], "ppll", &known, &explicit_initial, &n_accepted, &code_jump))
+        || !PyArg_ParseTuple(args[A_FLAGS], "pplll", &known, &explicit_initial, &n_accepted, &code_jump,
+                             &code_wait))
         return NULL;
     PyObject *codes = args[A_CODES];
     if (!PyDict_Check(codes)) {
@@ -896,7 +1004,7 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
         while (j < nm && mb[j] <= i)      /* the fields that arrived before IMU sample i */
             add_mag(&F, j++, ms, mf);
         if (filter_update(&F, st[i], rt + 3 * i, ac ? ac + 3 * i : NULL, ok == NULL || ok[i], codes,
-                          code_accepted, n_accepted, code_jump, explicit_initial, ms, mf, co + i) < 0)
+                          code_accepted, n_accepted, code_jump, code_wait, explicit_initial, ms, mf, co + i) < 0)
             goto done;
         memcpy(qo + 4 * i, F.q, sizeof(F.q));
         if (fk_last_rate(F.it, wo + 3 * i) < 0)
@@ -904,10 +1012,11 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
         so[2 * i] = sqrt(F.P_incl);
         so[2 * i + 1] = sqrt(F.P_head);
     }
-    res = Py_BuildValue("(LLLLLLL)", F.counts[0], F.counts[1], F.counts[2], F.counts[3], F.counts[4],
-                        F.counts[5], F.counts[6]);
+    res = Py_BuildValue("(LLLLLLLL)", F.counts[0], F.counts[1], F.counts[2], F.counts[3], F.counts[4],
+                        F.counts[5], F.counts[6], F.counts[7]);
 done:
     PyMem_Free(F.queue);
+    hist_free(&F.hist);
     for (int i = 0; i < N_ARGS; i++)
         if (v[i].obj)
             PyBuffer_Release(&v[i]);

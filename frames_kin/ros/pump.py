@@ -132,24 +132,49 @@ class Pump:
             for i, s in enumerate(srvs):      # requests first: a caller is waiting
                 if ws.is_ready('service', i) and not self._serve(s):
                     return
-            for i, s in enumerate(subs):
-                if ws.is_ready('subscription', i) and not self._drain(s):
-                    return
+            ready = [s for i, s in enumerate(subs) if ws.is_ready('subscription', i)]
+            if ready and not self._drain(ready):
+                return
 
-    def _drain(self, s):
-        take, typ, cb = s.handle.take_message, s.type, s.callback
-        polled = None
-        while not self._stop:
-            try:
-                got = take(typ, True)
-            except Exception:
+    def _take(self, s, heads):
+        """One message of ``s`` into ``heads`` (by its source timestamp); False to stop."""
+        try:
+            got = s.handle.take_message(s.type, True)
+        except Exception:
+            return False
+        if got is not None:
+            heads[s] = (got[1]['source_timestamp'], got[0])
+        return True
+
+    def _drain(self, ready):
+        """Every ready message to its callback, across the topics in the order they were
+        published (source timestamps): a magnetometer field published before an IMU sample
+        reaches the rules before it even when this thread fell behind both topics, as the
+        replay takes them in record order (a topic drained whole first would hold the fields
+        back behind the IMU's backlog)."""
+        heads = {}
+        for s in ready:
+            if not self._take(s, heads):
                 return False
-            if got is None:
-                return True
-            # in a burst (the driver, or this thread, fell behind) a request that came meanwhile
-            # is answered between two samples once _POLL_S has passed, not after the whole
-            # burst (a poll of the services costs about 2 us each); one sample per wake-up, the
-            # usual case, costs nothing more
+        polled = None
+        while heads and not self._stop:
+            s = min(heads, key=lambda k: heads[k][0]) if len(heads) > 1 else next(iter(heads))
+            raw = heads.pop(s)[1]
+            s.taken += 1
+            try:
+                s.callback(raw)
+            except Exception as exc:
+                if not self._context.ok():
+                    return False
+                self._error(exc)
+            if not self._take(s, heads):
+                return False
+            if not heads:
+                break
+            # a burst (the driver, or this thread, fell behind): a request that came meanwhile
+            # is answered between two samples once _POLL_S has passed, not after the burst (a
+            # poll of the services costs about 2 us each), and the topics found empty are looked
+            # at again; one sample per wake-up, the usual case, costs nothing more
             now = time.monotonic()
             if polled is None:
                 polled = now
@@ -157,14 +182,10 @@ class Pump:
                 if not self._serve_all():
                     return False
                 polled = now
-            s.taken += 1
-            try:
-                cb(got[0])
-            except Exception as exc:
-                if not self._context.ok():
+            for t in self._subs:
+                if t not in heads and not self._take(t, heads):
                     return False
-                self._error(exc)
-        return False
+        return not self._stop
 
     def _serve_all(self):
         for s in self._srvs:

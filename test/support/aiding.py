@@ -75,12 +75,24 @@ R_ENU_NED = Rotation.from_rotvec(math.pi * np.array([1.0, 1.0, 0.0]) / math.sqrt
 R_FRD_IMU = Rotation.from_rotvec([math.pi, 0.0, 0.0])        # imu_link = flu axes on frd
 
 
-def broad_score(stamps, R_imu_enu, truth, meta):
-    """BROAD's metrics over the movement samples that have truth: RMS total, heading,
-    inclination (deg), and the error rotation vectors and sample indices."""
+def movement_rows(meta, index, n):
+    """The rows of an estimate whose input sample (``index``, None: row k is sample k of ``n``)
+    lies in BROAD's movement segments, and those samples' input indices."""
     idx = np.concatenate([np.arange(a, b) for a, b in meta['movement_segments_index']])
+    if index is None:
+        return idx, idx
+    rows = np.nonzero(np.isin(index, idx))[0]
+    return rows, np.asarray(index)[rows]
+
+
+def broad_score(stamps, R_imu_enu, truth, meta, index=None):
+    """BROAD's metrics over the movement samples that have truth: RMS total, heading,
+    inclination (deg), and the error rotation vectors and sample indices. ``stamps``: the
+    input's; ``index``: the input sample of each row of ``R_imu_enu`` (a replay's
+    ``res.index``, where samples are held back), None for one row per sample."""
+    rows, idx = movement_rows(meta, index, len(stamps))
     _, ia, ib = np.intersect1d(stamps[idx], truth[0], return_indices=True)
-    e = R_imu_enu[idx[ia]] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()
+    e = R_imu_enu[rows[ia]] * Rotation.from_quat(truth[1][ib][:, [1, 2, 3, 0]]).inv()
     q = e.as_quat()
     w, z = np.abs(q[:, 3]), q[:, 2]
     tot = 2 * np.arccos(np.clip(w, 0, 1))

@@ -27,11 +27,12 @@ specific-force sample levels it and the first magnetometer sample finds north. A
 attitude set explicitly (``initial_quaternion``, ``initial_euler_deg``, or a source other
 than ``auto``) is the start instead, and the filters start in agreement with it.
 
-Magnetometer samples are queued (``add_mag``) and applied once each, in stamp order, at the
-first IMU sample whose stamp is later than theirs, with the attitude at the IMU stamp at or
-before them: the result does not depend on whether a magnetometer message arrived just
-before or just after the IMU message of its stamp. A sample that arrives after a later IMU
-sample was processed is applied at the next one; one older than ``mag_max_age`` is dropped.
+Magnetometer samples are queued (``add_mag``) and applied once each, in stamp order, as soon
+as an IMU sample at or after their stamp has been processed, levelled with the 6D attitude
+(``q_incl (x) q_frd_gyr``) of the first IMU stamp at or after theirs, which the filter keeps
+for ``mag_max_age``: a sample that arrives late (after later IMU samples) corrects the heading
+exactly as it would have on time; only the outputs published meanwhile lack it. A sample older
+than ``mag_max_age`` is dropped (``mag_stale``).
 
 The orientation uncertainty (``inclination_stddev``, ``heading_stddev``) is a variance that
 grows with the gyro's uncertainty and is drawn towards what the aiding supports; see
@@ -40,6 +41,7 @@ docs/aiding.md.
 from collections import deque
 from dataclasses import dataclass, fields
 import math
+from operator import attrgetter
 
 from . import mag_heading as mh
 from .gyro_bias import BiasEstimator, SIGMA_FORGET
@@ -47,7 +49,7 @@ from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, IntegratorConfig
 from .lowpass import LowPass
 from .rest import RestDetector
 from .._native import c_order, kernels
-from ..config.schema import field_default as _d, initial_attitude_set, PARAMETERS, validate_fields
+from ..config.schema import config_fields, initial_attitude_set, PARAMETERS, validate_fields
 from ..geometry.quaternion import multiply_tuples, rotate_tuple
 
 __all__ = ['AidingConfig', 'AttitudeFilter', 'CORRECTIONS', 'initial_attitude_explicit',
@@ -58,6 +60,7 @@ _D2R = math.pi / 180.0
 
 
 @dataclass(frozen=True)
+@config_fields('correction')
 class AidingConfig:
     """The aiding options; the names, defaults, units and ranges are the ROS parameters'
     (config/schema.py, docs/parameters.md), checked as the node checks them.
@@ -65,33 +68,6 @@ class AidingConfig:
     Every default serves every recording: VQF's published defaults where VQF has the same
     quantity, except ``bias_sigma_motion`` (half of VQF's; docs/aiding.md gives the sweep behind it).
     """
-
-    correction: str = _d('correction')
-    magnetic_declination_deg: float = _d('magnetic_declination_deg')
-    accel_time_constant: float = _d('accel_time_constant')
-    mag_time_constant: float = _d('mag_time_constant')
-    accel_rejection_deg: float = _d('accel_rejection_deg')
-    accel_rejection_time: float = _d('accel_rejection_time')
-    accel_release_velocity: float = _d('accel_release_velocity')
-    online_bias: bool = _d('online_bias')
-    bias_sigma_init: float = _d('bias_sigma_init')
-    bias_forgetting_time: float = _d('bias_forgetting_time')
-    bias_clip: float = _d('bias_clip')
-    bias_sigma_motion: float = _d('bias_sigma_motion')
-    bias_vertical_factor: float = _d('bias_vertical_factor')
-    bias_sigma_rest: float = _d('bias_sigma_rest')
-    rest_time_constant: float = _d('rest_time_constant')
-    rest_gyro_threshold: float = _d('rest_gyro_threshold')
-    rest_accel_threshold: float = _d('rest_accel_threshold')
-    rest_min_duration: float = _d('rest_min_duration')
-    mag_rejection: bool = _d('mag_rejection')
-    mag_norm_threshold: float = _d('mag_norm_threshold')
-    mag_dip_threshold_deg: float = _d('mag_dip_threshold_deg')
-    mag_max_rejection_time: float = _d('mag_max_rejection_time')
-    mag_new_min_rate: float = _d('mag_new_min_rate')
-    mag_max_age: float = _d('mag_max_age')
-    accel_stddev_floor_deg: float = _d('accel_stddev_floor_deg')
-    mag_stddev_floor_deg: float = _d('mag_stddev_floor_deg')
 
     def __post_init__(self):
         """Validate every field (schema.validate); raise ConfigError naming the offending one."""
@@ -122,7 +98,7 @@ def orientation_variances(stddev):
 _IDENTITY = (1.0, 0.0, 0.0, 0.0)
 #: Diagnostics counters of the filter (besides the integrator's).
 FILTER_COUNTS = ('accel_missing', 'accel_rejected', 'mag_applied', 'mag_rejected',
-                 'mag_invalid', 'mag_out_of_order', 'mag_stale')
+                 'mag_invalid', 'mag_out_of_order', 'mag_stale', 'awaiting_heading')
 
 
 class AttitudeFilter:
@@ -188,6 +164,7 @@ class AttitudeFilter:
         # a parked epoch (fields that jumped back, add_mag) becomes the queue; the old one is dropped
         self._mags, self._parked = self._parked, deque()
         self._mag_stamp = None            # stamp of the last applied magnetometer sample
+        self._hist = deque()              # (stamp, q6, |gyro_lp|) per IMU sample, mag_max_age back
         self._exc = None                  # held-back samples of an excursion
         self._exc_v = [0.0, 0.0]
         self._exc_t = 0.0
@@ -195,6 +172,8 @@ class AttitudeFilter:
         self.accel_rejected_t = None      # stamp of the last dropped excursion
         self.mag_received = bool(self._mags)
         self._aided_once = False
+        self._t_aided = None              # stamp of the first aided sample
+        self._heading_found = False       # a field has been used since the start
         self._P_incl = (self.aiding.bias_sigma_init * 10.0) ** 2 if not known else 0.0
         self._P_head = 0.0 if known else math.pi ** 2 / 3.0
         self.q = self._compose()
@@ -227,6 +206,7 @@ class AttitudeFilter:
         self._Rb_lp.reset()
         self._exc = None
         self._known = True
+        self._hist.clear()                # the set attitude is the only one known now
         self.q = self._compose()
 
     #: _filter.c's parameter block by name (FILTER_PARAMS there), each from the built parts
@@ -320,7 +300,7 @@ class AttitudeFilter:
             return it.update(stamp_ns, rate, accel, rates_valid)
         t_prev = it.stamp_ns
         if self._mags and t_prev is not None:
-            self._apply_mags(t_prev, stamp_ns, before=True)
+            self._apply_mags(t_prev)
         if self.aiding.online_bias and it.initialized:
             it.bias = tuple(self.bias_kf.b)
         status = it.update(stamp_ns, rate, accel, rates_valid)
@@ -329,10 +309,12 @@ class AttitudeFilter:
         if status == 'time_jump_reset':
             self._reset_filters(self.explicit_initial)
         if not it.initialized:
+            self._remember()
             return status
         if not self._aided_once:
             self.bias_kf.b = list(it.bias)
             self._aided_once = True
+            self._t_aided = stamp_ns
         dt = it.last_dt
         w = rate
         self.rest.gyro((float(w[0]), float(w[1]), float(w[2])), dt)
@@ -347,10 +329,47 @@ class AttitudeFilter:
             self.counts['accel_missing'] += 1
             self.bias_kf.update(dt, None, None, False)
         self._grow(dt)
+        self._remember()
         if self._mags:
-            self._apply_mags(stamp_ns, stamp_ns, before=False)
+            self._apply_mags(stamp_ns)
         self.q = self._compose()
+        if status == 'accepted' and self._awaiting_heading(stamp_ns):
+            self.counts['awaiting_heading'] += 1
+            return 'awaiting_heading'
         return status
+
+    def _awaiting_heading(self, stamp_ns):
+        # gravity_mag with the heading from the data: no output before the first field is used,
+        # for at most mag_max_age (a field later than that would be dropped anyway), so that no
+        # attitude goes out with the heading of the first sample's guess (as imu_tools' filter
+        # waits for its first field)
+        return (self.use_mag and not self._known and not self._heading_found
+                and not stamp_ns - self._t_aided > self.aiding.mag_max_age * 1e9)
+
+    def _remember(self):
+        # the state a field stamped up to this IMU stamp is levelled with (``_state_at``)
+        t = self.it.stamp_ns
+        h = self._hist
+        h.append((t, multiply_tuples(self.q_incl, self.it.q_at_stamp), self._gyro_lp_norm()))
+        oldest = t - int(self.aiding.mag_max_age * 1e9) - 1       # no field older is applied
+        while h[0][0] < oldest:
+            h.popleft()
+
+    def _gyro_lp_norm(self):
+        g = self.rest.gyro_lp
+        return math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+
+    def _state_at(self, s):
+        # (q6, |gyro_lp|) at the first IMU stamp at or after field stamp s: a late field is
+        # levelled with the attitude of its own time, not the current one (the heading
+        # offset delta it corrects is the current one: only fields change it)
+        h = self._hist
+        if not h:
+            return multiply_tuples(self.q_incl, self.it.q_at_stamp), self._gyro_lp_norm()
+        i = len(h) - 1
+        while i > 0 and h[i - 1][0] >= s:
+            i -= 1
+        return h[i][1], h[i][2]
 
     def _accel_step(self, f, dt):
         self.rest.accel(f, dt)
@@ -436,11 +455,11 @@ class AttitudeFilter:
              -(R[6] * b[0] + R[7] * b[1] + R[8] * b[2]))
         self.bias_kf.update(dt, H, e, False)
 
-    def _apply_mags(self, t_at, t_new, before):
-        # before the step: every sample up to the previous IMU stamp; after it: up to t_new
-        limit = t_at if before else t_new - 1
+    def _apply_mags(self, t_at):
+        # every queued sample stamped up to IMU stamp t_at (before a step: late ones, up to the
+        # previous stamp; after it: up to the new one), levelled with the state at its stamp
         mags = self._mags
-        while mags and mags[0][0] <= limit:
+        while mags and mags[0][0] <= t_at:
             s, m = mags.popleft()
             if t_at - s > self.aiding.mag_max_age * 1e9:
                 self.counts['mag_stale'] += 1
@@ -448,17 +467,16 @@ class AttitudeFilter:
                 continue
             dt = 0.0 if self._mag_stamp is None else (s - self._mag_stamp) * 1e-9
             self._mag_stamp = s
-            self._mag_step(m, dt)
+            self._mag_step(s, m, dt)
 
-    def _mag_step(self, m, dt):
-        q6 = multiply_tuples(self.q_incl, self.it.q_at_stamp)
-        m_l = rotate_tuple(q6, m)
-        g = self.rest.gyro_lp
-        self.mag.update(m_l, dt, math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]))
+    def _mag_step(self, s, m, dt):
+        q6, g_norm = self._state_at(s)
+        self.mag.update(rotate_tuple(q6, m), dt, g_norm)
         if self.mag.rejected:
             self.counts['mag_rejected'] += 1
         else:
             self.counts['mag_applied'] += 1
+            self._heading_found = True
             self._correct_heading(dt)
         self.q = self._compose()
 
@@ -511,35 +529,13 @@ class AttitudeFilter:
         """``q_frd_ned`` at the last accepted stamp."""
         return self.q if self.on else self.it.q_at_stamp
 
-    @property
-    def stamp_ns(self):
-        """Stamp of the last accepted sample."""
-        return self.it.stamp_ns
-
-    @property
-    def angular_velocity(self):
-        """Latest bias-corrected body rate (rad/s, frd)."""
-        return self.it.angular_velocity
-
-    @property
-    def initialized(self):
-        """The integrator's rest period is over."""
-        return self.it.initialized
-
-    @property
-    def last_message(self):
-        """The integrator's last event message."""
-        return self.it.last_message
-
-    @property
-    def rejected(self):
-        """Total rejected IMU samples (every reason)."""
-        return self.it.rejected
-
-    @property
-    def last_dt(self):
-        """The integrator's last step (s)."""
-        return self.it.last_dt
+    # the integrator's state, read through (attrgetter: as fast as the attribute)
+    stamp_ns = property(attrgetter('it.stamp_ns'), doc='Stamp of the last accepted sample (ns).')
+    angular_velocity = property(attrgetter('it.angular_velocity'), doc='Latest bias-corrected body rate (rad/s, frd).')
+    initialized = property(attrgetter('it.initialized'), doc="The integrator's rest period is over.")
+    last_message = property(attrgetter('it.last_message'), doc="The integrator's last event message.")
+    rejected = property(attrgetter('it.rejected'), doc='Total rejected IMU samples (every reason).')
+    last_dt = property(attrgetter('it.last_dt'), doc="The integrator's last step (s).")
 
     @property
     def bias(self):

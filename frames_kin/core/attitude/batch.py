@@ -76,7 +76,8 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
         codes = np.empty(n, dtype=np.int8)
         counts = kernels.filter_batch(
             f.it, f._kernel_params(),
-            (f._known, f.explicit_initial, len(ACCEPTED_STATUSES), STATUS_CODE['time_jump_reset']),
+            (f._known, f.explicit_initial, len(ACCEPTED_STATUSES), STATUS_CODE['time_jump_reset'],
+             STATUS_CODE['awaiting_heading']),
             st, r, a, None if ok is None else ok.view(np.uint8), ms, mf, mb, q, w, sd, codes, STATUS_CODE)
         for k, v in zip(FILTER_COUNTS, counts):
             f.counts[k] += v

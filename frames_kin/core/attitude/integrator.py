@@ -29,7 +29,8 @@ import math
 
 from . import magnus
 from .._native import kernels
-from ..config.schema import AUTO_RATE_MODEL, field_default as _d, initial_attitude_set, PARAMETERS, validate_fields
+from ..config.schema import (AUTO_RATE_MODEL, config_fields, field_default as _d, initial_attitude_set, PARAMETERS,
+                             validate_fields)
 from ..errors import ConfigError, InvalidInputError, StationarityError
 from ..geometry.checks import QUATERNION_NORM_TOLERANCE
 from ..geometry.euler import (euler321_from_quaternion, euler321_rates, EULER_RATE_MIN_COS_PITCH,
@@ -50,11 +51,16 @@ REJECT_REASONS = ('no_rates', 'non_finite', 'zero_stamp', 'duplicate_stamp', 'ba
 EVENTS = ('time_jump_reset', 'gap_restart', 'moving_start', 'euler_angles_switched')
 #: What ``update`` returns for an accepted sample: the statuses the node publishes on.
 ACCEPTED_STATUSES = ('accepted', 'initializing', 'time_jump_reset', 'gap_restart')
-#: Every status ``update`` returns; ``run`` reports them as indices into this tuple.
-STATUSES = ACCEPTED_STATUSES + REJECT_REASONS
+#: What the aiding (aiding.AttitudeFilter) returns for a sample it integrated but holds back:
+#: with ``gravity_mag`` and the heading from the data, until the first field is used.
+HELD_STATUSES = ('awaiting_heading',)
+#: Every status ``update`` returns (the aiding's too); ``run`` reports them as indices into this tuple.
+STATUSES = ACCEPTED_STATUSES + REJECT_REASONS + HELD_STATUSES
 
 
 @dataclass(frozen=True)
+# rate_model's default: auto, as resolved for the default correction
+@config_fields('integrator', rate_model=AUTO_RATE_MODEL[_d('correction')])
 class IntegratorConfig:
     """Every integrator option; the names, defaults, units and ranges are the ROS parameters'
     (config/schema.py, docs/parameters.md), checked as the node checks them.
@@ -64,25 +70,6 @@ class IntegratorConfig:
     (not the identity), else the Euler angles; a source that would ignore a set value is
     refused, naming both parameters.
     """
-
-    integrator: str = _d('integrator')
-    rate_model: str = AUTO_RATE_MODEL[_d('correction')]      # auto, as resolved for the default correction
-    gyro_time_offset: float = _d('gyro_time_offset')
-    initial_attitude_source: str = _d('initial_attitude_source')
-    initial_euler_deg: tuple = _d('initial_euler_deg')
-    initial_quaternion: tuple = _d('initial_quaternion')
-    leveling_duration: float = _d('leveling_duration')
-    gyro_bias: tuple = _d('gyro_bias')
-    bias_estimation_duration: float = _d('bias_estimation_duration')
-    stationarity_max_std: float = _d('stationarity_max_std')
-    moving_start: str = _d('moving_start')
-    earth_rate: bool = _d('earth_rate')
-    latitude_deg: float = _d('latitude_deg')
-    constant_dt: float = _d('constant_dt')
-    max_dt: float = _d('max_dt')
-    time_jump_threshold: float = _d('time_jump_threshold')
-    max_rate: float = _d('max_rate')
-    dcm_orthonormalize_every: int = _d('dcm_orthonormalize_every')
 
     def __post_init__(self):
         """Validate every field (schema.validate); raise ConfigError naming the offending one."""

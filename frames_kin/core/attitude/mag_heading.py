@@ -13,8 +13,17 @@ Disturbances: the field's norm and dip (angle below the horizon) are low-passed
 Off by more than ``norm_threshold`` (relative) or ``dip_threshold`` (rad), the field is
 disturbed and corrections stop for up to ``max_rejection_time`` s (after that they go on at
 1/``rejection_factor`` of the gain). A field that stays steady at new values is accepted as
-the new reference after ``new_time`` s of turning faster than ``new_min_rate`` (``new_first_time``
-for the very first reference).
+the new reference after ``new_time`` s of turning faster than ``new_min_rate``.
+
+The first reference is learned from any field that stays steady for ``new_first_time`` s, at
+rest or turning slowly too (a robot that stands still or turns slowly must get a heading); until
+then nothing can be rejected and every field is used. A first reference learned without
+``new_first_time`` s of turning is provisional: fields are used with it at rest and in slow
+turns, but not while turning faster than ``new_min_rate`` until ``new_first_time`` s of such
+turning confirm it (as VQF waits for turns before its first reference: the field where a robot
+stood can differ from the field along its way), and a steady field that disagrees with it for
+that long replaces it. The fast start (``k_init``, at least ``1/N`` of the disagreement) never overrides a
+rejection: a disturbance early in the run is rejected like a later one.
 """
 import math
 
@@ -66,8 +75,8 @@ class MagHeading:
                  'dip_threshold', 'new_time', 'new_first_time', 'new_min_rate',
                  'min_undisturbed_time', 'max_rejection_time', 'rejection_factor', 'reject',
                  '_lp', 'delta', 'k_init', 'disturbed', 'ref_norm', 'ref_dip', 'undisturbed_t',
-                 'reject_t', 'cand_norm', 'cand_dip', 'cand_t', 'last_disagreement', 'rejected',
-                 'norm', 'dip')
+                 'reject_t', 'cand_norm', 'cand_dip', 'cand_t', 'cand_steady_t', 'provisional',
+                 'last_disagreement', 'rejected', 'norm', 'dip')
 
     def __init__(self, tau, declination, current_tau, ref_tau, norm_threshold, dip_threshold,
                  new_time, new_first_time, new_min_rate, min_undisturbed_time,
@@ -101,7 +110,9 @@ class MagHeading:
         self.reject_t = -1.0
         self.cand_norm = -1.0
         self.cand_dip = 0.0
-        self.cand_t = 0.0
+        self.cand_t = 0.0              # the candidate steady while turning (s)
+        self.cand_steady_t = 0.0       # the candidate steady at any rate (s)
+        self.provisional = False       # the reference was learned without turning
         self.last_disagreement = 0.0
         self.rejected = False          # the last sample's correction was withheld
         self.norm = 0.0
@@ -119,6 +130,7 @@ class MagHeading:
             self.norm, self.dip = norm, dip
             nth, dth = self.norm_threshold, self.dip_threshold
             kref = gain(self.ref_tau, dt)
+            no_ref = self.ref_norm == 0.0
             if abs(norm - self.ref_norm) < nth * self.ref_norm and abs(dip - self.ref_dip) < dth:
                 self.undisturbed_t += dt
                 if self.undisturbed_t >= self.min_undisturbed_time:
@@ -132,20 +144,29 @@ class MagHeading:
             if abs(norm - self.cand_norm) < nth * self.cand_norm and abs(dip - self.cand_dip) < dth:
                 if gyro_lp_norm >= self.new_min_rate:
                     self.cand_t += dt
+                self.cand_steady_t += dt
                 self.cand_norm += kref * (norm - self.cand_norm)
                 self.cand_dip += kref * (dip - self.cand_dip)
+                first = self.new_first_time
                 if self.disturbed and (self.cand_t >= self.new_time or (
-                        self.ref_norm == 0.0 and self.cand_t >= self.new_first_time)):
+                        (no_ref or self.provisional) and self.cand_t >= first) or (
+                        no_ref and self.cand_steady_t >= first)):
                     self.ref_norm = self.cand_norm
                     self.ref_dip = self.cand_dip
+                    self.provisional = self.cand_t < first
                     self.disturbed = False
                     self.undisturbed_t = self.min_undisturbed_time
+                elif self.provisional and not self.disturbed and self.cand_t >= first:
+                    self.provisional = False   # confirmed while turning
             else:
                 self.cand_t = 0.0
+                self.cand_steady_t = 0.0
                 self.cand_norm = norm
                 self.cand_dip = dip
             self.rejected = False
-            if self.disturbed:
+            if no_ref:
+                pass                           # nothing to reject against yet: the field is used
+            elif self.disturbed:
                 if self.reject_t <= self.max_rejection_time:
                     self.reject_t += dt
                     k = 0.0
@@ -154,10 +175,13 @@ class MagHeading:
                     k /= self.rejection_factor
             else:
                 self.reject_t = max(self.reject_t - self.rejection_factor * dt, 0.0)
+                if self.provisional and gyro_lp_norm >= self.new_min_rate:
+                    k = 0.0                    # turning on a reference not yet confirmed in turns
+                    self.rejected = True
         # where the levelled field says north is, against where delta puts it
         dis = _wrap(self.declination - math.atan2(m[1], m[0]) - self.delta)
         self.last_disagreement = dis
-        if self.k_init != 0.0:
+        if self.k_init != 0.0 and not self.rejected:
             if k < self.k_init:
                 k = self.k_init
             self.k_init = self.k_init / (self.k_init + 1.0)

@@ -21,9 +21,10 @@ from typing import NamedTuple
 
 from ..errors import ConfigError
 
-__all__ = ['AUTO_RATE_MODEL', 'check_range', 'check_value', 'coerce', 'defaults', 'describe', 'field_default',
+__all__ = ['AUTO_RATE_MODEL', 'check_range', 'check_value', 'coerce', 'config_fields', 'defaults', 'describe',
+           'field_default',
            'initial_attitude_set', 'NODE_NAME', 'Param', 'PARAMETERS', 'range_text', 'READ_ONLY', 'ROS_KEYS',
-           'SECTIONS', 'type_name', 'unknown_keys_warning', 'validate', 'validate_fields']
+           'section', 'SECTIONS', 'type_name', 'unknown_keys_warning', 'validate', 'validate_fields']
 
 _D2R = math.pi / 180.0
 NODE_NAME = 'attitude_node'
@@ -132,7 +133,10 @@ PARAMETERS = {
     'body_frame': P('frd', 'frame id of the body (the dynamic edge written)', True),
     'frames_file': P('', "frames YAML; '' = the installed config/frames.yaml", True),
     'history_s': P(10.0, 'of attitude history kept for stamped lookups', True, (0.01, 3600.0), 's'),
-    'imu_frame': P('', "frame assumed for the IMU rates; '' = header.frame_id"),
+    'imu_frame': P('', "frame assumed for the IMU messages (and for imu/mag unless mag_frame is set); '' = "
+                   'header.frame_id'),
+    'mag_frame': P('', "frame assumed for the imu/mag messages; '' = imu_frame (one chip), or header.frame_id "
+                   'when that is empty too'),
     'imu_data_world_frame': P('enu', 'world frame of the imu/data orientation (REP-145)'),
     'publish_enu': P(True, 'also publish attitude/pose_enu (flu in enu)'),
     'orientation_stddev': P(0.01, '1-sigma put into the orientation covariances (correction none)',
@@ -263,6 +267,31 @@ def validate(name, value):
     value = coerce(name, value)
     check_value(name, value)
     return value
+
+
+def section(first):
+    """The names of the parameters in the section that ``first`` opens (``SECTIONS``), in order."""
+    names = list(PARAMETERS)
+    starts = sorted(names.index(k) for k in SECTIONS) + [len(names)]
+    a = names.index(first)
+    return names[a:starts[starts.index(a) + 1]]
+
+
+_PY_TYPES = {'bool': bool, 'int': int, 'float': float, 'string': str}
+
+
+def config_fields(first, **defaults):
+    """Class decorator, under ``@dataclass``: one field per parameter of section ``first``, typed and
+    defaulted from the schema (``defaults`` override a default), so a config class lists no name."""
+    def add(cls):
+        own = dict(cls.__dict__.get('__annotations__', {}))
+        ann = {}
+        for name in section(first):
+            ann[name] = _PY_TYPES.get(type_name(name), tuple)
+            setattr(cls, name, defaults.get(name, field_default(name)))
+        cls.__annotations__ = {**ann, **own}
+        return cls
+    return add
 
 
 def validate_fields(config):

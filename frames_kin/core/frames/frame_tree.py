@@ -151,13 +151,7 @@ def _frame_apply(c, s, inv, kind, vec, pt):
     w0, x0, y0, z0 = dq
     if inv:
         # D^-1: conj(q), -R^T p, -w (the child's axes become the parent's), -R^T (v - w x p)
-        wx, wy, wz = dwc                                   # w of D in its parent's axes:
-        tx = 2.0 * (y0 * wz - z0 * wy)
-        ty = 2.0 * (z0 * wx - x0 * wz)
-        tz = 2.0 * (x0 * wy - y0 * wx)
-        wpx = wx + w0 * tx + y0 * tz - z0 * ty
-        wpy = wy + w0 * ty + z0 * tx - x0 * tz
-        wpz = wz + w0 * tz + x0 * ty - y0 * tx
+        wpx, wpy, wpz = _rot(dq, dwc)              # w of D in its parent's axes
         px, py, pz = dp
         ux, uy, uz = dv[0] - (wpy * pz - wpz * py), dv[1] - (wpz * px - wpx * pz), dv[2] - (wpx * py - wpy * px)
         x0, y0, z0 = -x0, -y0, -z0
@@ -204,14 +198,7 @@ def _frame_apply(c, s, inv, kind, vec, pt):
     if kind == 1:
         zx, zy, zz = zx + dp[0], zy + dp[1], zz + dp[2]
         return (a * zx + b * zy + c_ * zz + lpx, d * zx + e * zy + f * zz + lpy, g * zx + h * zy + k * zz + lpz)
-    # w of D in its parent's axes
-    wx, wy, wz = dwc
-    tx = 2.0 * (y0 * wz - z0 * wy)
-    ty = 2.0 * (z0 * wx - x0 * wz)
-    tz = 2.0 * (x0 * wy - y0 * wx)
-    wpx = wx + w0 * tx + y0 * tz - z0 * ty
-    wpy = wy + w0 * ty + z0 * tx - x0 * tz
-    wpz = wz + w0 * tz + x0 * ty - y0 * tx
+    wpx, wpy, wpz = _rot(dq, dwc)  # w of D in its parent's axes
     if kind == 3:
         # p = L(D(R.p)); w = ML w_D; v = ML (v_D + w_D x R_D R.p)
         px, py, pz = zx + dp[0], zy + dp[1], zz + dp[2]

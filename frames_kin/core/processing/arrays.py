@@ -13,7 +13,7 @@ import numpy as np
 from . import decimation
 from .enu import EnuPose
 from .imu_data import covariance_rows, ImuDataOrientation
-from .mounting import Mounts, override_warning, rotate_rows, sensor_frames
+from .mounting import mag_override, Mounts, override_warnings, rotate_rows, sensor_frames
 from .startup import check_frames
 from .stream import NODE_REJECTS, shown_counts
 from .tf_out import TfOut
@@ -117,9 +117,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     if enu.warning:
         warnings.append(enu.warning)
     frames = sensor_frames(imu.frame_ids, p['imu_frame'])
-    if p['imu_frame']:
-        for f in sorted(set(imu.frame_ids.tolist()) - {p['imu_frame']}):
-            warnings.append(override_warning(p['imu_frame'], f))
+    warnings += override_warnings(imu.frame_ids, p['imu_frame'])
     mounts = Mounts(tree, p['body_frame'])
     q_m, known = mounts.rows(frames)
     idx = np.nonzero(known)[0]
@@ -132,7 +130,9 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
         ms = mf = mb = None
         n_mag_unknown = 0
         if mag is not None and aid.correction == 'gravity_mag' and len(mag.stamps):
-            mq, mk = mounts.rows(mag.frame_ids)
+            override, name = mag_override(p)
+            warnings += override_warnings(mag.frame_ids, override, 'imu/mag', name)
+            mq, mk = mounts.rows(sensor_frames(mag.frame_ids, override))
             ms, mf = mag.stamps[mk], rotate_rows(mq[mk], mag.fields[mk])
             n_mag_unknown = int(np.count_nonzero(~mk))
             mb = _arrival(imu, idx, mag, mk)

@@ -13,7 +13,8 @@ import numpy as np
 from ..errors import FramesKinError
 from ..geometry.quaternion import rotate_tuple
 
-__all__ = ['Mounts', 'override_warning', 'rotate', 'rotate_rows', 'sensor_frame', 'sensor_frames']
+__all__ = ['mag_override', 'Mounts', 'override_warning', 'override_warnings', 'rotate', 'rotate_rows', 'sensor_frame',
+           'sensor_frames']
 
 
 def sensor_frame(header_frame, imu_frame):
@@ -21,9 +22,23 @@ def sensor_frame(header_frame, imu_frame):
     return imu_frame or header_frame
 
 
-def override_warning(imu_frame, header_frame):
-    """The one-off warning for IMU messages whose frame ``imu_frame`` overrides."""
-    return f'imu_frame {imu_frame!r} overrides header.frame_id {header_frame!r} of the IMU messages'
+def override_warning(imu_frame, header_frame, topic='IMU', name='imu_frame'):
+    """The one-off warning for messages whose frame an override (``name``) replaces."""
+    return f'{name} {imu_frame!r} overrides header.frame_id {header_frame!r} of the {topic} messages'
+
+
+def override_warnings(header_frames, override, topic='IMU', name='imu_frame'):
+    """``override_warning`` for each distinct frame of an (N,) array that ``override`` replaces."""
+    if not override:
+        return []
+    return [override_warning(override, f, topic, name) for f in sorted(set(header_frames.tolist()) - {override})]
+
+
+def mag_override(p):
+    """(frame, parameter name) that overrides the imu/mag messages' frame ('' for none): ``mag_frame``,
+    else ``imu_frame``, since a magnetometer mostly sits on the IMU's chip and its driver stamps
+    both alike."""
+    return (p['mag_frame'], 'mag_frame') if p['mag_frame'] else (p['imu_frame'], 'imu_frame')
 
 
 def sensor_frames(header_frames, imu_frame):

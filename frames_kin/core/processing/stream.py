@@ -11,7 +11,7 @@ whole recording; test/test_node_equals_replay.py holds the two equal over real D
 from . import decimation
 from .enu import EnuPose
 from .imu_data import ImuDataOrientation
-from .mounting import Mounts, override_warning, rotate, sensor_frame
+from .mounting import mag_override, Mounts, override_warning, rotate, sensor_frame
 from .startup import check_frames
 from .tf_out import TfOut
 from ..attitude.aiding import AttitudeFilter, FILTER_COUNTS
@@ -80,13 +80,18 @@ class Processor:
             self.events(reason, str(exc))
             return None
 
+    def _frame(self, header_frame, override, topic, name):
+        # the frame the message is read in, warned about once per topic and header frame
+        frame = sensor_frame(header_frame, override)
+        if frame != header_frame and (topic, header_frame) not in self._override_warned:
+            self._override_warned.add((topic, header_frame))
+            self.warn(override_warning(frame, header_frame, topic, name))
+        return frame
+
     def imu(self, stamp, header_frame, w_sensor, a_sensor, rates_valid=True):
         """One IMU sample (rates rad/s and specific force m/s^2 in the message's frame): the
         ``Sample`` to publish, or None (rejected, or left out by ``output_decimation``)."""
-        frame = sensor_frame(header_frame, self.p['imu_frame'])
-        if frame != header_frame and header_frame not in self._override_warned:
-            self._override_warned.add(header_frame)
-            self.warn(override_warning(frame, header_frame))
+        frame = self._frame(header_frame, self.p['imu_frame'], 'IMU', 'imu_frame')
         m = self._mount(frame, stamp, 'unknown_frame')
         if m is None:
             return None
@@ -94,7 +99,8 @@ class Processor:
         f = self.filter
         status = f.update(stamp, rotate(q_m, w_sensor), rotate(q_m, a_sensor), rates_valid)
         if status not in ACCEPTED_STATUSES:
-            self.events(status)
+            if status != 'awaiting_heading':      # held, not rejected: counted by the filter
+                self.events(status)
             return None
         if status == 'initializing' and f.counts['moving_start'] != self._moving_starts:
             self._moving_starts = f.counts['moving_start']
@@ -119,9 +125,10 @@ class Processor:
             self.tree.set_dynamic(self.body, stamp, q, w=w)
 
     def mag(self, stamp, header_frame, field):
-        """One magnetometer field (any unit, in its message's frame: ``imu_frame`` is for the
-        IMU's messages) into the filter's queue."""
-        m = self._mount(header_frame, stamp, 'mag_unknown_frame')
+        """One magnetometer field (any unit, in its message's frame, or in ``mag_frame`` /
+        ``imu_frame`` where set: ``mounting.mag_override``) into the filter's queue."""
+        override, name = mag_override(self.p)
+        m = self._mount(self._frame(header_frame, override, 'imu/mag', name), stamp, 'mag_unknown_frame')
         if m is None:
             return
         status = self.filter.add_mag(stamp, rotate(m[0], field))
