@@ -5,6 +5,8 @@ one throttled warning per kind of rejected sample or event (as imu_tools and
 robot_localization log them). Bookkeeping only, no rclpy."""
 import time
 
+from ..core.processing.status import MAG_UNUSABLE
+
 __all__ = ['EventLog', 'Window', 'judge']
 
 #: Why a sample was dropped or an integration restarted, in words for the log.
@@ -27,6 +29,7 @@ REASON_TEXT = {
                        'loop): attitude reset to the initial attitude',
     'gap_restart': 'gap longer than max_dt: not integrated across, integration restarted',
     'moving_start': 'not at rest during the bias rest period: the rest period starts again',
+    **{k: f'field {why}: dropped' for k, why in MAG_UNUSABLE.items()},
 }
 
 

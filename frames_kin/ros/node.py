@@ -48,6 +48,7 @@ from ..core.geometry.euler import euler321_from_quaternion
 from ..core.processing import Processor, services
 from ..core.processing.imu_data import covariance, UNKNOWN
 from ..core.processing.startup import check_output_frames
+from ..core.processing.status import AidingStatus
 from ..core.processing.stream import Sample
 from ..paths import share_file
 
@@ -71,6 +72,7 @@ class AttitudeNode(Node):
         self.proc = Processor(p, self.tree, events=self._events.event, warn=self.get_logger().warn)
         self.integrator = self.proc.filter
         self._window = Window()
+        self._aiding_status = AidingStatus()
         self._n_in = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
         self._last_rx = None
@@ -382,8 +384,11 @@ class AttitudeNode(Node):
         since = (now - self._last_rx) if self._last_rx is not None else math.inf
         it = self.integrator
         level, message = judge(received, accepted, since, self._p['no_data_timeout'], it.initialized)
-        if it.use_mag and not it.mag_received:
-            message += '; no imu/mag samples: gravity only'
+        if it.on:       # what the aiding did in the period (core.processing.status)
+            lvl, texts = self._aiding_status.judge(c, accepted, self._mag_rx if it.use_mag else None,
+                                                   math.degrees(it.inclination_stddev))
+            level = max(level, lvl)
+            message = '; '.join([message] + texts)
         st = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: attitude integrator',
                               hardware_id='frames_kin', level=bytes([level]), message=message)
         vals = {'integrator': it.config.integrator, 'rate_model': it.config.rate_model,
@@ -415,8 +420,7 @@ class AttitudeNode(Node):
         if it.use_mag:
             vals['heading_stddev_deg'] = f'{math.degrees(it.heading_stddev):.4g}'
             vals['mag_received'] = str(self._mag_rx)
-            vals['mag_status'] = ('no imu/mag samples: gravity only' if not it.mag_received else
-                                  'disturbed: rejected' if it.mag.rejected else 'applied')
+            vals['mag_status'] = self._aiding_status.mag_status
         return vals
 
 
