@@ -76,13 +76,16 @@ def run_case(case):
     res['figures'] = {'max_deg': s.get('max_deg'), 'rms_deg': s.get('rms_deg'), 'samples': s.get('samples'),
                       'at': {f'{a:g}': e for a, (_, e) in s.get('at', {}).items()},
                       'attitudes': r.attitudes, 'counts': r.counts}
+    if s.get('compared'):
+        res['figures']['compared'] = s['compared']     # inclination only under correction gravity
+    what = ' (inclination)' if s.get('compared') == 'inclination' else ''
     tol = None if args.tolerance_deg is None else f'{args.tolerance_deg:g}'
     if r.rc == 0:
         res['status'] = 'passed'
-        res['message'] = (f'max {s["max_deg"]:.6g} deg within {tol} deg' if tol and s else 'done')
+        res['message'] = (f'max {s["max_deg"]:.6g} deg{what} within {tol} deg' if tol and s else 'done')
     else:
         res['status'] = 'failed'
-        res['message'] = f'max {s.get("max_deg", float("nan")):.6g} deg outside the tolerance {tol} deg ' \
+        res['message'] = f'max {s.get("max_deg", float("nan")):.6g} deg{what} outside the tolerance {tol} deg ' \
                          f'(RMS {s.get("rms_deg", float("nan")):.6g} deg, {s.get("samples")} samples against ' \
                          f'{r.label})'
     return res

@@ -13,7 +13,7 @@ import sys
 
 from .options import from_values, parse, parser
 from .run import replay, ReplayResult
-from ..errors import ToolError
+from ..errors import broken_pipe, ToolError
 
 __all__ = ['from_values', 'main', 'parse', 'parser', 'replay', 'ReplayResult']
 
@@ -29,3 +29,5 @@ def main(argv=None):
     except KeyboardInterrupt:
         print('frames-kin-replay: interrupted; nothing written', file=sys.stderr)
         return 2
+    except BrokenPipeError:      # `| head` closed stdout: stop as a Unix tool does, quietly
+        return broken_pipe()

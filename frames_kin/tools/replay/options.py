@@ -73,8 +73,9 @@ def parser():
                     'QuaternionStamped topic of the input bag (with --compare: only for '
                     '--init-from-truth and --estimate-time-offset)')
     ap.add_argument('--truth-frame', metavar='FRAME', help='frame of the frames file the truth is '
-                    'expressed in, e.g. enu (default: world_frame; the truth header.frame_id must be '
-                    'in the frames file to be taken instead)')
+                    "expressed in, e.g. enu (default: the truth's header.frame_id; one the frames file does "
+                    'not have is refused, except started from the truth with correction none, where it is '
+                    'taken as world_frame)')
     ap.add_argument('--init-from-truth', action='store_true',
                     help='start from the first truth orientation (with --truth-topic)')
     ap.add_argument('--bias-from-rest', type=_positive, metavar='SECONDS',

@@ -12,7 +12,7 @@ import numpy as np
 from .. import bagio
 from ..errors import ToolError
 
-__all__ = ['compare_outputs', 'write_plot']
+__all__ = ['compare_outputs', 'compared', 'write_plot']
 
 
 def compare_outputs(args, res, truth, others=()):
@@ -26,21 +26,27 @@ def compare_outputs(args, res, truth, others=()):
     else:
         ref_t, ref_q, _ = truth
         est_q, label = res.q_imu_world, f'truth {args.truth_topic}'
+    measure = compared(args, res.params)
+    if measure == 'inclination':
+        label += ' (inclination only: with correction gravity the heading is unobservable)'
 
-    def against_ref(stamps, q):
+    def against_ref(stamps, q, what=measure):
         ia, ib = compare.match(stamps, ref_t)
+        if what == 'inclination':
+            return ia, ib, compare.heading_inclination_deg(q[ia], ref_q[ib])[1]
         return ia, ib, compare.errors_deg(q[ia], ref_q[ib])
     ia, ib, err = against_ref(res.stamps, est_q)
     if len(ia) == 0:
         raise ToolError('no stamps in common between the output and the reference')
     t_s = (res.stamps[ia] - res.stamps[ia][0]) * 1e-9
     s = compare.summary(t_s, err, args.at)
+    s['compared'] = measure
     missing = [a for a in args.at if a not in s['at']]
     if missing:
         raise ToolError(f'--at {", ".join(f"{a:g}" for a in missing)} s: past the compared data '
                         f'(the last common sample is at {t_s[-1]:.3f} s)')
     lines = [f'compare: {s["samples"]} samples against {label}: max {s["max_deg"]:.6g} deg, '
-             f'RMS {s["rms_deg"]:.6g} deg']
+             f'RMS {s["rms_deg"]:.6g} deg' + (' (inclination)' if measure == 'inclination' else '')]
     if res.params.get('correction', 'none') != 'none':
         head, incl = compare.heading_inclination_deg(est_q[ia], ref_q[ib])
         lines.append(f'compare: RMS inclination {math.sqrt(np.mean(incl ** 2)):.6g} deg, heading '
@@ -49,7 +55,8 @@ def compare_outputs(args, res, truth, others=()):
         lines.append(f'compare: at {a:g} s (sample at {tt:.3f} s): {e:.6g} deg')
     curves = []
     for name, other in others:
-        ja, _, e = against_ref(other.stamps, other.q_imu_world)
+        # the gyro alone starts from the truth: its heading is known, its whole error counts
+        ja, _, e = against_ref(other.stamps, other.q_imu_world, 'attitude')
         if len(ja) == 0:
             continue
         t_o = (other.stamps[ja] - res.stamps[ia][0]) * 1e-9
@@ -60,10 +67,19 @@ def compare_outputs(args, res, truth, others=()):
     rc = 0
     if args.tolerance_deg is not None:
         ok = s['max_deg'] <= args.tolerance_deg
-        lines.append(f'compare: {"within" if ok else "OUTSIDE"} tolerance {args.tolerance_deg:g} deg')
+        lines.append(f'compare: {"within" if ok else "OUTSIDE"} tolerance {args.tolerance_deg:g} deg'
+                     + (' (inclination)' if measure == 'inclination' else ''))
         rc = 0 if ok else 1
     return {'rc': rc, 'lines': lines, 'summary': s, 't_s': t_s, 'est': est_q[ia], 'ref': ref_q[ib],
             'err': err, 'label': label, 'others': curves}
+
+
+def compared(args, params):
+    """What a comparison measures: ``inclination`` against a truth with ``correction: gravity``
+    (the heading is unobservable there: it drifts from wherever it started, and a total error
+    of ~90 deg says nothing), else the whole ``attitude``."""
+    truth = not args.compare
+    return 'inclination' if truth and params.get('correction', 'none') == 'gravity' else 'attitude'
 
 
 def write_plot(path, report):

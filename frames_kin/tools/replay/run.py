@@ -76,7 +76,8 @@ def replay(args):
         mag = bagio.read_mag(reader, mag_topic, raw[mag_topic][1], raw.record_ns[mag_topic]) if mag_topic else None
         tf_static = bagio.read_tf_static(reader) if params.get('tf_listen') else ()
     if truth is not None:
-        truth = truth_in_world(truth, args.truth_frame, params, frames)
+        truth = truth_in_world(truth, args.truth_frame, params, frames,
+                               relative=args.init_from_truth and params.get('correction', 'none') == 'none')
     if args.estimate_time_offset:
         print_time_offset(imu, truth, params)
         if not (args.output or args.compare or args.init_from_truth or args.plot or args.at
@@ -95,6 +96,11 @@ def replay(args):
         span = (imu.stamps[-1] - imu.stamps[0]) * 1e-9 if len(imu.stamps) else 0.0
         raise ToolError(f'--bias-from-rest {args.bias_from_rest:g} s is not shorter than the IMU data '
                         f'({span:.3f} s): nothing was integrated')
+    if len(res.stamps) == 0:
+        # every sample rejected (or held by the rest period): a run that produced nothing fails,
+        # so that a CI job does not pass on it; nothing is written
+        why = ', '.join(f'{k} {v}' for k, v in sorted(res.counts.items()) if v and k != 'accepted') or 'none'
+        raise ToolError(f'no attitude from the {len(imu.stamps)} IMU messages (counts: {why}); nothing written')
     rc = 0
     report = None
     if args.compare or truth is not None:
@@ -134,8 +140,15 @@ def _mag_topic(args, params, reader):
                             f"{params.get('correction', 'none')!r})")
         return ''
     topic = args.mag_topic or '/imu/mag'
-    if not args.mag_topic and not any(c.topic == topic for c in reader.connections):
+    cons = [c for c in reader.connections if c.topic == topic]
+    if not args.mag_topic and not cons:
         print(f'frames-kin-replay: warning: correction gravity_mag but the bag has no {topic}: '
               'gravity only (give --mag-topic)', file=sys.stderr)
+        return ''
+    if cons and not sum(c.msgcount for c in bagio.connection(reader, topic, (bagio.MAG,))):
+        # what `ros2 bag record -a` leaves when the magnetometer never published: the node
+        # runs gravity only then, and so does the replay
+        print(f'frames-kin-replay: warning: correction gravity_mag but {topic} has no messages: '
+              'gravity only', file=sys.stderr)
         return ''
     return topic

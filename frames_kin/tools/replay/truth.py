@@ -27,16 +27,37 @@ def print_time_offset(imu, truth, params):
     print(f'time offset: for rate_model {model}, put in the params file:  gyro_time_offset: {off:.6f}')
 
 
-def truth_in_world(truth, frame, params, frames):
+def truth_in_world(truth, frame, params, frames, relative=False):
     """The truth orientations re-expressed in world_frame: from ``frame`` (--truth-frame), else
-    from the truth's header.frame_id when the frames file has it, else taken as world_frame."""
+    from the truth's header.frame_id, which the frames file must have (ToolError naming its
+    frames); an empty header.frame_id is taken as world_frame with a warning.
+
+    ``relative``: the result does not depend on the truth's world (started from the truth, gyro
+    only: every error is a rotation relative to it), so an unknown one is a warning only."""
+    import sys
     from ...core.frames.frames_config import load_frames
     from ...core.geometry.quaternion import multiply_arrays
     t_t, q_t, header = truth
     world = params.get('world_frame', 'ned')
     try:
         tree = load_frames(frames)
-        src = frame or (header if header and tree.has_frame(header) else world)
+    except FramesKinError as exc:
+        raise ToolError(str(exc)) from None
+    src = frame or header or world
+    if not frame and header and not tree.has_frame(header):
+        # taken as world_frame, an ENU truth read as NED was 180 deg off with no word
+        known = ', '.join(tree.frames())
+        if not relative:
+            raise ToolError(f"the truth's header.frame_id {header!r} is not in the frames file (frames: {known}): "
+                            'give --truth-frame FRAME, the frame of the frames file it is expressed in')
+        print(f"frames-kin-replay: warning: the truth's header.frame_id {header!r} is not in the frames file "
+              f'(frames: {known}); taken as {world} (harmless here: started from the truth, gyro only)',
+              file=sys.stderr)
+        src = world
+    elif not frame and not header:
+        print(f'frames-kin-replay: warning: the truth has no header.frame_id: taken as {world} '
+              '(give --truth-frame)', file=sys.stderr)
+    try:
         q_w = np.asarray(tree.lookup(world, src).q)
     except FramesKinError as exc:
         raise ToolError(f'--truth-frame: {exc}') from None
