@@ -21,7 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
-from rclpy.clock import Clock, ClockType, JumpThreshold
+from rclpy.clock import Clock, ClockChange, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -40,8 +40,9 @@ from .pump import Pump
 from .srvconv import fast_transform_vector
 from .. import cdr
 from ..core.attitude.integrator import REJECT_REASONS
-from ..core.config import (aiding_config, config_errors, config_warnings, describe, integrator_config,
-                           NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model, unknown_keys_warning, validate)
+from ..core.config import (aiding_config, coerce, config_errors, config_warnings, describe, integrator_config,
+                           new_warnings, NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model, unknown_keys_warning,
+                           validate)
 from ..core.errors import ConfigError, error_code, FramesKinError
 from ..core.frames.frames_config import load_frames
 from ..core.geometry.euler import euler321_from_quaternion
@@ -81,6 +82,7 @@ class AttitudeNode(Node):
         if p['tf_listen'] or p['publish_tf'] or p['publish_tf_static']:
             from .tf_bridge import TfBridge
             self.tf = TfBridge(self, self.tree, p, self._events)
+        self.add_pre_set_parameters_callback(self._keep_types)
         self.add_on_set_parameters_callback(self._on_params)
 
         # depth 100: a subscriber may fall 0.25 s behind at 400 Hz before it loses samples
@@ -131,7 +133,8 @@ class AttitudeNode(Node):
         p = self._p
         conv = 'tuples' if self._fast is not None else 'message classes'
         self.get_logger().info(f"attitude_node up: integrator {p['integrator']} ({resolved_rate_model(p)} "
-                               f"rates), frames {', '.join(self.tree.frames())}, transform_vector via {conv}")
+                               f"rates), correction {p['correction']}, frames {', '.join(self.tree.frames())}, "
+                               f'transform_vector via {conv}')
 
     # -- parameters ---------------------------------------------------------------------
 
@@ -159,6 +162,23 @@ class AttitudeNode(Node):
             self.set_parameters(fix)          # before the callback: the stored types become ours
         return values
 
+    def _keep_types(self, params):
+        # a runtime set keeps the declared type: 35 for max_rate or [0, 0, 0] for gyro_bias is
+        # stored as the double (array) it is declared as, as at start-up; a value that cannot be
+        # coerced is left for _on_params to refuse with its reason
+        out = []
+        for prm in params:
+            spec = PARAMETERS.get(prm.name)
+            if spec is not None and not isinstance(spec.default, (str, bool)):
+                try:
+                    v = coerce(prm.name, prm.value)
+                    if Parameter(prm.name, value=v).type_ != prm.type_:
+                        prm = Parameter(prm.name, value=v)
+                except ConfigError:
+                    pass
+            out.append(prm)
+        return out
+
     def _on_params(self, params):
         new = dict(self._p)
         for prm in params:
@@ -179,9 +199,9 @@ class AttitudeNode(Node):
             return SetParametersResult(successful=False, reason=str(exc))
         with self._lock:
             self.proc.reconfigure(new)
-            self._p = new
+            old, self._p = self._p, new
             self._encoders()
-        for w in config_warnings(new):
+        for w in new_warnings(old, new):       # once per change, not on every later set
             self.get_logger().warn(w)
         return SetParametersResult(successful=True)
 
@@ -276,9 +296,16 @@ class AttitudeNode(Node):
                                 throttle_duration_sec=5.0)
 
     def _on_clock_jump(self, jump):
+        # use_sim_time switched at runtime changes the clock's source, not the data: the attitude
+        # follows the IMU stamps (which reset it themselves if they jump back), so it is kept.
+        if jump.clock_change in (ClockChange.ROS_TIME_ACTIVATED, ClockChange.ROS_TIME_DEACTIVATED):
+            on = jump.clock_change == ClockChange.ROS_TIME_ACTIVATED
+            self.get_logger().info(f"clock source switched to {'/clock (use_sim_time)' if on else 'system time'}: "
+                                   'attitude kept (it follows the IMU stamps)')
+            return
         # The IMU pump may have seen the new time base first (its samples jump back too, and
         # the integrator resets on them): reset only an integrator that is still ahead.
-        if jump.clock_change != 0 or jump.delta.nanoseconds < 0:
+        if jump.delta.nanoseconds < 0:
             now = self.get_clock().now().nanoseconds
             with self._lock:
                 last = self.integrator.stamp_ns
@@ -424,8 +451,30 @@ class AttitudeNode(Node):
         return vals
 
 
+USAGE = """usage: ros2 run frames_kin attitude_node [--ros-args [-p NAME:=VALUE]... [--params-file FILE]]
+
+The attitude from imu/data_raw (and imu/mag with correction gravity_mag), published on
+attitude/pose, attitude/euler, attitude/twist, imu/data, /diagnostics; frame services
+transform_vector, set_attitude, reset_attitude, list_frames.
+
+Parameters (name, default, range, unit): docs/parameters.md, or every one at its default in
+  {params}
+  (copy it and pass --ros-args --params-file FILE); on a running node:
+  ros2 param describe /attitude_node NAME
+Topics, QoS, services and diagnostics: docs/node.md."""
+
+
+def _wants_help(argv):
+    # -h/--help before --ros-args is ours (after it, ROS's own arguments); nothing starts
+    ours = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+    return '-h' in ours or '--help' in ours
+
+
 def main(args=None):
-    """Entry point of ``ros2 run frames_kin attitude_node``."""
+    """Entry point of ``ros2 run frames_kin attitude_node``; ``--help`` prints the usage."""
+    if _wants_help(list(sys.argv[1:] if args is None else args[1:])):
+        print(USAGE.format(params=share_file('config', 'params.yaml')))
+        return 0
     rclpy.init(args=args)
     node = executor = None
     try:

@@ -87,3 +87,10 @@ def config_warnings(values):
         out.append(f"max_dt has no effect: constant_dt {v['constant_dt']:g} s integrates every "
                    'sample with that step, gaps included')
     return out
+
+
+def new_warnings(old, values):
+    """``config_warnings(values)`` that ``old`` did not give: what a runtime set warns about, once
+    per change (a warning already given stays quiet on later, unrelated sets)."""
+    before = set(config_warnings(old))
+    return [w for w in config_warnings(values) if w not in before]
