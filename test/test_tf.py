@@ -2,20 +2,20 @@
 # SPDX-License-Identifier: Apache-2.0
 """TF in and out: tf2's rules in the core (TfIngest), the built tf2_msgs type against rosbags,
 and attitude_node with a robot_state_publisher stand-in in its own process (real DDS)."""
+import collections
 import glob
 import json
 import math
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 from frames_kin.core.frames.frame_tree import FrameTree
+from frames_kin.core.frames.tf_echo import TfEcho
 from frames_kin.core.frames.tf_ingest import static_edges, TfIngest, TfRejected
-from support.env import REPO, require_ros, SUPPORT
+from support.env import REPO, require_ros
 from support.rosclient import quat, Running, stamp_ns, stream
 
 T0 = 1_700_000_000_000_000_000
@@ -42,7 +42,8 @@ def test_ingest_takes_new_edges_and_refuses_what_tf2_refuses():
     assert ing.add('base_link', 'cam', 0, (0.2, 0, 0), IDENT, True) == 'updated'      # a static edge re-sent
     np.testing.assert_allclose(tree.lookup('base_link', 'cam').p, (0.2, 0, 0))
     cases = [(('flu', 'cam', 0, (0, 0, 0), IDENT, True), 'conflicting_parent'),
-             (('cam', 'flu', 0, (0, 0, 0), IDENT, True), 'conflicting_parent'),
+             (('cam', 'flu', 0, (0, 0, 0), IDENT, True), 'conflict_with_file'),       # flu is the file's (README)
+             (('base_link', 'frd', 0, (0, 0, 0), IDENT, True), 'protected'),
              (('cam', 'base_link2', 0, (0, 0, 0), IDENT, True), None),
              (('base_link2', 'flu2', 0, (0, 0, 0), IDENT, True), None),
              (('lidar', 'x', 0, (math.nan, 0, 0), IDENT, True), 'invalid'),
@@ -146,6 +147,31 @@ def test_static_edges_hang_off_the_tf_edge_with_one_parent_each():
             np.testing.assert_allclose(t, want_t, atol=1e-12)
 
 
+def test_tf_echo_knows_what_was_sent_and_nothing_else():
+    # the node's own output read back: the static edges as sent (the last message only) and
+    # its /tf edge at the stamps it sent, bit for bit; any other value or stamp is TF input
+    rng = np.random.default_rng(11)
+    echo = TfEcho(keep=8)
+    edges = [('enu', 'ned', _wxyz(Rotation.random(random_state=rng)), tuple(rng.normal(size=3))) for _ in range(3)]
+    edges = [(a, f'{b}{k}', q, p) for k, (a, b, q, p) in enumerate(edges)]
+    echo.sent_static(edges)
+    for a, b, q, p in edges:
+        assert echo.is_own(a, b, 0, p, q, True) and echo.is_own('/' + a, b, 123, p, q, True)
+        assert not echo.is_own(a, b, 0, p, q, False)                          # not on /tf
+        assert not echo.is_own(a, b, 0, p, (q[0], q[1], q[2], np.nextafter(q[3], 2.0)), True)
+        assert not echo.is_own(b, a, 0, p, q, True)
+    echo.sent_static(edges[:1])
+    assert not echo.is_own(*edges[1][:2], 0, edges[1][3], edges[1][2], True)
+    q = _wxyz(Rotation.random(random_state=rng))
+    for k in range(20):
+        echo.sent('enu', 'flu', T0 + k, (0.0, 0.0, float(k)), q)
+    assert echo.is_own('enu', 'flu', T0 + 19, (0.0, 0.0, 19.0), q, False)
+    assert not echo.is_own('enu', 'flu', T0 + 19, (0.0, 0.0, 18.0), q, False)
+    assert not echo.is_own('enu', 'base_link', T0 + 19, (0.0, 0.0, 19.0), q, False)
+    assert not echo.is_own('enu', 'flu', T0 + 11, (0.0, 0.0, 11.0), q, False)           # beyond keep
+    assert echo.is_own('enu', 'flu', T0 + 12, (0.0, 0.0, 12.0), q, False)
+
+
 # -- the type -------------------------------------------------------------------------------
 
 def test_built_tf2_msgs_is_the_real_type():
@@ -213,11 +239,8 @@ def ros(ros_node):
 
 
 def _publisher(seconds, bad=False):
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    p = subprocess.Popen([sys.executable, str(SUPPORT / 'tf_publisher.py'), str(T0), str(seconds)]
-                         + (['bad'] if bad else []), stdout=subprocess.PIPE, text=True, env=env)
-    assert p.stdout.readline().startswith('tf_publisher up')
-    return p
+    from support.tf_publisher import spawn
+    return spawn(T0, seconds, bad)
 
 
 def _camera_in_ned(q_frd_ned, kind, v, pt):
@@ -334,19 +357,27 @@ def test_tf_out_equals_pose_enu_and_follows_the_frame_names(ros):
 
 
 def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
+    from support.tf_publisher import BAD
     n = Running(ros, '-p', 'tf_listen:=true')
     try:
         c = n.c
         pub = _publisher(3.0, bad=True)
         try:
-            assert c.spin(30.0, lambda: int(c.values().get('count_tf_received', 0)) >= 10_007 + 2)
+            assert c.spin(30.0, lambda: int(c.values().get('count_tf_received', 0)) >= 10_000 + len(BAD) + 2)
         finally:
             pub.wait(timeout=60)
-        assert c.spin(10.0, lambda: all(int(c.values().get(f'count_tf_{r}', 0)) >= 1 for r in
-                                        ('invalid', 'conflicting_parent', 'protected', 'conflict_with_file'))), \
+        want = collections.Counter(r for _, _, r in BAD)
+        assert c.spin(10.0, lambda: all(int(c.values().get(f'count_tf_{r}', 0)) >= k for r, k in want.items())), \
             {k: v for k, v in c.values().items() if k.startswith('count_tf')}
         v = c.values()
-        assert int(v['count_tf_invalid']) >= 3 and int(v['count_tf_conflicting_parent']) >= 2, v
+        assert {r: int(v[f'count_tf_{r}']) for r in want} == dict(want), v
+        # one WARN for the message, naming each refused edge with its reason (not one per reason)
+        m = n.proc.wait_for(r'TF: \d+ edge\(s\) refused in one message: .*', 10.0)
+        assert m, n.proc.err[-3000:]
+        line = m.group(0)
+        assert line.startswith(f'TF: {len(BAD)} edge(s) refused'), line
+        for parent, child, reason in BAD:
+            assert f'tf_{reason}: TF edge {parent!r} -> {child!r}' in line, (parent, child, reason, line)
         frames = c.call(c.lf, c.LF.Request(), timeout=60.0).frames     # 10 000 frames' YAML: seconds
         assert 'flood_9999' in frames and 'cam2' not in frames and 'cam3' not in frames
         # this node was running before the publisher started: its static frames came in too
@@ -355,13 +386,118 @@ def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
         cq = CAMERA[1]
         want = Rotation.from_quat([cq[1], cq[2], cq[3], cq[0]]).apply([1.0, 0, 0]) + CAMERA[0]
         assert r.success and np.allclose((r.vector.x, r.vector.y, r.vector.z), want, atol=1e-12), r
-        assert n.proc.wait_for('conflicting_parent|already has parent', 5.0)
         # still integrating and answering
         samples = stream(20, t0=T0 + 10_000_000_000)
         assert c.send_stream(samples)
         r = c.transform('flood_9999', 'camera_link', 0, vector=(0.0, 0.0, 0.0))
         assert r.success and r.vector.z == pytest.approx(9999.0)
     finally:
+        n.close()
+
+
+def test_own_tf_output_read_back_is_not_tf_input(ros):
+    # The README's robot configuration with no other TF source: the node hears its own
+    # /tf_static (enu -> ned, base_link -> flu, flu -> frd, ...) and /tf. Found in use: counted
+    # and warned as tf_cycle, tf_conflicting_parent and tf_protected. A foreign edge that
+    # disagrees is still refused.
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from tf2_msgs.msg import TFMessage
+
+    from frames_kin.core.frames.frames_config import load_frames
+    from support.rosclient import FRAMES
+    n_static = len(static_edges(load_frames(FRAMES), 'enu', 'base_link'))
+    n = Running(ros, '-p', 'tf_listen:=true', '-p', 'publish_tf:=true', '-p', 'publish_tf_static:=true',
+                '-p', 'tf_parent_frame:=enu', '-p', 'tf_child_frame:=base_link')
+    pub = None
+    try:
+        c = n.c
+        before = c.call(c.lf, c.LF.Request())
+        samples = stream(60)
+        assert c.send_stream(samples)
+        # every sample's /tf and the whole /tf_static came back ...
+        assert c.spin(20.0, lambda: int(c.values().get('count_tf_received', 0)) >= n_static + len(samples)), \
+            c.values()
+        v = c.values()
+        assert int(v['count_tf_published']) == len(samples), v
+        assert {k: v[k] for k in v if k.startswith('count_tf_') and k not in
+                ('count_tf_received', 'count_tf_published', 'count_tf_own')} == \
+            {f'count_tf_{r}': '0' for r in ('invalid', 'conflicting_parent', 'cycle', 'conflict_with_file', 'protected',
+                                            'old_data', 'unpublished')}, v
+        assert v['count_tf_own'] == v['count_tf_received'], v          # ... and were known as our own
+        after = c.call(c.lf, c.LF.Request())
+        assert (list(after.frames), list(after.parents)) == (list(before.frames), list(before.parents))
+        assert 'refused' not in n.proc.err and c.diag[-1].level == b'\x00', (c.diag[-1].message, n.proc.err[-2000:])
+        # another publisher's enu -> ned, turned by 10 deg: not ours, so tf2's rules refuse it
+        pub = ros.create_publisher(TFMessage, '/tf_static', QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        t = TransformStamped()
+        t.header.frame_id, t.child_frame_id = 'enu', 'ned'
+        r_enu_ned = Rotation.from_quat([math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0])       # (x, y, z, w)
+        x, y, z, w = (Rotation.from_euler('z', 10, degrees=True) * r_enu_ned).as_quat()
+        t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w = x, y, z, w
+        pub.publish(TFMessage(transforms=[t]))
+        assert c.spin(20.0, lambda: int(c.values().get('count_tf_cycle', 0)) == 1), c.values()
+        assert n.proc.wait_for(r"tf_cycle: TF edge 'enu' -> 'ned'", 10.0), n.proc.err[-2000:]
+    finally:
+        if pub is not None:
+            ros.destroy_publisher(pub)
+        n.close()
+
+
+def test_tf_parent_frame_not_on_tf_yet_warns_then_publishes(ros):
+    # tf_parent_frame odom before anything has put odom on TF: nothing can go out on /tf; the
+    # status WARNs naming it and the log says so (found in use: status OK, silence). Once odom
+    # comes on /tf_static, /tf goes out: odom -> flu composed by hand with scipy.
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from tf2_msgs.msg import TFMessage
+    got = []
+    sub = ros.create_subscription(TFMessage, '/tf', got.append, 1000)
+    n = Running(ros, '-p', 'tf_listen:=true', '-p', 'publish_tf:=true', '-p', 'tf_parent_frame:=odom')
+    pub = None
+    try:
+        c = n.c
+        samples = stream(40)
+        assert c.send_stream(samples)
+        assert c.spin(10.0, lambda: int(c.values().get('count_tf_unpublished', 0)) == len(samples)), c.values()
+        k0 = len(c.diag)
+        assert c.spin(10.0, lambda: len(c.diag) > k0)
+        st = c.diag[-1]
+        assert st.level == b'\x01' and "/tf not published: tf_parent_frame 'odom' is not in the frame tree" \
+            in st.message, (st.level, st.message)
+        assert c.values()['count_tf_published'] == '0'
+        assert n.proc.wait_for(r"TF tf_unpublished: .*tf_parent_frame 'odom'", 10.0), n.proc.err[-2000:]
+        # odom in ned: 30 deg about down, 1 m north, 2 m east (a localiser's static map frame)
+        r_ned_odom, p_ned_odom = Rotation.from_euler('z', 30, degrees=True), np.array([1.0, 2.0, 0.0])
+        pub = ros.create_publisher(TFMessage, '/tf_static', QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        t = TransformStamped()
+        t.header.frame_id, t.child_frame_id = 'ned', 'odom'
+        t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = p_ned_odom
+        r = t.transform.rotation
+        r.x, r.y, r.z, r.w = r_ned_odom.as_quat()
+        pub.publish(TFMessage(transforms=[t]))
+        assert c.spin(20.0, lambda: 'odom' in c.call(c.lf, c.LF.Request()).frames)
+        more = stream(30, t0=samples[-1][0] + 5_000_000)
+        assert c.send_stream(more)
+        assert c.spin(10.0, lambda: sum(len(m.transforms) for m in got) >= len(more))
+        k0 = len(c.diag)
+        assert c.spin(10.0, lambda: len(c.diag) > k0)
+        assert c.diag[-1].level == b'\x00' and '/tf' not in c.diag[-1].message, c.diag[-1].message
+        assert c.values()['count_tf_published'] == str(len(more))
+        poses = {stamp_ns(m.header): quat(m.pose.orientation) for m in c.pose}
+        r_frd_flu = Rotation.from_rotvec([math.pi, 0, 0])
+        for tr in (t for m in got for t in m.transforms):
+            assert (tr.header.frame_id, tr.child_frame_id) == ('odom', 'flu')
+            want_r = r_ned_odom.inv() * _rot(poses[stamp_ns(tr.header)]) * r_frd_flu
+            assert (_rot(quat(tr.transform.rotation)).inv() * want_r).magnitude() < 1e-12
+            p = tr.transform.translation
+            np.testing.assert_allclose((p.x, p.y, p.z), r_ned_odom.inv().apply(-p_ned_odom), atol=1e-12)
+    finally:
+        if pub is not None:
+            ros.destroy_publisher(pub)
+        ros.destroy_subscription(sub)
         n.close()
 
 

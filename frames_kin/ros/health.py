@@ -5,7 +5,7 @@ one throttled warning per kind of rejected sample or event (as imu_tools and
 robot_localization log them). Bookkeeping only, no rclpy."""
 import time
 
-__all__ = ['EventLog', 'Window', 'judge']
+__all__ = ['EventLog', 'RefusalLog', 'Window', 'judge']
 
 #: Why a sample was dropped or an integration restarted, in words for the log.
 REASON_TEXT = {
@@ -17,6 +17,8 @@ REASON_TEXT = {
     'tf_conflict_with_file': 'refused: it disagrees with the frames file',
     'tf_protected': "refused: the integrator's own edge",
     'tf_old_data': 'refused: older than the newest sample of its edge (TF_OLD_DATA)',
+    'tf_unpublished': 'nothing published on /tf: a frame between tf_parent_frame and tf_child_frame is '
+                      'not in the frame tree yet (it should come from TF)',
     'zero_stamp': 'header.stamp is zero or before 1970 (negative)',
     'duplicate_stamp': 'same stamp as the previous sample',
     'backwards_stamp': 'stamp older than the previous sample (less than time_jump_threshold back)',
@@ -53,6 +55,44 @@ class EventLog:
         what = 'TF' if reason.startswith('tf_') else 'magnetometer' if reason.startswith('mag_') else 'IMU sample'
         self._log(f'{what} {reason}: {REASON_TEXT.get(reason, reason)}{more}'
                   + (f'; {detail}' if detail else ''))
+
+
+class RefusalLog:
+    """Refused TF edges, each named: one WARN per message with refusals, listing every refused
+    edge with its reason; within ``period`` s of the last WARN they are gathered (with a count
+    per edge) and named in the next one, which ``flush`` (the diagnostics timer) sends when no
+    message comes. At most ``limit`` edges are named in a WARN, the rest are counted."""
+
+    def __init__(self, log, period=5.0, limit=20, clock=time.monotonic):
+        """``log(text)`` writes one line (the node's WARN)."""
+        self._log, self._period, self._limit, self._clock = log, period, limit, clock
+        self._last = None
+        self._pending = {}                  # (reason, parent, child) -> [count, message]
+        self._messages = 0
+
+    def add(self, refused):
+        """The refusals of one message: (reason, parent, child, message) each."""
+        if not refused:
+            return
+        self._messages += 1
+        for reason, parent, child, message in refused:
+            got = self._pending.setdefault((reason, parent, child), [0, message])
+            got[0] += 1
+        self.flush()
+
+    def flush(self):
+        """Send what was gathered, unless a WARN went out less than ``period`` s ago."""
+        now = self._clock()
+        if not self._pending or (self._last is not None and now - self._last < self._period):
+            return
+        items = list(self._pending.items())
+        n_msg = self._messages
+        self._pending, self._messages, self._last = {}, 0, now
+        named = [f'tf_{r}: {msg}' + (f' (x{n})' if n > 1 else '') for (r, _, _), (n, msg) in items[:self._limit]]
+        more = len(items) - self._limit
+        what = 'one message' if n_msg == 1 else f'{n_msg} messages'
+        self._log(f'TF: {len(items)} edge(s) refused in {what}: ' + '; '.join(named)
+                  + (f'; and {more} more edge(s)' if more > 0 else ''))
 
 
 class Window:

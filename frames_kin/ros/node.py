@@ -263,7 +263,8 @@ class AttitudeNode(Node):
                     enc = self._enc_imu[out.frame] = cdr.StampedEncoder(out.frame, cdr.IMU_DOUBLES)
                 self.pub_imu.publish(cdr.imu_in_frame(view, enc, qi, cov))
         if self.tf is not None and self.tf.pub is not None:
-            self.tf.publish(stamp, proc.tf.edge(q, stamp))
+            edge = proc.tf.edge(q, stamp)
+            self.tf.publish(stamp, edge, None if edge is not None else proc.tf.why)
         if proc.enu.on:
             qe = proc.enu.q(q, stamp)
             if qe is not None:
@@ -384,6 +385,10 @@ class AttitudeNode(Node):
         level, message = judge(received, accepted, since, self._p['no_data_timeout'], it.initialized)
         if it.use_mag and not it.mag_received:
             message += '; no imu/mag samples: gravity only'
+        if self.tf is not None:
+            self.tf.refusals.flush()               # refused edges gathered since the last WARN
+            if self.tf.waiting is not None:        # publish_tf on, nothing going out
+                level, message = max(level, 1), f'{message}; /tf not published: {self.tf.waiting}'
         st = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: attitude integrator',
                               hardware_id='frames_kin', level=bytes([level]), message=message)
         vals = {'integrator': it.config.integrator, 'rate_model': it.config.rate_model,

@@ -4,9 +4,11 @@
 flu -> base_link (identity, as the frames file has it) and base_link -> camera_link (translated
 and rotated), then base_link -> lidar on /tf at 50 Hz turning about z at OMEGA rad/s, stamps
 T0 + k * 20 ms. Usage: tf_publisher.py T0_NS SECONDS [bad]. With ``bad`` it also publishes
-every kind of bad transform, and a flood of 10 000 in one message."""
+every kind of bad transform in one message (BAD: parent, child and the reason the node
+gives), and a flood of 10 000 in another."""
 import math
 import os
+import subprocess
 import sys
 import time
 
@@ -17,6 +19,19 @@ from tf2_msgs.msg import TFMessage
 
 OMEGA = 0.1
 CAMERA = ((0.3, -0.1, 0.5), (math.cos(0.3), 0.0, math.sin(0.3), 0.0))   # 0.6 rad about y, (w, x, y, z)
+BAD = (('imu_link', 'camera_link', 'conflicting_parent'), ('camera_link', 'flu', 'conflict_with_file'),
+       ('camera_link', 'ned', 'cycle'), ('camera_link', 'cam2', 'invalid'), ('camera_link', 'cam3', 'invalid'),
+       ('camera_link', 'cam5', 'invalid'), ('', 'cam4', 'invalid'), ('ned', 'frd', 'protected'),
+       ('frd', 'flu', 'conflict_with_file'))
+
+
+def spawn(t0, seconds, bad=False):
+    """This script in its own process (loopback DDS), once it has published /tf_static."""
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    p = subprocess.Popen([sys.executable, __file__, str(t0), str(seconds)] + (['bad'] if bad else []),
+                         stdout=subprocess.PIPE, text=True, env=env)
+    assert p.stdout.readline().startswith('tf_publisher up')
+    return p
 
 
 def tf(parent, child, stamp, p, q):
@@ -55,9 +70,11 @@ def main():
         time.sleep(0.5)
         nan = float('nan')
         msgs = [tf('imu_link', 'camera_link', t0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),        # a second parent
-                tf('camera_link', 'flu', t0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),   # a cycle, flu's 2nd parent
+                tf('camera_link', 'flu', t0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),   # flu's parent is the file's
+                tf('camera_link', 'ned', t0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),   # a cycle (ned is the root)
                 tf('camera_link', 'cam2', t0, (nan, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),          # NaN
                 tf('camera_link', 'cam3', t0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)),            # zero quaternion
+                tf('camera_link', 'cam5', t0, (0.0, 0.0, 0.0), (0.9, 0.0, 0.0, 0.0)),            # norm 0.9
                 tf('', 'cam4', t0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),                       # empty frame id
                 tf('ned', 'frd', t0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),                     # the integrator's edge
                 tf('frd', 'flu', t0, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0))]             # disagrees with the file

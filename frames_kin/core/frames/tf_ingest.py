@@ -7,7 +7,7 @@
 
 - a new child becomes a static edge (``/tf_static``) or a dynamic one with history and
   interpolation (``/tf``);
-- one parent per child: another parent for a known child is refused (``conflicting_parent``),
+- one parent per child: another parent for a child TF gave is refused (``conflicting_parent``),
   as is an edge that would close a cycle (``cycle``);
 - NaN or infinite values, a quaternion off unit norm, an empty frame id or a child that is its
   own parent are refused (``invalid``); a ``/tf`` sample older than the newest one of its edge
@@ -15,7 +15,7 @@
 - the edges the tree had before (the frames file, and the integrator's own ``protected`` edge)
   are not overwritten: a TF edge for one of them is taken only when it agrees (same parent and
   kind, values within 1e-9 for a static one), otherwise refused naming both sources
-  (``conflict_with_file``; ``protected`` for the integrator's edge);
+  (``conflict_with_file``, another parent included; ``protected`` for the integrator's edge);
 - a leading ``/`` of a frame id is dropped (tf2 does the same).
 
 Each refusal raises ``TfRejected`` with a ``reason`` (one of ``REASONS``) and a message; the
@@ -73,9 +73,13 @@ class TfIngest:
         if edge is not None:
             old_parent, old_kind, oq, op = edge
             if old_parent != parent:
-                src = 'the frames file' if child in self.file_edges else 'TF'
+                # a frame of the file is the file's: another parent is a disagreement with it
+                # (README), a second parent of a TF frame is tf2's one-parent rule
+                if child in self.file_edges:
+                    raise TfRejected('conflict_with_file', f'TF edge {parent!r} -> {child!r} disagrees with the '
+                                     f'frames file: {child!r} has parent {old_parent!r} there')
                 raise TfRejected('conflicting_parent', f'TF edge {parent!r} -> {child!r}: {child!r} already has '
-                                 f'parent {old_parent!r} (from {src}); a frame has one parent')
+                                 f'parent {old_parent!r} (from TF); a frame has one parent')
             if child in self.file_edges:
                 same = (old_kind == kind == 'static' and max(abs(a - b) for a, b in zip(op, p)) <= 1e-9
                         and min(max(abs(a - b) for a, b in zip(oq, q)), max(abs(a + b) for a, b in zip(oq, q))) <= 1e-9)

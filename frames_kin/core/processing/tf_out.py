@@ -4,7 +4,8 @@
 
 With static paths parent -> world and body -> child (the usual case) it is
 ``M_parent_world . (q_frd_ned, 0) . M_body_child``; otherwise a lookup at the sample's stamp
-(TF may bring the parent later: until then nothing is published). The rotation's sign is
+(TF may bring the parent later: until then nothing is published, and ``why`` names the
+frame that is missing). The rotation's sign is
 chosen with ``w >= 0``, as ``attitude/pose_enu``.
 """
 import numpy as np
@@ -25,6 +26,7 @@ class TfOut:
         self.parent, self.child = p['tf_parent_frame'], p['tf_child_frame']
         self.world, self.body = p['world_frame'], p['body_frame']
         self._version, self._ends = None, None
+        self.why = None                         # why the last edge() gave None (a sentence), else None
 
     def _static_ends(self):
         if self._version != self.tree.version:
@@ -49,10 +51,19 @@ class TfOut:
         else:
             try:
                 m = self.tree.lookup(self.parent, self.child, stamp_ns)
-            except FramesKinError:
+            except FramesKinError as exc:
+                self.why = self._why(exc)
                 return None
             p, q = m.p, m.q
+        self.why = None
         return p, (q if q[0] >= 0.0 else (-q[0], -q[1], -q[2], -q[3]))
+
+    def _why(self, exc):
+        # the frame a user has to provide, by its parameter's name; else the lookup's reason
+        for name, f in (('tf_parent_frame', self.parent), ('tf_child_frame', self.child)):
+            if not self.tree.has_frame(f):
+                return f'{name} {f!r} is not in the frame tree (not on TF yet?)'
+        return f'{self.parent!r} -> {self.child!r}: {exc}'
 
     def rows(self, q_frd_ned):
         """((N, 3), (N, 4)) of (N, 4) attitudes (FramesKinError when the ends are not static)."""
