@@ -2,10 +2,12 @@
 # SPDX-License-Identifier: Apache-2.0
 """frames-kin-play over real DDS: what a subscriber sees with the default options, --rate,
 --loop and --no-clock, and the wait for subscribers."""
+import math
 import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from frames_kin.tools.simulate import main as simulate
@@ -136,3 +138,67 @@ def test_loop_starts_again(ros, bag):
     stamps = [s for s, _ in w.imu]
     first = stamps[0]
     assert stamps.count(first) >= 2 and stamps.index(first, 1) == 201
+
+
+def test_loop_into_a_sim_time_node_keeps_each_pass_and_resets_once_a_loop(ros, bag):
+    # Found in use: with use_sim_time the last sample of each pass came out with the reset
+    # attitude (/clock jumped back before that sample was integrated), and each loop logged two
+    # resets. Oracles: every pass gives the same attitudes (same samples, same initial attitude),
+    # and the last sample of a pass is within |w| dt (the bag's rates) of the one before it.
+    from scipy.spatial.transform import Rotation
+
+    from frames_kin.tools import bagio
+    from support.rosclient import Running, stamp_ns
+    n = Running(ros, '-p', 'use_sim_time:=true')
+    c, closed = n.c, False
+    with bagio.open_reader(str(bag)) as r:
+        rates = dict(zip(*_imu_rates(r)))
+    stamps = sorted(rates)
+    p = play(bag, '--topics', '/imu/data_raw', '--rate', '4', '--loop')
+    try:
+        assert c.spin(90.0, lambda: sum(1 for m in c.pose if stamp_ns(m.header) == stamps[-1]) >= 4), len(c.pose)
+    finally:
+        p.terminate()
+        finish(p, 10)
+    try:
+        # play is stopped: until the node's count and the poses received agree (every pose in)
+        assert c.spin(10.0, lambda: c.diag and int(c.values().get('count_accepted', 0)) == len(c.pose)), \
+            (c.values().get('count_accepted'), len(c.pose))
+        got = [(stamp_ns(m.header), m.pose.orientation) for m in c.pose]
+        passes, cur = [], []
+        for s, o in got:
+            if cur and s < cur[-1][0]:
+                passes.append(cur)
+                cur = []
+            cur.append((s, Rotation.from_quat([o.x, o.y, o.z, o.w])))
+        passes.append(cur)
+        full = [ps for ps in passes[1:] if [s for s, _ in ps] == stamps]     # the first may be joined late
+        assert len(full) >= 2, [len(ps) for ps in passes]
+        ref = full[0]
+        for ps in full:
+            for (s, r), (_, r0) in zip(ps, ref):
+                assert (r.inv() * r0).magnitude() < 1e-9, s
+            (_, a), (s_last, b) = ps[-2], ps[-1]
+            dt = (s_last - ps[-2][0]) * 1e-9
+            step = np.linalg.norm(rates[s_last]) * dt
+            assert (a.inv() * b).magnitude() < 2 * step + 1e-9, (math.degrees((a.inv() * b).magnitude()), step)
+        loops = len(passes) - 1
+        v = c.values()
+        assert int(v['count_accepted']) == len(got), (v['count_accepted'], len(got))
+        assert int(v['count_time_jump_reset']) == loops, (v['count_time_jump_reset'], [len(ps) for ps in passes])
+        err, closed = n.close(), True
+        assert 'clock jumped back' not in err, err[-3000:]
+    finally:
+        if not closed:
+            n.close(check=False)
+
+
+def _imu_rates(reader):
+    from frames_kin.tools import bagio
+    cons = [con for con in reader.connections if con.topic == '/imu/data_raw']
+    out_s, out_w = [], []
+    for con, _, raw in bagio.iter_messages(reader, cons, '/imu/data_raw'):
+        m = reader.deserialize(raw, con.msgtype)
+        out_s.append(m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec)
+        out_w.append(np.array([m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]))
+    return out_s, out_w

@@ -74,6 +74,7 @@ class AttitudeNode(Node):
         self._n_in = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
         self._last_rx = None
+        self._clock_back = None            # [clock ns after a jump back, samples then, idle ticks]
         self._encoders()
         self.tf = None
         if p['tf_listen'] or p['publish_tf'] or p['publish_tf_static']:
@@ -207,6 +208,9 @@ class AttitudeNode(Node):
         view, w_imu, cov0, a_imu = d
         proc = self.proc
         with self._lock:
+            cb = self._clock_back
+            if cb is not None and view.stamp_ns <= cb[0] + self.integrator.config.time_jump_threshold * 1e9:
+                self._clock_back = None    # the new time base: the stream's own rule resets, once
             n = proc.n_accepted
             out = proc.imu(view.stamp_ns, view.frame_id, w_imu, a_imu, cov0 != -1.0)
             self._window.accepted += proc.n_accepted - n
@@ -275,17 +279,40 @@ class AttitudeNode(Node):
                                 throttle_duration_sec=5.0)
 
     def _on_clock_jump(self, jump):
-        # The IMU pump may have seen the new time base first (its samples jump back too, and
-        # the integrator resets on them): reset only an integrator that is still ahead.
+        # Not a reset yet: /clock and the IMU are separate topics, so on a bag loop the last
+        # samples of the pass may come after the jump, and must keep their attitude; the first
+        # sample of the new time base resets by its stamp (the stream's rule, the replay's too).
+        # Only a stream that stays silent is reset by the clock (_clock_reset_if_idle).
         if jump.clock_change != 0 or jump.delta.nanoseconds < 0:
             now = self.get_clock().now().nanoseconds
             with self._lock:
                 last = self.integrator.stamp_ns
                 if last is None or last - now <= self.integrator.config.time_jump_threshold * 1e9:
                     return
-                self.integrator.reset()
-                self.tree.clear_history(self._p['body_frame'])
-            self.get_logger().warn('clock jumped back: attitude reset to the initial attitude')
+                self._clock_back = [now, self._n_in, 0]
+
+    def _clock_reset_if_idle(self):
+        """On the diagnostics timer: the clock jumped back and no IMU sample came for a whole
+        period since: reset to the initial attitude (the history is gone with the old time)."""
+        if self._clock_back is None:
+            return
+        with self._lock:
+            cb = self._clock_back
+            if cb is None:
+                return
+            if cb[1] != self._n_in:             # samples of the old time base still coming
+                cb[1], cb[2] = self._n_in, 0
+                return
+            cb[2] += 1
+            if cb[2] < 2:                       # the first tick may follow the jump at once
+                return
+            self._clock_back = None
+            last = self.integrator.stamp_ns
+            if last is None or last - cb[0] <= self.integrator.config.time_jump_threshold * 1e9:
+                return
+            self.integrator.reset()
+            self.tree.clear_history(self._p['body_frame'])
+        self.get_logger().warn('clock jumped back: attitude reset to the initial attitude')
 
     # -- services -------------------------------------------------------------------------
 
@@ -373,6 +400,7 @@ class AttitudeNode(Node):
         return c
 
     def _diagnostics(self):
+        self._clock_reset_if_idle()
         now = time.monotonic()
         dt = now - self._rate_t0
         self.input_rate = self._rate_n / dt if dt > 0 else 0.0
