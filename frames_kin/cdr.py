@@ -13,7 +13,7 @@ read (Fast CDR leaves them uninitialised).
 import struct
 
 __all__ = ['IMU_DOUBLES', 'ImuView', 'StampedEncoder', 'TfEncoder', 'data_offset', 'decode_imu', 'decode_stamped',
-           'encode_tf', 'header_block', 'imu_in_frame', 'imu_with_orientation']
+           'decode_tf', 'encode_tf', 'header_block', 'imu_in_frame', 'imu_with_orientation']
 
 #: Doubles of sensor_msgs/Imu after the header: orientation (4, x y z w), its covariance (9),
 #: angular_velocity (3), its covariance (9), linear_acceleration (3), its covariance (9).
@@ -135,6 +135,31 @@ def encode_tf(transforms):
         align(8)
         out += struct.pack('<7d', p[0], p[1], p[2], q[1], q[2], q[3], q[0])
     return bytes(out)
+
+
+def decode_tf(raw):
+    """The (stamp ns, parent, child, (x, y, z) m, (w, x, y, z)) transforms of a serialized
+    ``tf2_msgs/TFMessage`` (``encode_tf``'s inverse), or None when the bytes are not one."""
+    try:
+        if raw[0] != 0 or raw[1] != 1:
+            return None
+        (n,), off, out = struct.unpack_from('<I', raw, 4), 8, []
+        for _ in range(n):
+            off += (-(off - 4)) % 4
+            sec, nsec, k = _HEAD.unpack_from(raw, off)
+            parent = raw[off + 12:off + 12 + k - 1].decode('utf-8', 'replace')
+            off += 12 + k
+            off += (-(off - 4)) % 4
+            (k,) = struct.unpack_from('<I', raw, off)
+            child = raw[off + 4:off + 4 + k - 1].decode('utf-8', 'replace')
+            off += 4 + k
+            off += (-(off - 4)) % 8
+            x, y, z, qx, qy, qz, qw = struct.unpack_from('<7d', raw, off)
+            off += 56
+            out.append((sec * 1_000_000_000 + nsec, parent, child, (x, y, z), (qw, qx, qy, qz)))
+        return out if off == len(raw) else None
+    except (struct.error, IndexError):
+        return None
 
 
 def imu_with_orientation(view, q_xyzw, cov9):

@@ -57,6 +57,11 @@ def test_tf_messages_as_rosbags_writes_them(parent, child):
     one = T['tf2_msgs/msg/TFMessage'](transforms=msg.transforms[:1])
     s, a, b, p, q = items[0]
     assert cdr.TfEncoder(a, b).encode(s, p, q) == bytes(ts.serialize_cdr(one, bagio.TF)) == cdr.encode_tf(items[:1])
+    # and read back (FrameListener follows /tf with it): rosbags' bytes give the same values
+    raw = bytes(ts.serialize_cdr(msg, bagio.TF))
+    assert cdr.decode_tf(raw) == [(s, a, b, tuple(p), tuple(q)) for s, a, b, p, q in items]
+    assert cdr.decode_tf(bytes(ts.serialize_cdr(T['tf2_msgs/msg/TFMessage'](transforms=[]), bagio.TF))) == []
+    assert cdr.decode_tf(raw[:-1]) is None and cdr.decode_tf(raw + b'\x00' * 8) is None
 
 
 def test_imu_under_another_frame_keeps_every_other_value():

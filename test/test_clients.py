@@ -4,14 +4,17 @@
 answers as the service, typed errors with the service's message, and the listener's local
 lookups equal to the service's to 1e-12 at the same stamps."""
 import math
+import subprocess
+import sys
 import threading
+import time
 
 import numpy as np
 import pytest
 
 from frames_kin.core import errors
 from support.env import require_ros
-from support.rosclient import Running, stamp_ns, stream
+from support.rosclient import Running, stamp_ns, stream, T0
 
 MOUNTED = """frames:
   - {name: frd, parent: ned, dynamic: true}
@@ -138,3 +141,113 @@ def test_frame_listener_answers_locally_like_the_service(ros, running):
         assert fl.samples >= 90, fl.samples              # (a reliable queue of 100 may drop a few in a burst)
     finally:
         fl.destroy()
+
+
+def _rot(q):
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_quat([q[1], q[2], q[3], q[0]])
+
+
+def _latest_or_none(fl, target, source):
+    try:
+        return fl.lookup(target, source)
+    except errors.ExtrapolationError:
+        return None
+
+
+def test_frame_listener_follows_tf_edges_and_says_when_data_is_stale(ros, running):
+    # Found in use: a dynamic frame the node has from /tf (tf_listen) never answered in the
+    # listener ('no data yet'), and with the node down the listener went on giving the last
+    # attitude as the current one. The oracle: the publisher's lidar turns about z at OMEGA.
+    from scipy.spatial.transform import Rotation
+
+    from frames_kin.ros.client import FrameListener
+    from support.tf_publisher import OMEGA, spawn
+    pub = spawn(T0, 120.0)
+    fl = None
+    n = Running(ros, '-p', 'tf_listen:=true', ns='/tfl')
+    try:
+        c = n.c
+        assert c.spin(20.0, lambda: 'lidar' in c.call(c.lf, c.LF.Request()).frames)
+        fl = FrameListener(ros, prefix='/tfl', max_age_s=1.0)
+        samples = []
+        for k in range(20):                                # until the listener's subscriptions match
+            samples = stream(20, t0=T0 + k * 200_000_000)
+            assert c.send_stream(samples)
+            if fl.wait(0.5):
+                break
+        assert fl.wait(0.0)
+        assert c.spin(10.0, lambda: _latest_or_none(fl, 'base_link', 'lidar') is not None)
+        for _ in range(3):                                 # at three of the publisher's stamps
+            s = fl.tree.latest_stamp('base_link', 'lidar')
+            m = fl.lookup('base_link', 'lidar', stamp=s)
+            want = Rotation.from_rotvec([0.0, 0.0, OMEGA * (s - T0) * 1e-9])
+            assert (_rot(m.q).inv() * want).magnitude() < 1e-12
+            np.testing.assert_allclose(m.p, (0.1, 0.0, 0.2), atol=1e-15)
+            r = c.transform('lidar', 'base_link', 1, vector=(1.0, 0.0, 0.0), stamp=s)    # the node agrees
+            assert r.success, r.message
+            np.testing.assert_allclose(fl.transform_vector('lidar', 'base_link', (1.0, 0.0, 0.0), stamp=s),
+                                       (r.vector.x, r.vector.y, r.vector.z), rtol=0, atol=1e-12)
+            assert c.spin(5.0, lambda: fl.tree.latest_stamp('base_link', 'lidar') > s)
+        # the /tf source stops: its edge goes stale at the latest; a stamp of its history still
+        # answers, and so do static paths
+        pub.terminate()
+        pub.wait(timeout=30)
+        s = fl.tree.latest_stamp('base_link', 'lidar')
+        assert c.spin(20.0, lambda: _latest_or_none(fl, 'base_link', 'lidar') is None)
+        with pytest.raises(errors.StaleDataError, match=r"'lidar' in 'base_link' was received .* max_age_s 1 s"):
+            fl.lookup('base_link', 'lidar')
+        assert fl.lookup('base_link', 'lidar', stamp=s).stamp_ns == s
+        np.testing.assert_allclose(fl.transform_vector('flu', 'frd', (1.0, 2.0, 3.0)), (1.0, -2.0, -3.0), atol=1e-15)
+        # the attitude: current while the node publishes, stale once it is down
+        more = stream(40, t0=samples[-1][0] + 5_000_000)
+        assert c.send_stream(more)
+        assert c.spin(5.0, lambda: fl.tree.latest_stamp('ned', 'frd') == more[-1][0])
+        q_last = fl.lookup('ned', 'frd').q                  # received well within max_age_s
+        n.close()
+        n = None
+        assert c.spin(20.0, lambda: _latest_or_none(fl, 'ned', 'frd') is None)
+        with pytest.raises(errors.StaleDataError, match=r"'frd' in 'ned'"):
+            fl.transform_vector('frd', 'ned', (1.0, 0.0, 0.0))
+        assert fl.lookup('ned', 'frd', stamp=more[-1][0]).q == q_last
+    finally:
+        if fl is not None:
+            fl.destroy()
+        if n is not None:
+            n.close(check=False)
+        if pub.poll() is None:
+            pub.terminate()
+            pub.wait(timeout=30)
+
+
+def test_listener_left_to_rclpy_shutdown_exits_cleanly(running):
+    # Found in use: rclpy.shutdown() with a FrameListener not destroyed aborted the process
+    # ('terminate called without an active exception', rc 134). The context's shutdown stops it.
+    code = ('import rclpy\n'
+            'from frames_kin.ros.client import FrameListener\n'
+            'rclpy.init()\n'
+            "node = rclpy.create_node('forgetful')\n"
+            'fl = FrameListener(node, timeout=30.0)\n'
+            'assert fl.wait(30.0)\n'
+            "print('listening', flush=True)\n"
+            'rclpy.shutdown()\n'
+            "print('shut down', flush=True)\n")
+    for k in range(2):
+        # the node publishes all the while: the listener's thread is busy when rclpy shuts down
+        stop = threading.Event()
+
+        def feed():
+            t = T0 + (50 + 10 * k) * 10 ** 9
+            while not stop.is_set():
+                t += 5_000_000
+                running.c.send(t, (0.1, -0.2, 0.3))
+                time.sleep(0.005)                          # pacing only
+        th = threading.Thread(target=feed, daemon=True)
+        th.start()
+        try:
+            p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+        finally:
+            stop.set()
+            th.join(timeout=10)
+        assert p.returncode == 0 and 'terminate called' not in p.stderr, (p.returncode, p.stderr[-2000:])
+        assert p.stdout.split() == ['listening', 'shut', 'down'], p.stdout

@@ -59,6 +59,11 @@ class ExtrapolationError(TransformError):
     """The requested time lies outside the history held for an edge on the path."""
 
 
+class StaleDataError(ExtrapolationError):
+    """A lookup at the latest time whose newest data is older than the caller's limit (the
+    source stopped publishing): answering would give an old attitude as the current one."""
+
+
 class FrameTreeError(TransformError, ValueError):
     """Adding an edge would break the tree: cycle, second parent, duplicate or bad values."""
 

@@ -9,8 +9,10 @@
   slower with each, docs/node.md). Errors are raised typed, with the service's message.
 - ``FrameListener(node)``: the same queries answered locally from a copy of the node's frame
   tree (``core.FrameTree``): the static part fetched once with ``list_frames``, the attitude
-  from ``attitude/pose`` and ``attitude/twist`` as they are published. No round trip; what
-  tf2's ``TransformListener`` is to ``lookup_transform``.
+  from ``attitude/pose`` and ``attitude/twist`` as they are published, the node's dynamic
+  edges from ``/tf`` as they are published there. No round trip; what tf2's
+  ``TransformListener`` is to ``lookup_transform``. A latest-time query on data older than
+  ``max_age_s`` raises ``StaleDataError``.
 
 Neither touches the caller's executor: their endpoints are the node's but are served on their
 own wait sets (the listener in a thread of its own), so they work whether or not, and however,
@@ -180,31 +182,54 @@ class FrameClient:
 class FrameListener:
     """A local copy of attitude_node's frame tree, kept current from its topics.
 
-    ``FrameListener(node, prefix='')``: ``prefix`` is where the node's names live (its
-    namespace, e.g. ``/robot1``; '' for names relative to ``node``). ``wait(timeout)`` blocks
-    until the static tree is fetched and one attitude sample has arrived. Queries are those
-    of ``FrameClient`` but answered from ``tree`` (a ``core.FrameTree``), raising the core's
-    FrameLookupError, ConnectivityError or ExtrapolationError. ``history_s`` bounds the
-    samples kept for stamped lookups, like the node's own parameter.
+    ``FrameListener(node, prefix='', history_s=10.0, timeout=10.0, max_age_s=1.0)``:
+    ``prefix`` is where the node's names live (its namespace, e.g. ``/robot1``; '' for names
+    relative to ``node``). ``wait(timeout)`` blocks until the static tree is fetched and one
+    attitude sample has arrived. Queries are those of ``FrameClient`` but answered from
+    ``tree`` (a ``core.FrameTree``), raising the core's FrameLookupError, ConnectivityError or
+    ExtrapolationError. ``history_s`` bounds the samples kept for stamped lookups, like the
+    node's own parameter.
+
+    Moving edges: the attitude (``body_frame`` in ``world_frame``) from ``attitude/pose`` and
+    ``attitude/twist``; the node's dynamic edges that came from ``/tf`` (``tf_listen``) from
+    ``/tf`` itself, for the frames and parents the node's tree had at the last ``refresh()``
+    (a frame that reached the node later is known after the next ``refresh()``).
+
+    Staleness: a query at the latest time (``stamp`` None or 0) whose path crosses a moving
+    edge that received nothing for more than ``max_age_s`` s (wall time, so bags and sim time
+    alike) raises ``StaleDataError`` (an ExtrapolationError) instead of answering with the last
+    attitude as if it were current: the node is down or its output stopped. None turns the
+    check off. A query at an explicit stamp is answered from the history as it is.
+
+    Shutdown: the listener stops its thread and releases its endpoints when the node's context
+    shuts down (``rclpy.shutdown()``), so ``destroy()`` is optional there.
     """
 
-    def __init__(self, node, prefix='', history_s=10.0, timeout=10.0):
+    def __init__(self, node, prefix='', history_s=10.0, timeout=10.0, max_age_s=1.0):
         """Fetch the static tree now (``ServiceUnavailable`` if the node does not answer within
-        ``timeout``) and start the thread that follows the attitude."""
+        ``timeout``) and start the thread that follows the attitude and /tf."""
         from geometry_msgs.msg import PoseStamped, TwistStamped
+        from tf2_msgs.msg import TFMessage
 
         from frames_kin_interfaces.srv import ListFrames
         from .pump import Pump
+        from .tf_bridge import DYNAMIC_QOS
+        if max_age_s is not None and not max_age_s > 0:
+            raise errors.InvalidInputError(f'FrameListener: max_age_s must be > 0 or None, got {max_age_s!r}')
         p = (prefix.rstrip('/') + '/') if prefix else ''
         self._history_s = history_s
+        self.max_age_s = max_age_s
         self._lf = _RawClient(node, ListFrames, p + 'list_frames')
         self._ListFrames = ListFrames
         self._lock = threading.Lock()
         self._pending = {}                # stamp -> (q or None, w or None) until both came
+        self._rx = {}                     # moving child frame -> time.monotonic() of its last sample
+        self._dynamic = {}                # TF-fed dynamic child -> its parent
         self.samples = 0
         self._got = threading.Event()
         self.tree = None
         self.world = self.body = None
+        self._destroyed = False
         if not self._lf.wait_for_service(timeout):
             raise ServiceUnavailable(f'no attitude_node answers {self._lf.name} within {timeout:g} s')
         self.refresh(timeout)
@@ -212,7 +237,11 @@ class FrameListener:
         self._pump = Pump(node)
         self._pump.add_subscription(PoseStamped, p + 'attitude/pose', qos, self._on_pose)
         self._pump.add_subscription(TwistStamped, p + 'attitude/twist', qos, self._on_twist)
+        self._pump.add_subscription(TFMessage, '/tf', DYNAMIC_QOS, self._on_tf)
         self._pump.start()
+        # without this, rclpy.shutdown() with the thread still in its wait set aborts the
+        # process at exit (std::terminate, rc 134); the context holds a weak reference only
+        node.context.on_shutdown(self._on_shutdown)
 
     def refresh(self, timeout=10.0):
         """Fetch the node's frames again (e.g. after frames arrived from TF at the node)."""
@@ -220,7 +249,7 @@ class FrameListener:
         res = self._lf.call(self._ListFrames.Request(), timeout)
         d = safe_load(res.yaml) or {}
         tree = FrameTree(history_s=self._history_s)
-        dynamic = []
+        dynamic = {}
         # parents before children: a frame is added once its parent is known (or is a root)
         todo = dict(d)
         known = {f for f, par in zip(res.frames, res.parents) if not par}
@@ -233,7 +262,7 @@ class FrameListener:
                 q, pp = tuple(e['quaternion_wxyz']), tuple(e['translation'])
                 if e['kind'] == 'dynamic':
                     tree.add_frame(c, e['parent'], dynamic=True)
-                    dynamic.append((c, e['parent']))
+                    dynamic[c] = e['parent']
                 elif e['kind'] == 'rate':
                     tree.add_frame(c, e['parent'], q, pp, w=tuple(e['angular_velocity']),
                                    v=tuple(e['velocity']), t_ref_ns=int(e['t_ref_ns']))
@@ -243,10 +272,12 @@ class FrameListener:
         with self._lock:
             old = self.tree
             self.tree = tree
+            if old is not None:                   # keep what was received on every moving edge
+                for c, parent in dynamic.items():
+                    if old.has_frame(c) and old.parent(c) == parent:
+                        for smp in list(old._edges[c].hist):
+                            tree.set_dynamic(c, *smp)
             self._dynamic = dynamic
-            if old is not None and self.body is not None:        # keep what was received
-                for s in list(old._edges[self.body].hist):
-                    tree.set_dynamic(self.body, *s)
 
     def wait(self, timeout=10.0):
         """Until an attitude sample has arrived (True) or ``timeout`` s passed (False)."""
@@ -265,6 +296,24 @@ class FrameListener:
             return
         stamp, frame, v = d
         self._join(stamp, 1, (v[3], v[4], v[5]), body=frame)
+
+    def _on_tf(self, raw):
+        # the node's TF-fed dynamic edges; anything else on /tf (the node's own publish_tf
+        # output, edges the node refused or does not know) is not in the copy and is skipped
+        msg = cdr.decode_tf(raw)
+        if not msg:
+            return
+        now = time.monotonic()
+        with self._lock:
+            for stamp, parent, child, p, q in msg:
+                parent, child = parent.lstrip('/'), child.lstrip('/')
+                if child == self.body or self._dynamic.get(child) != parent:
+                    continue
+                try:
+                    self.tree.set_dynamic(child, stamp, q, p)
+                except errors.FramesKinError:             # older than the newest, or bad values
+                    continue                              # (the node refuses them too)
+                self._rx[child] = now
 
     def _join(self, stamp, i, value, world=None, body=None):
         with self._lock:
@@ -286,26 +335,47 @@ class FrameListener:
             except errors.ExtrapolationError:            # the node reset: stamps went back
                 self.tree.clear_history(self.body)
                 self.tree.set_dynamic(self.body, stamp, q, w=w)
+            self._rx[self.body] = time.monotonic()
             self.samples += 1
         self._got.set()
 
+    def _stamp(self, target, source, stamp):
+        """The stamp to query at; at the latest, StaleDataError when a moving edge of the path
+        has been silent for more than max_age_s."""
+        ns = 0 if stamp is None else _stamp_ns(stamp)
+        if ns == 0 and self.max_age_s is not None:
+            now = time.monotonic()
+            for f in self.tree.moving_edges(target, source):
+                t = self._rx.get(f)
+                if t is not None and now - t > self.max_age_s:
+                    raise errors.StaleDataError(
+                        f'the latest {f!r} in {self.tree.parent(f)!r} was received {now - t:.3g} s ago, more than '
+                        f'max_age_s {self.max_age_s:g} s (is attitude_node, or the /tf source, still running?)')
+        return ns
+
     def transform_point(self, source, target, xyz, stamp=None):
         """A position, source -> target (the core's ``FrameTree.transform_point``)."""
-        return self.tree.transform_point(target, source, xyz, 0 if stamp is None else _stamp_ns(stamp))
+        return self.tree.transform_point(target, source, xyz, self._stamp(target, source, stamp))
 
     def transform_vector(self, source, target, xyz, stamp=None):
         """A free vector, source -> target (rotation only)."""
-        return self.tree.transform_vector(target, source, xyz, 0 if stamp is None else _stamp_ns(stamp))
+        return self.tree.transform_vector(target, source, xyz, self._stamp(target, source, stamp))
 
     def transform_velocity(self, source, target, xyz, point=(0.0, 0.0, 0.0), stamp=None):
         """A velocity at ``point``, source -> target (transport theorem)."""
-        return self.tree.transform_velocity(target, source, xyz, point, 0 if stamp is None else _stamp_ns(stamp))
+        return self.tree.transform_velocity(target, source, xyz, point, self._stamp(target, source, stamp))
 
     def lookup(self, target, source, stamp=None):
         """The core ``Motion`` of ``source`` in ``target`` (tf2's order: target first)."""
-        return self.tree.lookup(target, source, 0 if stamp is None else _stamp_ns(stamp))
+        return self.tree.lookup(target, source, self._stamp(target, source, stamp))
+
+    def _on_shutdown(self):
+        self.destroy()
 
     def destroy(self):
-        """Stop following and release the endpoints."""
+        """Stop following and release the endpoints (again: nothing)."""
+        if self._destroyed:
+            return
+        self._destroyed = True
         self._pump.stop()
         self._lf.destroy()

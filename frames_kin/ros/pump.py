@@ -53,7 +53,7 @@ class Pump:
         self._subs = []
         self._srvs = []
         self._gc = GuardCondition(None, None, context=self._context)
-        self._stop = False
+        self._stop = self._stopped = False
         self._thread = threading.Thread(target=self._run, name='frames_kin pump', daemon=True)
 
     def add_subscription(self, msg_type, topic, qos, callback):
@@ -94,8 +94,12 @@ class Pump:
         self._thread.start()
 
     def stop(self, timeout=2.0):
-        """Stop the thread (waits up to ``timeout`` s) and destroy the entities."""
-        self._stop = True
+        """Stop the thread (waits up to ``timeout`` s) and destroy the entities; a second call
+        does nothing. Safe from a context's on_shutdown callback: the thread never asks the
+        context anything once stopping (its lock is held during those callbacks)."""
+        if self._stopped:
+            return
+        self._stopped = self._stop = True
         try:
             self._gc.trigger()
         except Exception:            # the context may be shut down already
@@ -106,8 +110,12 @@ class Pump:
             e.handle.destroy_when_not_in_use()
         self._gc.destroy()
 
+    def _down(self):
+        # stopping, or the context shut down; never asks the context while stopping
+        return self._stop or not self._context.ok()
+
     def _error(self, exc):
-        if self._context.ok() and self._on_error is not None:
+        if not self._down() and self._on_error is not None:
             self._on_error(exc)
 
     def _run(self):
@@ -161,7 +169,7 @@ class Pump:
             try:
                 cb(got[0])
             except Exception as exc:
-                if not self._context.ok():
+                if self._down():
                     return False
                 self._error(exc)
         return False
@@ -185,7 +193,7 @@ class Pump:
             try:
                 res = s.callback(req) if s.take_type else s.callback(req, s.type.Response())
             except Exception as exc:
-                if not self._context.ok():
+                if self._down():
                     return False
                 self._error(exc)
                 res = _failed(s.type.Response(), exc)      # a caller never waits for nothing
@@ -202,7 +210,7 @@ class Pump:
                 s.served += 1
                 return True
             except Exception as exc:
-                if not self._context.ok():
+                if self._down():
                     return False
                 self._error(exc)
                 if not (retry and isinstance(exc, _CONVERSION_ERRORS)):     # the transport: no second try

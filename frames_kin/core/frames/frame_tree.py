@@ -491,6 +491,13 @@ class FrameTree:
             up_t, up_s, _, _, _ = self._path(target, source)
             return all(self._edges[f].kind == 'static' for f in up_t + up_s)
 
+    def moving_edges(self, target, source):
+        """The child frames of the dynamic edges between the two frames (() for a static path);
+        raises like ``lookup`` for unknown or unconnected frames."""
+        with self._lock:
+            up_t, up_s, _, _, _ = self._path(target, source)
+            return tuple(f for f in up_t + up_s if self._edges[f].kind == 'dynamic')
+
     def lookup(self, target, source, stamp_ns=0):
         """``M_target_source`` (pose and velocity of source in target) at ``stamp_ns``.
 
