@@ -225,6 +225,7 @@ class FrameListener:
         self._pending = {}                # stamp -> (q or None, w or None) until both came
         self._rx = {}                     # moving child frame -> time.monotonic() of its last sample
         self._dynamic = {}                # TF-fed dynamic child -> its parent
+        self._moving = {}                 # (target, source) -> (tree version, moving edges of the path)
         self.samples = 0
         self._got = threading.Event()
         self.tree = None
@@ -278,6 +279,7 @@ class FrameListener:
                         for smp in list(old._edges[c].hist):
                             tree.set_dynamic(c, *smp)
             self._dynamic = dynamic
+            self._moving = {}                     # versions are the old tree's
 
     def wait(self, timeout=10.0):
         """Until an attitude sample has arrived (True) or ``timeout`` s passed (False)."""
@@ -344,8 +346,12 @@ class FrameListener:
         has been silent for more than max_age_s."""
         ns = 0 if stamp is None else _stamp_ns(stamp)
         if ns == 0 and self.max_age_s is not None:
+            tree = self.tree
+            got = self._moving.get((target, source))
+            if got is None or got[0] != tree.version:          # per pair until the tree changes: ~0.3 us a query
+                got = self._moving[(target, source)] = (tree.version, tree.moving_edges(target, source))
             now = time.monotonic()
-            for f in self.tree.moving_edges(target, source):
+            for f in got[1]:
                 t = self._rx.get(f)
                 if t is not None and now - t > self.max_age_s:
                     raise errors.StaleDataError(
