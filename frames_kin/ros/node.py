@@ -77,6 +77,7 @@ class AttitudeNode(Node):
         self._n_in = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
         self._last_rx = None
+        self._clock_back = None            # [clock ns after a jump back, samples then, idle ticks]
         self._encoders()
         self.tf = None
         if p['tf_listen'] or p['publish_tf'] or p['publish_tf_static']:
@@ -229,6 +230,9 @@ class AttitudeNode(Node):
         view, w_imu, cov0, a_imu = d
         proc = self.proc
         with self._lock:
+            cb = self._clock_back
+            if cb is not None and view.stamp_ns <= cb[0] + self.integrator.config.time_jump_threshold * 1e9:
+                self._clock_back = None    # the new time base: the stream's own rule resets, once
             n = proc.n_accepted
             out = proc.imu(view.stamp_ns, view.frame_id, w_imu, a_imu, cov0 != -1.0)
             self._window.accepted += proc.n_accepted - n
@@ -285,7 +289,8 @@ class AttitudeNode(Node):
                     enc = self._enc_imu[out.frame] = cdr.StampedEncoder(out.frame, cdr.IMU_DOUBLES)
                 self.pub_imu.publish(cdr.imu_in_frame(view, enc, qi, cov))
         if self.tf is not None and self.tf.pub is not None:
-            self.tf.publish(stamp, proc.tf.edge(q, stamp))
+            edge = proc.tf.edge(q, stamp)
+            self.tf.publish(stamp, edge, None if edge is not None else proc.tf.why)
         if proc.enu.on:
             qe = proc.enu.q(q, stamp)
             if qe is not None:
@@ -303,17 +308,40 @@ class AttitudeNode(Node):
             self.get_logger().info(f"clock source switched to {'/clock (use_sim_time)' if on else 'system time'}: "
                                    'attitude kept (it follows the IMU stamps)')
             return
-        # The IMU pump may have seen the new time base first (its samples jump back too, and
-        # the integrator resets on them): reset only an integrator that is still ahead.
+        # Not a reset yet: /clock and the IMU are separate topics, so on a bag loop the last
+        # samples of the pass may come after the jump, and must keep their attitude; the first
+        # sample of the new time base resets by its stamp (the stream's rule, the replay's too).
+        # Only a stream that stays silent is reset by the clock (_clock_reset_if_idle).
         if jump.delta.nanoseconds < 0:
             now = self.get_clock().now().nanoseconds
             with self._lock:
                 last = self.integrator.stamp_ns
                 if last is None or last - now <= self.integrator.config.time_jump_threshold * 1e9:
                     return
-                self.integrator.reset()
-                self.tree.clear_history(self._p['body_frame'])
-            self.get_logger().warn('clock jumped back: attitude reset to the initial attitude')
+                self._clock_back = [now, self._n_in, 0]
+
+    def _clock_reset_if_idle(self):
+        """On the diagnostics timer: the clock jumped back and no IMU sample came for a whole
+        period since: reset to the initial attitude (the history is gone with the old time)."""
+        if self._clock_back is None:
+            return
+        with self._lock:
+            cb = self._clock_back
+            if cb is None:
+                return
+            if cb[1] != self._n_in:             # samples of the old time base still coming
+                cb[1], cb[2] = self._n_in, 0
+                return
+            cb[2] += 1
+            if cb[2] < 2:                       # the first tick may follow the jump at once
+                return
+            self._clock_back = None
+            last = self.integrator.stamp_ns
+            if last is None or last - cb[0] <= self.integrator.config.time_jump_threshold * 1e9:
+                return
+            self.integrator.reset()
+            self.tree.clear_history(self._p['body_frame'])
+        self.get_logger().warn('clock jumped back: attitude reset to the initial attitude')
 
     # -- services -------------------------------------------------------------------------
 
@@ -401,6 +429,7 @@ class AttitudeNode(Node):
         return c
 
     def _diagnostics(self):
+        self._clock_reset_if_idle()
         now = time.monotonic()
         dt = now - self._rate_t0
         self.input_rate = self._rate_n / dt if dt > 0 else 0.0
@@ -416,6 +445,10 @@ class AttitudeNode(Node):
                                                    math.degrees(it.inclination_stddev))
             level = max(level, lvl)
             message = '; '.join([message] + texts)
+        if self.tf is not None:
+            self.tf.refusals.flush()               # refused edges gathered since the last WARN
+            if self.tf.waiting is not None:        # publish_tf on, nothing going out
+                level, message = max(level, 1), f'{message}; /tf not published: {self.tf.waiting}'
         st = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: attitude integrator',
                               hardware_id='frames_kin', level=bytes([level]), message=message)
         vals = {'integrator': it.config.integrator, 'rate_model': it.config.rate_model,
