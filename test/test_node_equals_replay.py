@@ -10,34 +10,23 @@ stamps, a gap over max_dt, a jump back in the stamps (a bag loop), NaN, zero and
 magnetometer fields. A few parameter sets run in the default suite; the whole matrix is
 marked ``soak`` (scripts/test.sh -m soak).
 """
-import re
-import subprocess
-import sys
-import time
-
 import numpy as np
 import pytest
-import yaml
 
 from frames_kin import cdr
 from frames_kin.tools import bagio
-from support.env import REPO, require_data
-from support.rosproc import NodeProcess
+from support.env import require_data
+from support.node_replay import params_file, replay, same, through_node
 
 RATE = 285.714285714
 START_S, LENGTH_S = 36.0, 9.0
-#: magnetometer messages are recorded this many IMU periods (175 ms) before their stamp, so
-#: that each reaches the node before the IMU sample it belongs to: two DDS topics are not
-#: ordered, and on a busy machine one lagged the other by more than 5 periods (17 ms). A field
-#: that comes after a later IMU sample is applied at the next one (issue 32, item 1).
+#: magnetometer messages are recorded this many IMU periods (175 ms) before their stamp. The
+#: node hands what it has taken over in publication order, as the replay takes record order,
+#: and a late field corrects the heading as on time; but the output a field first shows in
+#: depends on whether it had reached the node's reader when its IMU sample was taken, which a
+#: busy machine delays by milliseconds: the lead keeps that out of the comparison.
+#: (test_mag_streams plays late fields.)
 MAG_AHEAD = 50
-#: (topic, message type, doubles after the header) of the fixed-layout outputs
-STAMPED = (('/attitude/pose', 'geometry_msgs/msg/PoseStamped', 7),
-           ('/attitude/euler', 'geometry_msgs/msg/Vector3Stamped', 3),
-           ('/attitude/twist', 'geometry_msgs/msg/TwistStamped', 6),
-           ('/imu/data', 'sensor_msgs/msg/Imu', 37),
-           ('/attitude/pose_enu', 'geometry_msgs/msg/PoseStamped', 7))
-
 CI_SETS = {
     'defaults_tf_ned_base_link': {'publish_tf': True, 'tf_parent_frame': 'ned', 'tf_child_frame': 'base_link',
                                   'publish_tf_static': True},
@@ -119,162 +108,17 @@ def faulted_bag(tmp_path_factory):
     return bag
 
 
-def _params_file(path, values):
-    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': dict(values)}}))
-    return path
-
-
-def _replay(bag, params, out):
-    r = subprocess.run([sys.executable, '-m', 'frames_kin.tools.replay', str(bag), '--params', str(params),
-                        '-o', str(out), '--quiet'], cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stdout + r.stderr
-    counts = {k: int(v) for k, v in re.findall(r'(\w+) (\d+)', r.stdout.split('counts: ', 1)[1])}
-    return _read_bag(out), counts
-
-
-def _read_bag(path):
-    topics = {t for t, _, _ in STAMPED} | {'/tf', '/tf_static'}
-    out = {t: [] for t in topics}
-    with bagio.open_reader(path) as r:
-        for con, _, raw in r.messages(connections=[c for c in r.connections if c.topic in topics]):
-            out[con.topic].append(bytes(raw))
-    return out
-
-
-def _decode(topic, raw):
-    """(stamp ns, frame id(s), values) of one message, the same decoder for both sides."""
-    for t, _, n in STAMPED:
-        if t == topic:
-            return cdr.decode_stamped(raw, n)
-    msg = bagio.typestore().deserialize_cdr(raw, bagio.TF)
-    return [(x.header.stamp.sec * 10 ** 9 + x.header.stamp.nanosec, x.header.frame_id, x.child_frame_id,
-             (x.transform.translation.x, x.transform.translation.y, x.transform.translation.z,
-              x.transform.rotation.x, x.transform.rotation.y, x.transform.rotation.z, x.transform.rotation.w))
-            for x in msg.transforms]
-
-
-class Recorder:
-    """Raw subscriptions on every output topic of the node, and its last diagnostics values."""
-
-    def __init__(self, node):
-        from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import Imu
-        from tf2_msgs.msg import TFMessage
-        types = {'geometry_msgs/msg/PoseStamped': PoseStamped, 'geometry_msgs/msg/Vector3Stamped': Vector3Stamped,
-                 'geometry_msgs/msg/TwistStamped': TwistStamped, 'sensor_msgs/msg/Imu': Imu}
-        self.node, self.got, self.diag = node, {}, {}
-        qos = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
-        latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.subs = []
-        for topic, typ, _ in STAMPED:
-            self._raw(types[typ], topic, qos)
-        self._raw(TFMessage, '/tf', qos)
-        self._raw(TFMessage, '/tf_static', latched)
-        self.subs.append(node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10))
-
-    def _raw(self, typ, topic, qos):
-        buf = self.got.setdefault(topic, [])
-        self.subs.append(self.node.create_subscription(typ, topic, lambda m: buf.append(bytes(m)), qos, raw=True))
-
-    def _on_diag(self, arr):
-        for st in arr.status:
-            if 'attitude integrator' in st.name:
-                self.diag = {kv.key: kv.value for kv in st.values}
-
-    def spin(self, seconds, until=lambda: False):
-        import rclpy
-        t_end = time.monotonic() + seconds
-        while time.monotonic() < t_end and not until():
-            rclpy.spin_once(self.node, timeout_sec=0.02)
-        return until()
-
-    def close(self):
-        for s in self.subs:
-            self.node.destroy_subscription(s)
-
-
-def _through_node(ros, bag, params):
-    rec = Recorder(ros)
-    proc = NodeProcess('--params-file', str(params), '-p', 'use_sim_time:=true', '-p', 'diagnostics_period:=0.2')
-    try:
-        assert proc.wait_up(), proc.err
-        pose_sub = next(s for s in rec.subs if s.topic_name == '/attitude/pose')
-        assert rec.spin(20.0, lambda: pose_sub.get_publisher_count() > 0)
-        play = subprocess.Popen([sys.executable, '-m', 'frames_kin.tools.play', str(bag), '--wait-subscribers', '1',
-                                 '--wait-for', '/imu/data_raw', '--settle', '3'], cwd=REPO,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            rec.spin(120.0, lambda: play.poll() is not None)
-        finally:
-            if play.poll() is None:
-                play.kill()
-            _, perr = play.communicate(timeout=10)
-        assert play.returncode == 0, perr
-        received = int(LENGTH_S * RATE)
-        # the last outputs, then diagnostics that have seen every sample
-        rec.spin(10.0, lambda: rec.diag.get('received') == str(received))
-        n0 = rec.diag.get('received')
-        rec.diag = {}
-        rec.spin(5.0, lambda: bool(rec.diag))
-        assert n0 == str(received), (n0, received, proc.err[-2000:])
-    finally:
-        _, rc, _, err = proc.stop()
-        rec.close()
-    assert 'Traceback' not in err, err
-    return rec.got, rec.diag
-
-
-def _first_stamp(decoded):
-    return decoded[0][0] if isinstance(decoded, list) else decoded[0]
-
-
-def _same(node_out, replay_out, node_counts, replay_counts):
-    # the counts first: where they differ, they say why the values do
-    diff = {k: (v, node_counts.get(f'count_{k}')) for k, v in replay_counts.items()
-            if int(node_counts.get(f'count_{k}', -1)) != v}
-    diff.update({k[6:]: (replay_counts.get(k[6:], 0), v) for k, v in node_counts.items()
-                 if k.startswith('count_') and not k.startswith('count_tf_')
-                 and k[6:] not in ('malformed', 'mag_malformed') and replay_counts.get(k[6:], 0) != int(v)})
-    assert not diff, f'counts (replay, node): {diff}'
-    for topic in sorted(replay_out.keys() | node_out.keys()):
-        # by stamp: after a jump back a bag reader orders by record time, the node by arrival
-        a = sorted((_decode(topic, m) for m in node_out.get(topic, [])), key=_first_stamp)
-        b = sorted((_decode(topic, m) for m in replay_out.get(topic, [])), key=_first_stamp)
-        if topic == '/tf_static':
-            # one message of static edges; its stamp is the node's clock at start, the replay's first sample
-            ea = {(p, c): v for msg in a for _, p, c, v in msg}
-            eb = {(p, c): v for msg in b for _, p, c, v in msg}
-            assert ea.keys() == eb.keys(), (ea.keys(), eb.keys())
-            for k in ea:
-                assert np.abs(np.subtract(ea[k], eb[k])).max() < 1e-9, k
-            continue
-        assert len(a) == len(b), f'{topic}: node {len(a)} messages, replay {len(b)}'
-        if topic == '/tf':
-            a = [x for msg in a for x in msg]
-            b = [x for msg in b for x in msg]
-            assert [x[:3] for x in a] == [x[:3] for x in b], topic
-            d = np.abs(np.array([x[3] for x in a]) - np.array([x[3] for x in b]))
-        else:
-            assert [x[:2] for x in a] == [x[:2] for x in b], f'{topic}: stamps or frame ids differ'
-            d = np.abs(np.array([x[2] for x in a]) - np.array([x[2] for x in b]))
-        if d.size:
-            assert np.nanmax(d) < 1e-9, f'{topic}: max difference {np.nanmax(d):.3g}'
-
-
 def _check(ros, faulted_bag, tmp_path, values):
-    params = _params_file(tmp_path / 'params.yaml', values)
-    replay_out, replay_counts = _replay(faulted_bag, params, tmp_path / 'replayed')
+    params = params_file(tmp_path / 'params.yaml', values)
+    replay_out, replay_counts = replay(faulted_bag, params, tmp_path / 'replayed')
     assert len(replay_out['/attitude/pose']) > 100
-    node_out, diag = _through_node(ros, faulted_bag, params)
-    _same(node_out, replay_out, diag, replay_counts)
+    node_out, diag = through_node(ros, faulted_bag, params, int(LENGTH_S * RATE))
+    same(node_out, replay_out, diag, replay_counts)
     return replay_counts
 
 
 @pytest.mark.parametrize('name', sorted(CI_SETS))
-def test_node_equals_replay(ros_node, faulted_bag, tmp_path, name):
+def test_node_equalsreplay(ros_node, faulted_bag, tmp_path, name):
     counts = _check(ros_node, faulted_bag, tmp_path, CI_SETS[name])
     # the faults were met, not skipped: each rule rejected its sample
     for k in ('non_finite', 'saturated', 'no_rates', 'duplicate_stamp', 'backwards_stamp', 'gap_restart',

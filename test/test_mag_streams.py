@@ -1,0 +1,131 @@
+# Copyright 2026 frames_kin developers
+# SPDX-License-Identifier: Apache-2.0
+"""The magnetometer on the streams robots give (issue 32, items 1-5), with exact truth: late
+fields, a robot at rest, an early disturbance, a slow turn with a z bias. Each bag goes through
+attitude_node over real DDS (frames-kin-play, use_sim_time) and through frames-kin-replay: the
+two give the same outputs and counts, and the heading holds against the truth from the first
+published output on."""
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from frames_kin import cdr
+from frames_kin.tools import bagio
+from support.aiding import D2R, incl_head_deg, M_NED, simulate
+from support.node_replay import params_file, replay, same, through_node
+
+HZ = 200.0
+FLIP = np.array([1.0, -1.0, -1.0])          # frd -> imu_link (flu): the frames file's mounting
+EAST_30UT = np.array([0.0, 30e-6, 0.0])
+Z_BIAS = 0.01                               # rad/s
+MAG_TAU = 9.0                               # s, mag_time_constant's default
+
+
+def _write(path, stamps, gyro, f, m, late_ns):
+    """A bag of Imu (every sample) and MagneticField (every other one, recorded ``late_ns`` after
+    its stamp), both stamped imu_link."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    n = len(stamps)
+    d = np.zeros((n, 37))
+    d[:, 4] = -1.0                                   # no orientation
+    d[:, 13:16], d[:, 25:28] = gyro * FLIP, f * FLIP
+    k = np.arange(0, n, 2)
+    md = np.zeros((len(k), 12))
+    md[:, :3] = m[k] * FLIP
+    ts = bagio.typestore()
+    msgs = []
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        ci = w.add_connection('/imu/data_raw', bagio.IMU, typestore=ts)
+        cm = w.add_connection('/imu/mag', bagio.MAG, typestore=ts)
+        msgs += [(t, 0, ci, x) for t, x in zip(stamps.tolist(), bagio.encode_stamped(stamps, 'imu_link', d))]
+        msgs += [(t, 1, cm, x) for t, x in zip((stamps[k] + late_ns[k]).tolist(),
+                                               bagio.encode_stamped(stamps[k], 'imu_link', md))]
+        for t, _, c, x in sorted(msgs, key=lambda r: r[:2]):
+            w.write(c, t, x)
+    return path
+
+
+def _turn30(seconds):
+    # a turn at 30 deg/s from the start; fields 200 ms late, then 5 ms, then 15 ms
+    stamps, gyro, f, m, Rt = simulate(seconds, HZ, omega=lambda t: (0.0, 0.0, 30 * D2R),
+                                      R0=Rotation.from_euler('ZYX', [70, 5, -3], degrees=True))
+    t = (stamps - stamps[0]) * 1e-9
+    late = np.where(t < seconds / 3, 200, np.where(t < 2 * seconds / 3, 5, 15)) * 1_000_000
+    return stamps, gyro, f, m, Rt, late
+
+
+def _rest_disturbed(seconds):
+    # standing still; 6-9 s after the start a field of 30 uT east is added (iron nearby)
+    def field(t):
+        return M_NED + (EAST_30UT if 6.0 <= t < 9.0 else 0.0)
+    stamps, gyro, f, m, Rt = simulate(seconds, HZ, mag_ned=field,
+                                      R0=Rotation.from_euler('ZYX', [-120, 2, 4], degrees=True))
+    return stamps, gyro, f, m, Rt, np.full(len(stamps), 2_000_000)
+
+
+def _slow_turn(seconds):
+    # a level turn at 10 deg/s about the vertical (below mag_new_min_rate, 20 deg/s) with a z
+    # gyro bias of 0.01 rad/s (0.57 deg/s), which gravity cannot see
+    n = int(seconds * HZ)
+    stamps = (1_000_000_000 + np.round(np.arange(n) / HZ * 1e9)).astype(np.int64)
+    up = np.array([0.0, 0.0, 10 * D2R])                     # the turn, in ned
+    Rt = Rotation.from_rotvec(np.outer(np.arange(n) / HZ, up)) * Rotation.from_euler('ZYX', [40, 0, 0], degrees=True)
+    gyro = Rt.inv().apply(up) + np.array([0.0, 0.0, Z_BIAS])  # held over each interval: exact for average
+    f = Rt.inv().apply(np.array([0.0, 0.0, -9.81]))
+    m = Rt.inv().apply(np.tile(M_NED, (n, 1)))
+    return stamps, gyro, f, m, Rt, np.full(n, 2_000_000)
+
+
+CASES = {'late_fields': (_turn30, 12.0, 1.0), 'rest_early_disturbance': (_rest_disturbed, 30.0, 1.0),
+         'slow_turn_z_bias': (_slow_turn, 36.0, 1.0)}
+
+
+def _heading_errors(stamps, Rt, pose_raws):
+    """(stamps, heading error deg) of the published poses against the truth."""
+    rows = [cdr.decode_stamped(r, 7) for r in pose_raws]
+    st = np.array([r[0] for r in rows])
+    q = np.array([r[2][3:7] for r in rows])                    # x, y, z, w
+    idx = np.searchsorted(stamps, st)
+    assert np.array_equal(stamps[idx], st)
+    return st, incl_head_deg(Rotation.from_quat(q), Rt[idx])[1]
+
+
+@pytest.mark.parametrize('name', sorted(CASES))
+def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name):
+    make, seconds, rate = CASES[name]
+    stamps, gyro, f, m, Rt, late = make(seconds)
+    bag = _write(tmp_path / name, stamps, gyro, f, m, late)
+    params = params_file(tmp_path / 'params.yaml', {'correction': 'gravity_mag'})
+    out, counts = replay(bag, params, tmp_path / 'replayed')
+    counts = {k: counts.get(k, 0) for k in ('mag_applied', 'mag_rejected', 'mag_stale', 'awaiting_heading')} | counts
+    node_out, diag = through_node(ros_node, bag, params, len(stamps), ('--rate', str(rate)))
+    same(node_out, out, diag, counts)
+    st, head = _heading_errors(stamps, Rt, out['/attitude/pose'])
+    t = (st - stamps[0]) * 1e-9
+    n_fields = len(range(0, len(stamps), 2))
+    used = counts['mag_applied'] + counts['mag_rejected']
+    assert counts['mag_stale'] == 0 and used >= n_fields - 40, counts     # the last are after the end
+    if name == 'late_fields':
+        # the first output waits for the first field (200 ms late), then has its heading; the
+        # heading holds whatever the delay (item 1: 5.3 deg at 20 s with fields 0.2 s late)
+        assert counts['awaiting_heading'] == np.count_nonzero(stamps - stamps[0] <= late[0]), counts
+        assert head[0] < 1.0 and head.max() < 1.0, (head[0], head.max())
+    elif name == 'rest_early_disturbance':
+        # at rest every clean field is used (item 2), the disturbance is rejected (item 4): what
+        # leaked in before it was detected (0.5 deg) fades with mag_time_constant (9 s)
+        assert head[0] < 1.0 and head.max() < 1.0 and head[t > 27.0].max() < 0.1, (head[0], head.max())
+        # the 300 fields of the disturbance, less the few before the low-passed norm is off,
+        # and the 50 of min_undisturbed_time (0.5 s) after it
+        assert 290 <= counts['mag_rejected'] <= 350, counts
+        assert counts['mag_applied'] == used - counts['mag_rejected']
+    else:
+        # a slow turn is corrected (item 3): every field used. The heading is held to the field
+        # with first-order gain, so a bias gravity cannot see leaves a lag of about Z_BIAS *
+        # mag_time_constant (5.2 deg); gravity alone lets it turn the heading without bound
+        assert counts['mag_rejected'] == 0 and head[0] < 1.0, (counts, head[0])
+        lag = math.degrees(Z_BIAS * MAG_TAU)
+        assert head[t > 30.0].max() < 1.1 * lag, (head[t > 30.0].max(), lag)
+        g_out, _ = replay(bag, params_file(tmp_path / 'gravity.yaml', {'correction': 'gravity'}), tmp_path / 'g')
+        assert _heading_errors(stamps, Rt, g_out['/attitude/pose'])[1][-1] > 3 * lag
