@@ -68,10 +68,12 @@
     mag_norm_threshold: 0.1                   # relative field-norm deviation that is a disturbance [0 to 10]
     mag_dip_threshold_deg: 10.0               # dip deviation that is a disturbance [deg; 0 to 180]
     mag_max_rejection_time: 60.0              # of rejection before correcting slowly again [s; 0 to 100000]
-    # turning over which a steady new field becomes the reference (0: also without turning, for slow
-    # vehicles) [rad/s; 0 to 10]
+    # turning over which a steady new field replaces the reference, and a first one learned without
+    # turns is confirmed (the first is learned at any rate) [rad/s; 0 to 10]
     mag_new_min_rate: 0.3490658503988659
-    mag_max_age: 0.5                          # a magnetometer sample older than the IMU sample is dropped [s; 0.001 to 60]
+    # a magnetometer sample older than the IMU sample is dropped; a late one is applied at its
+    # stamp; the output waits this long at the start for a first field [s; 0.001 to 60]
+    mag_max_age: 0.5
     accel_stddev_floor_deg: 0.5               # the inclination 1-sigma the specific force supports at best (covariance) [deg; 0 to 90]
     mag_stddev_floor_deg: 2.0                 # the heading 1-sigma the magnetometer supports at best (covariance) [deg; 0 to 180]
 

@@ -112,10 +112,12 @@ PARAMETERS = {
                             unit='1'),
     'mag_dip_threshold_deg': P(10.0, 'dip deviation that is a disturbance', range=(0.0, 180.0), unit='deg'),
     'mag_max_rejection_time': P(60.0, 'of rejection before correcting slowly again', range=(0.0, 1e5), unit='s'),
-    'mag_new_min_rate': P(20.0 * _D2R, 'turning over which a steady new field becomes the reference (0: also '
-                          'without turning, for slow vehicles)', range=(0.0, 10.0), unit='rad/s'),
-    'mag_max_age': P(0.5, 'a magnetometer sample older than the IMU sample is dropped', range=(1e-3, 60.0),
-                     unit='s'),
+    'mag_new_min_rate': P(20.0 * _D2R, 'turning over which a steady new field replaces the reference, and a '
+                          'first one learned without turns is confirmed (the first is learned at any rate)',
+                          range=(0.0, 10.0), unit='rad/s'),
+    'mag_max_age': P(0.5, 'a magnetometer sample older than the IMU sample is dropped; a late one is applied '
+                     'at its stamp; the output waits this long at the start for a first field',
+                     range=(1e-3, 60.0), unit='s'),
     'accel_stddev_floor_deg': P(0.5, 'the inclination 1-sigma the specific force supports at best (covariance)',
                                 range=(0.0, 90.0), unit='deg'),
     'mag_stddev_floor_deg': P(2.0, 'the heading 1-sigma the magnetometer supports at best (covariance)',
