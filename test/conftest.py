@@ -44,3 +44,15 @@ def ros_context():
     rclpy.init()
     yield rclpy
     rclpy.try_shutdown()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """One line at the end of every run: how many tests skipped, by reason (CI must show 0)."""
+    skipped = terminalreporter.stats.get('skipped', [])
+    reasons = {}
+    for rep in skipped:
+        why = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        why = why.removeprefix('Skipped: ')
+        reasons[why] = reasons.get(why, 0) + 1
+    text = '; '.join(f'{n} x {why}' for why, n in sorted(reasons.items(), key=lambda kv: -kv[1]))
+    terminalreporter.write_line(f'skips: {len(skipped)}' + (f' ({text})' if text else ''))
