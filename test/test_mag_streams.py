@@ -78,8 +78,14 @@ def _slow_turn(seconds):
     return stamps, gyro, f, m, Rt, np.full(n, 2_000_000)
 
 
-CASES = {'late_fields': (_turn30, 12.0, 1.0), 'rest_early_disturbance': (_rest_disturbed, 30.0, 1.0),
-         'slow_turn_z_bias': (_slow_turn, 36.0, 1.0)}
+def _stale(seconds):
+    # fields 0.6 s late, past mag_max_age (0.5 s): dropped, and said so
+    stamps, gyro, f, m, Rt = simulate(seconds, HZ, omega=lambda t: (0.0, 0.0, 30 * D2R))
+    return stamps, gyro, f, m, Rt, np.full(len(stamps), 600_000_000)
+
+
+CASES = {'stale_fields': (_stale, 4.0, 1.0), 'late_fields': (_turn30, 12.0, 1.0),
+         'rest_early_disturbance': (_rest_disturbed, 30.0, 1.0), 'slow_turn_z_bias': (_slow_turn, 36.0, 1.0)}
 
 
 def _heading_errors(stamps, Rt, pose_raws):
@@ -100,12 +106,18 @@ def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name):
     params = params_file(tmp_path / 'params.yaml', {'correction': 'gravity_mag'})
     out, counts = replay(bag, params, tmp_path / 'replayed')
     counts = {k: counts.get(k, 0) for k in ('mag_applied', 'mag_rejected', 'mag_stale', 'awaiting_heading')} | counts
-    node_out, diag = through_node(ros_node, bag, params, len(stamps), ('--rate', str(rate)))
+    node_out, diag, log = through_node(ros_node, bag, params, len(stamps), ('--rate', str(rate)))
     same(node_out, out, diag, counts)
     st, head = _heading_errors(stamps, Rt, out['/attitude/pose'])
     t = (st - stamps[0]) * 1e-9
     n_fields = len(range(0, len(stamps), 2))
     used = counts['mag_applied'] + counts['mag_rejected']
+    if name == 'stale_fields':
+        # every field that came while IMU samples went on is dropped, counted and logged; the
+        # output waited mag_max_age for one, then went on with gravity only
+        assert counts['mag_applied'] == 0 and counts['mag_stale'] >= n_fields - 70, counts
+        assert 'magnetometer mag_stale' in log and counts['awaiting_heading'] == int(0.5 * HZ) + 1, counts
+        return
     assert counts['mag_stale'] == 0 and used >= n_fields - 40, counts     # the last are after the end
     if name == 'late_fields':
         # the first output waits for the first field (200 ms late), then has its heading; the

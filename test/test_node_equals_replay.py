@@ -112,7 +112,7 @@ def _check(ros, faulted_bag, tmp_path, values):
     params = params_file(tmp_path / 'params.yaml', values)
     replay_out, replay_counts = replay(faulted_bag, params, tmp_path / 'replayed')
     assert len(replay_out['/attitude/pose']) > 100
-    node_out, diag = through_node(ros, faulted_bag, params, int(LENGTH_S * RATE))
+    node_out, diag, _ = through_node(ros, faulted_bag, params, int(LENGTH_S * RATE))
     same(node_out, replay_out, diag, replay_counts)
     return replay_counts
 

@@ -507,8 +507,8 @@ enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_I
 enum { FILTER_PARAMS(P_ENUM) N_PARAMS };
 #undef P_ENUM
 
-/* (stamp, q6, |gyro_lp|) per accepted IMU sample, mag_max_age back (AttitudeFilter._hist):
- * live entries [head, n) of arrays of cap */
+/* (stamp, q_incl, q_frd_gyr, gyro_lp) per accepted IMU sample, mag_max_age back
+ * (AttitudeFilter._hist): live entries [head, n) of arrays of cap; q holds 8 doubles a row */
 typedef struct {
     long long *t;
     double *q, *g;
@@ -552,8 +552,8 @@ hist_room(Hist *h)
     Py_ssize_t live = h->n - h->head;
     if (h->head > 0 && live <= h->cap / 2) {
         memmove(h->t, h->t + h->head, live * sizeof(long long));
-        memmove(h->q, h->q + 4 * h->head, 4 * live * sizeof(double));
-        memmove(h->g, h->g + h->head, live * sizeof(double));
+        memmove(h->q, h->q + 8 * h->head, 8 * live * sizeof(double));
+        memmove(h->g, h->g + 3 * h->head, 3 * live * sizeof(double));
         h->head = 0;
         h->n = live;
         return 0;
@@ -562,10 +562,10 @@ hist_room(Hist *h)
     long long *t = PyMem_Realloc(h->t, cap * sizeof(long long));
     if (t != NULL)
         h->t = t;
-    double *q = t != NULL ? PyMem_Realloc(h->q, 4 * cap * sizeof(double)) : NULL;
+    double *q = t != NULL ? PyMem_Realloc(h->q, 8 * cap * sizeof(double)) : NULL;
     if (q != NULL)
         h->q = q;
-    double *g = q != NULL ? PyMem_Realloc(h->g, cap * sizeof(double)) : NULL;
+    double *g = q != NULL ? PyMem_Realloc(h->g, 3 * cap * sizeof(double)) : NULL;
     if (g == NULL) {
         PyErr_NoMemory();
         return -1;
@@ -703,19 +703,24 @@ grow(Filt *F, double dt)
     F->P_head += P[2][2] * dt * dt + 2.0 * sqrt(P[2][2] * F->P_head) * dt;
 }
 
-/* AttitudeFilter._remember */
+/* AttitudeFilter._remember, with the integrator's attitude qa (NULL: asked for here) */
 static int
-remember(Filt *F)
+remember(Filt *F, const double *qa)
 {
     Hist *h = &F->hist;
-    double qa[4];
-    if (hist_room(h) < 0 || fk_q_at_stamp(F->it, qa) < 0)
+    double own[4];
+    if (qa == NULL) {
+        if (fk_q_at_stamp(F->it, own) < 0)
+            return -1;
+        qa = own;
+    }
+    if (hist_room(h) < 0)
         return -1;
     long long t = F->it->stamp_ns;
-    const double *g = F->rest.gyro_lp;
     h->t[h->n] = t;
-    fk_qmul(F->q_incl, qa, h->q + 4 * h->n);
-    h->g[h->n] = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    memcpy(h->q + 8 * h->n, F->q_incl, 4 * sizeof(double));
+    memcpy(h->q + 8 * h->n + 4, qa, 4 * sizeof(double));
+    memcpy(h->g + 3 * h->n, F->rest.gyro_lp, 3 * sizeof(double));
     h->n++;
     long long oldest = t - (long long)(F->mag_max_age * 1e9) - 1;
     while (h->t[h->head] < oldest)
@@ -727,22 +732,22 @@ static int
 mag_step(Filt *F, long long s, const double *m, double dt)
 {
     /* AttitudeFilter._state_at: the state at the first IMU stamp at or after s */
-    double q6[4], m_l[3], g_norm;
+    double q6[4], m_l[3], qa[4];
+    const double *q_incl = F->q_incl, *q_g = qa, *g = F->rest.gyro_lp;
     Hist *h = &F->hist;
     if (h->n == h->head) {
-        double qa[4];
         if (fk_q_at_stamp(F->it, qa) < 0)
             return -1;
-        fk_qmul(F->q_incl, qa, q6);
-        const double *g = F->rest.gyro_lp;
-        g_norm = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     } else {
         Py_ssize_t i = h->n - 1;
         while (i > h->head && h->t[i - 1] >= s)
             i--;
-        memcpy(q6, h->q + 4 * i, sizeof(q6));
-        g_norm = h->g[i];
+        q_incl = h->q + 8 * i;
+        q_g = h->q + 8 * i + 4;
+        g = h->g + 3 * i;
     }
+    fk_qmul(q_incl, q_g, q6);
+    double g_norm = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     fk_qrotate(q6, m, m_l);
     mag_update(&F->mag, m_l, dt, g_norm);
     if (F->mag.rejected) {
@@ -842,12 +847,12 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
     if (code < 0 || code >= n_accepted || (code != code_jump && !it->initialized)) {
         if (F->pending)
             compose_from(F, snap);
-        return code >= 0 && code < n_accepted ? remember(F) : 0;
+        return code >= 0 && code < n_accepted && F->use_mag ? remember(F, NULL) : 0;
     }
     if (code == code_jump && reset_filters(F, explicit_initial) < 0)
         return -1;
     if (!it->initialized)
-        return remember(F);
+        return F->use_mag ? remember(F, NULL) : 0;
     if (!F->aided_once) {
         memcpy(F->kf.b, it->bias, sizeof(F->kf.b));
         F->aided_once = 1;
@@ -869,7 +874,8 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
         bias_update(&F->kf, dt, NULL, NULL, 0);
     }
     grow(F, dt);
-    if (remember(F) < 0)
+    double qa[4];
+    if (fk_q_at_stamp(it, qa) < 0 || (F->use_mag && remember(F, qa) < 0))
         return -1;
     if (F->qhead < F->qpark && apply_mags(F, stamp, ms, mf) < 0)
         return -1;
@@ -879,7 +885,8 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
         F->counts[C_AWAITING_HEADING] += 1;
         *code_out = (signed char)code_wait;
     }
-    return compose(F);
+    compose_from(F, qa);        /* the integrator's attitude is as it was: fields change delta only */
+    return 0;
 }
 
 static void

@@ -107,8 +107,8 @@ class Recorder:
 
 
 def through_node(ros, bag, params, received, play_args=()):
-    """The node's outputs (raw, by topic) and last diagnostics values for ``bag`` played into it
-    (``play_args`` to frames-kin-play), once it has received ``received`` IMU messages."""
+    """The node's outputs (raw, by topic), last diagnostics values and log for ``bag`` played
+    into it (``play_args`` to frames-kin-play), once it has received ``received`` IMU messages."""
     rec = Recorder(ros)
     proc = NodeProcess('--params-file', str(params), '-p', 'use_sim_time:=true', '-p', 'diagnostics_period:=0.2')
     try:
@@ -135,7 +135,7 @@ def through_node(ros, bag, params, received, play_args=()):
         _, rc, _, err = proc.stop()
         rec.close()
     assert 'Traceback' not in err, err
-    return rec.got, rec.diag
+    return rec.got, rec.diag, err
 
 
 def _first_stamp(decoded):

@@ -164,7 +164,7 @@ class AttitudeFilter:
         # a parked epoch (fields that jumped back, add_mag) becomes the queue; the old one is dropped
         self._mags, self._parked = self._parked, deque()
         self._mag_stamp = None            # stamp of the last applied magnetometer sample
-        self._hist = deque()              # (stamp, q6, |gyro_lp|) per IMU sample, mag_max_age back
+        self._hist = deque()              # (stamp, q_incl, q_frd_gyr, gyro_lp) per IMU sample, mag_max_age back
         self._exc = None                  # held-back samples of an excursion
         self._exc_v = [0.0, 0.0]
         self._exc_t = 0.0
@@ -309,7 +309,8 @@ class AttitudeFilter:
         if status == 'time_jump_reset':
             self._reset_filters(self.explicit_initial)
         if not it.initialized:
-            self._remember()
+            if self.use_mag:
+                self._remember()
             return status
         if not self._aided_once:
             self.bias_kf.b = list(it.bias)
@@ -329,7 +330,8 @@ class AttitudeFilter:
             self.counts['accel_missing'] += 1
             self.bias_kf.update(dt, None, None, False)
         self._grow(dt)
-        self._remember()
+        if self.use_mag:
+            self._remember()
         if self._mags:
             self._apply_mags(stamp_ns)
         self.q = self._compose()
@@ -347,17 +349,14 @@ class AttitudeFilter:
                 and not stamp_ns - self._t_aided > self.aiding.mag_max_age * 1e9)
 
     def _remember(self):
-        # the state a field stamped up to this IMU stamp is levelled with (``_state_at``)
+        # the state a field stamped up to this IMU stamp is levelled with (``_state_at``); kept
+        # as it is, multiplied out only for the samples a field needs
         t = self.it.stamp_ns
         h = self._hist
-        h.append((t, multiply_tuples(self.q_incl, self.it.q_at_stamp), self._gyro_lp_norm()))
+        h.append((t, self.q_incl, self.it.q_at_stamp, tuple(self.rest.gyro_lp)))
         oldest = t - int(self.aiding.mag_max_age * 1e9) - 1       # no field older is applied
         while h[0][0] < oldest:
             h.popleft()
-
-    def _gyro_lp_norm(self):
-        g = self.rest.gyro_lp
-        return math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
 
     def _state_at(self, s):
         # (q6, |gyro_lp|) at the first IMU stamp at or after field stamp s: a late field is
@@ -365,11 +364,13 @@ class AttitudeFilter:
         # offset delta it corrects is the current one: only fields change it)
         h = self._hist
         if not h:
-            return multiply_tuples(self.q_incl, self.it.q_at_stamp), self._gyro_lp_norm()
-        i = len(h) - 1
-        while i > 0 and h[i - 1][0] >= s:
-            i -= 1
-        return h[i][1], h[i][2]
+            q_incl, q_g, g = self.q_incl, self.it.q_at_stamp, self.rest.gyro_lp
+        else:
+            i = len(h) - 1
+            while i > 0 and h[i - 1][0] >= s:
+                i -= 1
+            _, q_incl, q_g, g = h[i]
+        return multiply_tuples(q_incl, q_g), math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
 
     def _accel_step(self, f, dt):
         self.rest.accel(f, dt)
