@@ -95,7 +95,7 @@ def test_no_kernel_file_calls_another():
              for p in sorted(CORE.glob('*.[ch]'))}
     assert local == {
         '_kernels.c': {'_filter.h', '_frames.h', '_integrator.h', '_rotations.h'},
-        '_rotations.c': {'_rotations.h'}, '_integrator.c': {'_integrator.h', 'fk_args.h', 'fk_quat.h'},
+        '_rotations.c': {'_rotations.h', 'fk_quat.h'}, '_integrator.c': {'_integrator.h', 'fk_args.h', 'fk_quat.h'},
         '_frames.c': {'_frames.h', 'fk_args.h', 'fk_quat.h'},
         '_filter.c': {'_filter.h', '_integrator.h', 'fk_args.h', 'fk_quat.h'},
         **{h: set() for h in ('_rotations.h', '_integrator.h', '_frames.h', '_filter.h', 'fk_args.h', 'fk_quat.h')},

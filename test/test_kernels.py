@@ -315,3 +315,25 @@ def test_frame_lookup_fast_path_is_bit_identical_to_python(need_kernels, seed):
 def test_frame_tree_uses_the_compiled_lookup(need_kernels):
     from frames_kin.core.frames import frame_tree
     assert frame_tree._APPLY is kernels.frame_apply
+
+
+def test_single_rotation_is_bit_identical_to_python_and_scipy(need_kernels):
+    # the compiled rotate_tuple behind rotate_vector's scalar path: the Python formula's bits
+    # (random, NaN and inf values pass through unchecked), scipy's numbers, and its refusals
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        q = rng.normal(size=4)
+        q = tuple((q / np.linalg.norm(q)).tolist())
+        v = tuple(rng.normal(scale=10.0, size=3).tolist())
+        assert kernels.rotate_tuple(q, v) == Q.rotate_tuple(q, v)
+        assert kernels.rotate_tuple(list(q), list(v)) == Q.rotate_vector(q, v)
+        ref = Rotation.from_quat([q[1], q[2], q[3], q[0]]).apply(v)
+        assert np.allclose(Q.rotate_vector(q, v), ref, rtol=0, atol=1e-12)
+    for v in ((math.nan, 2.0, 1), (0.0, math.inf, 1.0)):     # as Python: 0 * inf is NaN
+        c, p = kernels.rotate_tuple((0.6, 0.0, 0.8, 0.0), v), Q.rotate_tuple((0.6, 0.0, 0.8, 0.0), v)
+        assert np.array_equal(c, p, equal_nan=True) and any(math.isnan(x) for x in c), (c, p)
+    for q, v in (((1.0, 0.0, 0.0), (1.0, 2.0, 3.0)), ((1.0, 0.0, 0.0, 0.0), 'abc'), (np.ones(4), (1.0, 2.0, 3.0))):
+        with pytest.raises(TypeError):
+            kernels.rotate_tuple(q, v)
+    with pytest.raises(InvalidInputError):       # rotate_vector still checks before it
+        Q.rotate_vector((2.0, 0.0, 0.0, 0.0), (1.0, 2.0, 3.0))

@@ -29,8 +29,7 @@ def test_help_prints_the_usage_and_exits_0():
 
 
 def test_startup_line_says_the_correction_and_warnings_come_once_per_change(ros):
-    n = Running(ros, '-p', 'correction:=gravity')
-    try:
+    with Running(ros, '-p', 'correction:=gravity') as n:
         assert n.proc.wait_for(r'attitude_node up: integrator magnus6 \(\w+ rates\), correction gravity, ', 5.0), \
             n.proc.err
         c = n.c
@@ -42,13 +41,10 @@ def test_startup_line_says_the_correction_and_warnings_come_once_per_change(ros)
         # the log is in order: every earlier line is in by now
         assert n.proc.err.count('latitude_deg 45 has no effect') == 1, n.proc.err
         assert n.proc.err.count('has no effect') == 2, n.proc.err
-    finally:
-        n.close()
 
 
 def test_integers_keep_the_declared_double_type(ros):
-    n = Running(ros)
-    try:
+    with Running(ros) as n:
         c = n.c
         assert c.set_params(max_rate=35)[0].successful                 # sent as an integer
         assert c.set_params(gyro_bias=[0, 0, 0])[0].successful         # an integer array
@@ -62,13 +58,10 @@ def test_integers_keep_the_declared_double_type(ros):
         # an integer parameter still refuses a double, with its reason
         r = c.set_params(output_decimation=2.5)[0]
         assert not r.successful and 'output_decimation' in r.reason, r.reason
-    finally:
-        n.close()
 
 
 def test_use_sim_time_switched_at_runtime_keeps_the_attitude(ros):
-    n = Running(ros)
-    try:
+    with Running(ros) as n:
         c = n.c
         samples = stream(80)
         assert c.send_stream(samples[:40])
@@ -84,5 +77,3 @@ def test_use_sim_time_switched_at_runtime_keeps_the_attitude(ros):
         assert len(got) == 80
         assert np.abs(got - np.array([r[0] for r in ref])).max() < 1e-12
         assert 'clock jumped back' not in n.proc.err
-    finally:
-        n.close()

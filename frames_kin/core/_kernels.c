@@ -4,7 +4,8 @@
  * The module frames_kin.core._kernels: its method table, IntegratorBase and FILTER_PARAM_NAMES.
  * Each kernel has its own file, and none calls another but the filter, which steps the
  * integrator (docs/kernels.md):
- * - _rotations.c: quat_to_matrix, rotate_vectors and set_threads (batches across threads);
+ * - _rotations.c: quat_to_matrix, rotate_vectors and set_threads (batches across threads),
+ *   rotate_tuple (one rotation);
  * - _integrator.c: IntegratorBase, the hot path of AttitudeIntegrator.update and run;
  * - _frames.c: frame_apply, frame_tree._frame_apply;
  * - _filter.c: filter_batch, the loop of core.attitude.batch.filter_run (through _integrator.h);
@@ -26,6 +27,8 @@ static PyMethodDef module_methods[] = {
      "quat_to_matrix(q, out, tol) -> -1 or the first bad row"},
     {"rotate_vectors", (PyCFunction)(void (*)(void))fk_rotate_vectors, METH_FASTCALL,
      "rotate_vectors(q, v, out, tol) -> -1 or the first bad row"},
+    {"rotate_tuple", (PyCFunction)(void (*)(void))fk_rotate_tuple, METH_FASTCALL,
+     "rotate_tuple(q, v) -> q (x) v (x) q*: quaternion.rotate_tuple compiled (no checks)"},
     {"frame_apply", (PyCFunction)(void (*)(void))fk_frame_apply, METH_FASTCALL,
      "frame_apply(consts, sample, inv, kind, vec, pt): frame_tree._frame_apply compiled"},
     {"filter_batch", (PyCFunction)(void (*)(void))fk_filter_batch, METH_FASTCALL,

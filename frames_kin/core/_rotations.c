@@ -6,10 +6,13 @@
  * - rotate_vectors(q, v, out, tol): q (x) v (x) q*, rows broadcast 1 <-> N, like rotate_vector.
  * Both return -1, or the first row whose quaternion is non-finite or further than tol from
  * unit norm (or whose vector is non-finite): the caller then raises through its Python checks.
+ * - rotate_tuple(q, v): one rotation of 4 and 3 floats, no checks (quaternion.rotate_tuple),
+ *   for rotate_vector's scalar path once it has checked them.
  * Batches of 32768 rows and more are split across set_threads(n) threads (rows are
  * independent: the numbers do not depend on the split).
  */
 #include "_rotations.h"
+#include "fk_quat.h"
 
 #include <math.h>
 #include <string.h>
@@ -284,4 +287,39 @@ fk_rotate_vectors(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
     Batch B = {(const double *)vw[0].buf, (const double *)vw[1].buf, (double *)vw[2].buf,
                nq == 1 ? 0 : 4, nv == 1 ? 0 : 3, 0.0, 0.0};
     return run_batch(rot_rows, &B, n, tol, vw, 3);
+}
+
+/* rotate_tuple(q, v): quaternion.rotate_tuple in C; q and v tuples or lists of floats */
+PyObject *
+fk_rotate_tuple(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)mod;
+    double q[4], v[3], out[3];
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "rotate_tuple(q, v)");
+        return NULL;
+    }
+    PyObject *seqs[2] = {args[0], args[1]};
+    double *dst[2] = {q, v};
+    const Py_ssize_t len[2] = {4, 3};
+    for (int k = 0; k < 2; k++) {
+        PyObject *o = seqs[k];
+        PyObject **items;
+        if (PyTuple_CheckExact(o) && PyTuple_GET_SIZE(o) == len[k])
+            items = &PyTuple_GET_ITEM(o, 0);
+        else if (PyList_CheckExact(o) && PyList_GET_SIZE(o) == len[k])
+            items = &PyList_GET_ITEM(o, 0);
+        else {
+            PyErr_SetString(PyExc_TypeError, "rotate_tuple: q a tuple or list of 4 floats, v of 3");
+            return NULL;
+        }
+        for (Py_ssize_t i = 0; i < len[k]; i++) {
+            PyObject *x = items[i];
+            dst[k][i] = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
+            if (dst[k][i] == -1.0 && PyErr_Occurred())
+                return NULL;
+        }
+    }
+    fk_qrotate(q, v, out);
+    return Py_BuildValue("(ddd)", out[0], out[1], out[2]);
 }

@@ -11,6 +11,7 @@
 
 PyObject *fk_quat_to_matrix(PyObject *mod, PyObject *const *args, Py_ssize_t nargs);
 PyObject *fk_rotate_vectors(PyObject *mod, PyObject *const *args, Py_ssize_t nargs);
+PyObject *fk_rotate_tuple(PyObject *mod, PyObject *const *args, Py_ssize_t nargs);
 PyObject *fk_set_threads(PyObject *mod, PyObject *arg);
 
 #endif

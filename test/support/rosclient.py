@@ -195,6 +195,13 @@ class Running:
             self.close(check=False)
             raise
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        # checked only when the test body passed: a failure's own message comes first
+        self.close(check=exc_type is None)
+
     def close(self, check=True):
         dt, rc, out, err = self.proc.stop()
         self.c.destroy()

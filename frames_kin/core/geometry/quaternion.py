@@ -60,6 +60,10 @@ def rotate_tuple(q, v):
             vz + w * tz + x * ty - y * tx)
 
 
+#: rotate_tuple for rotate_vector's checked tuples and lists: the kernel's twin where built
+_rotate_checked = kernels.rotate_tuple if kernels is not None else rotate_tuple
+
+
 def multiply(p, q):
     """Hamilton product ``p (x) q`` (no unit-norm requirement)."""
     if _is_scalar(p) and _is_scalar(q):
@@ -158,21 +162,17 @@ def rotate_vector(q, v):
             vx, vy, vz = v
             n2 = w * w + x * x + y * y + z * z
         except (TypeError, ValueError):
-            w, x, y, z = scalar_quaternion(q, 'rotate_vector')
-            vx, vy, vz = scalar_vector(v, 'rotate_vector', 'v')
+            q = scalar_quaternion(q, 'rotate_vector')
+            v = scalar_vector(v, 'rotate_vector', 'v')
+            vx, vy, vz = v
             n2 = 1.0
         if not -1e-15 <= n2 - 1.0 <= 1e-15:          # unit to rounding: use as is
-            w, x, y, z = scalar_quaternion(q, 'rotate_vector')
+            q = scalar_quaternion(q, 'rotate_vector')
         if not abs(vx) + abs(vy) + abs(vz) < math.inf:
             scalar_vector(v, 'rotate_vector', 'v')
-        # rotate_tuple's formula, inlined: calling it costs 0.25 us here (1.57x the bare
-        # formula against the 1.5x target of issue 3)
-        tx = 2.0 * (y * vz - z * vy)
-        ty = 2.0 * (z * vx - x * vz)
-        tz = 2.0 * (x * vy - y * vx)
-        return (vx + w * tx + y * tz - z * ty,
-                vy + w * ty + z * tx - x * tz,
-                vz + w * tz + x * ty - y * tx)
+        # the checked values through rotate_tuple's formula, compiled where built (0.2 us, less
+        # than the formula in Python: the 1.5x target of issue 3)
+        return _rotate_checked(q, v)
     if kernels is not None and _c_rows(q, 4) and _c_rows(v, 3) and (q.ndim == 2 or v.ndim == 2):
         n = max(q.shape[0] if q.ndim == 2 else 1, v.shape[0] if v.ndim == 2 else 1)
         if q.size in (4, 4 * n) and v.size in (3, 3 * n):
