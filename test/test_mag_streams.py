@@ -84,7 +84,14 @@ def _stale(seconds):
     return stamps, gyro, f, m, Rt, np.full(len(stamps), 600_000_000)
 
 
-CASES = {'stale_fields': (_stale, 4.0, 1.0), 'late_fields': (_turn30, 12.0, 1.0),
+def _wrong_axes(seconds):
+    # FRD field values stamped imu_link (item 7): read as flu, a half turn about x off
+    stamps, gyro, f, m, Rt = simulate(seconds, HZ, omega=lambda t: (0.0, 0.0, 30 * D2R))
+    return stamps, gyro, f, m * FLIP, Rt, np.full(len(stamps), 2_000_000)
+
+
+CASES = {'wrong_axes': (_wrong_axes, 10.0, 1.0), 'stale_fields': (_stale, 4.0, 1.0),
+         'late_fields': (_turn30, 12.0, 1.0),
          'rest_early_disturbance': (_rest_disturbed, 30.0, 1.0), 'slow_turn_z_bias': (_slow_turn, 36.0, 1.0)}
 
 
@@ -112,6 +119,15 @@ def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name):
     t = (st - stamps[0]) * 1e-9
     n_fields = len(range(0, len(stamps), 2))
     used = counts['mag_applied'] + counts['mag_rejected']
+    if name == 'wrong_axes':
+        # after the first quarter turn (3 s at 30 deg/s) the field is seen turning with the
+        # body and refused, said in the log, and the heading is marked unknown
+        assert counts['mag_wrong_axes'] >= n_fields - int(3.2 * HZ / 2), counts
+        assert counts['mag_applied'] + counts['mag_rejected'] <= int(3.2 * HZ / 2), counts
+        assert 'magnetometer mag_wrong_axes' in log
+        sd_head = cdr.decode_stamped(out['/imu/data'][-1], 37)[2][12]     # orientation_covariance[8]
+        assert math.degrees(math.sqrt(sd_head)) > 90.0
+        return
     if name == 'stale_fields':
         # every field that came while IMU samples went on is dropped, counted and logged; the
         # output waited mag_max_age for one, then went on with gravity only

@@ -326,8 +326,9 @@ typedef struct {
     int reject;
     LP lp;
     double delta, k_init;
-    int disturbed, rejected, provisional;
+    int disturbed, rejected, provisional, wrong_axes, has_yaw;
     double ref_norm, ref_dip, undisturbed_t, reject_t, cand_norm, cand_dip, cand_t, cand_steady_t;
+    double yaw, az, turn, along;    /* the axes check (mag_heading.MagHeading._check_axes) */
     Memo k_memo, kref_memo;
 } Mag;
 
@@ -344,6 +345,8 @@ mag_reset(Mag *g, double delta, int known)
     g->cand_dip = g->cand_t = g->cand_steady_t = 0.0;
     g->provisional = 0;
     g->rejected = 0;
+    g->wrong_axes = g->has_yaw = 0;
+    g->az = g->turn = g->along = 0.0;
 }
 
 /* mag_heading.gain; memo (NULL or one per tau) remembers the exp */
@@ -373,9 +376,37 @@ wrap(double a)
     return a;
 }
 
+/* mag_heading.AXES_TURN, AXES_RATIO */
+#define AXES_TURN (0.5 * M_PI)
+#define AXES_RATIO 1.0
+
 static void
-mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
+check_axes(Mag *g, const double *m, double yaw)
 {
+    double az = atan2(m[1], m[0]);
+    if (g->has_yaw) {
+        double dy = wrap(yaw - g->yaw), da = wrap(az - g->az);
+        if (dy > 0.0) {
+            g->turn += dy;
+            g->along += da;
+        } else if (dy < 0.0) {
+            g->turn -= dy;
+            g->along -= da;
+        }
+        if (g->turn >= AXES_TURN) {
+            g->wrong_axes = g->along > AXES_RATIO * g->turn || -g->along > AXES_RATIO * g->turn;
+            g->turn = g->along = 0.0;
+        }
+    }
+    g->yaw = yaw;
+    g->az = az;
+    g->has_yaw = 1;
+}
+
+static void
+mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm, double yaw)
+{
+    check_axes(g, m, yaw);
     double n = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
     double k = gain(g->tau, dt, &g->k_memo);
     if (g->reject) {
@@ -443,6 +474,10 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
             }
         }
     }
+    if (g->wrong_axes) {
+        k = 0.0;
+        g->rejected = 1;
+    }
     double dis = wrap(g->declination - atan2(m[1], m[0]) - g->delta);
     if (g->k_init != 0.0 && !g->rejected) {
         if (k < g->k_init)
@@ -457,7 +492,7 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm)
 /* -------------------------------------------------------- aiding.AttitudeFilter ---- */
 
 enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_INVALID,
-       C_MAG_OUT_OF_ORDER, C_MAG_STALE, C_AWAITING_HEADING, N_COUNTS };
+       C_MAG_OUT_OF_ORDER, C_MAG_STALE, C_AWAITING_HEADING, C_MAG_WRONG_AXES, N_COUNTS };
 
 /* The parameter block of filter_batch, in its order: (enum name, name in Python). One list
  * makes both the P_* index and FILTER_PARAM_NAMES, by which aiding.AttitudeFilter._kernel_params
@@ -748,9 +783,15 @@ mag_step(Filt *F, long long s, const double *m, double dt)
     }
     fk_qmul(q_incl, q_g, q6);
     double g_norm = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    double yaw = atan2(2.0 * (q6[0] * q6[3] + q6[1] * q6[2]), 1.0 - 2.0 * (q6[2] * q6[2] + q6[3] * q6[3]));
     fk_qrotate(q6, m, m_l);
-    mag_update(&F->mag, m_l, dt, g_norm);
-    if (F->mag.rejected) {
+    int was = F->mag.wrong_axes;
+    mag_update(&F->mag, m_l, dt, g_norm, yaw);
+    if (F->mag.wrong_axes) {
+        F->counts[C_MAG_WRONG_AXES] += 1;
+        if (!was)
+            F->P_head = PMAX(F->P_head, F->p_head0);
+    } else if (F->mag.rejected) {
         F->counts[C_MAG_REJECTED] += 1;
     } else {
         F->counts[C_MAG_APPLIED] += 1;
@@ -1019,8 +1060,8 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
         so[2 * i] = sqrt(F.P_incl);
         so[2 * i + 1] = sqrt(F.P_head);
     }
-    res = Py_BuildValue("(LLLLLLLL)", F.counts[0], F.counts[1], F.counts[2], F.counts[3], F.counts[4],
-                        F.counts[5], F.counts[6], F.counts[7]);
+    res = Py_BuildValue("(LLLLLLLLL)", F.counts[0], F.counts[1], F.counts[2], F.counts[3], F.counts[4],
+                        F.counts[5], F.counts[6], F.counts[7], F.counts[8]);
 done:
     PyMem_Free(F.queue);
     hist_free(&F.hist);

@@ -96,9 +96,11 @@ def orientation_variances(stddev):
 
 
 _IDENTITY = (1.0, 0.0, 0.0, 0.0)
+#: the heading variance when nothing is known: uniform over a turn, (2 pi)^2 / 12 rad^2
+_P_HEAD0 = math.pi ** 2 / 3.0
 #: Diagnostics counters of the filter (besides the integrator's).
 FILTER_COUNTS = ('accel_missing', 'accel_rejected', 'mag_applied', 'mag_rejected',
-                 'mag_invalid', 'mag_out_of_order', 'mag_stale', 'awaiting_heading')
+                 'mag_invalid', 'mag_out_of_order', 'mag_stale', 'awaiting_heading', 'mag_wrong_axes')
 
 
 class AttitudeFilter:
@@ -175,7 +177,7 @@ class AttitudeFilter:
         self._t_aided = None              # stamp of the first aided sample
         self._heading_found = False       # a field has been used since the start
         self._P_incl = (self.aiding.bias_sigma_init * 10.0) ** 2 if not known else 0.0
-        self._P_head = 0.0 if known else math.pi ** 2 / 3.0
+        self._P_head = 0.0 if known else _P_HEAD0
         self.q = self._compose()
 
     def reconfigure(self, config, aiding=None):
@@ -219,7 +221,7 @@ class AttitudeFilter:
         'mag_floor': lambda f: (f.aiding.mag_stddev_floor_deg * _D2R) ** 2,
         'mag_max_age': lambda f: f.aiding.mag_max_age,
         'p_incl0': lambda f: (f.aiding.bias_sigma_init * 10.0) ** 2,
-        'p_head0': lambda f: math.pi ** 2 / 3.0,
+        'p_head0': lambda f: _P_HEAD0,
         'bias_sigma_init': lambda f: f.bias_kf.sigma_init,
         'bias_forgetting_time': lambda f: f.bias_kf.forgetting_time,
         'bias_clip': lambda f: f.bias_kf.clip,
@@ -472,8 +474,16 @@ class AttitudeFilter:
 
     def _mag_step(self, s, m, dt):
         q6, g_norm = self._state_at(s)
-        self.mag.update(rotate_tuple(q6, m), dt, g_norm)
-        if self.mag.rejected:
+        w, x, y, z = q6
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))    # the body's, levelled
+        g = self.mag
+        was = g.wrong_axes
+        g.update(rotate_tuple(q6, m), dt, g_norm, yaw)
+        if g.wrong_axes:
+            self.counts['mag_wrong_axes'] += 1
+            if not was:                   # the heading came from misread fields: not known
+                self._P_head = max(self._P_head, _P_HEAD0)
+        elif g.rejected:
             self.counts['mag_rejected'] += 1
         else:
             self.counts['mag_applied'] += 1

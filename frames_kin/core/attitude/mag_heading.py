@@ -24,13 +24,21 @@ turning confirm it (as VQF waits for turns before its first reference: the field
 stood can differ from the field along its way), and a steady field that disagrees with it for
 that long replaces it. The fast start (``k_init``, at least ``1/N`` of the disagreement) never overrides a
 rejection: a disturbance early in the run is rejected like a later one.
+
+Axes: a field read in axes other than the IMU's (FRD values stamped with a FLU frame, a
+magnetometer mounted apart from the IMU with the IMU's frame_id) does not stay still in the
+levelled frame when the body turns: its azimuth turns with the body's heading (twice as fast
+for a half-turn mix-up), where a field in the right axes keeps its azimuth. Over each
+``AXES_TURN`` of heading change, the azimuth's change along the turn is compared with the
+turn; at more than ``AXES_RATIO`` of it the fields are refused (``wrong_axes``) until a later
+turn agrees again.
 """
 import math
 
 from .lowpass import LowPass
 
-__all__ = ['CURRENT_TAU', 'MagHeading', 'MIN_UNDISTURBED_TIME', 'NEW_FIRST_TIME', 'NEW_TIME', 'REF_TAU',
-           'REJECTION_FACTOR']
+__all__ = ['AXES_RATIO', 'AXES_TURN', 'CURRENT_TAU', 'MagHeading', 'MIN_UNDISTURBED_TIME', 'NEW_FIRST_TIME', 'NEW_TIME',
+           'REF_TAU', 'REJECTION_FACTOR']
 
 # VQF's constants of the disturbance rejection (Laidig & Seel 2023, its published defaults); not
 # parameters of the node: the aiding passes them to MagHeading.
@@ -47,6 +55,13 @@ MIN_UNDISTURBED_TIME = 0.5
 #: magRejectionFactor: the gain is divided by it after max_rejection_time, and rejection time
 #: is paid back this many times faster while undisturbed.
 REJECTION_FACTOR = 2.0
+
+#: heading change (rad) over which the field's azimuth is compared with the body's turn
+AXES_TURN = 0.5 * math.pi
+#: the azimuth's change along the turn, as a share of the turn, beyond which the field's axes are
+#: not the IMU's (a field in the right axes: about 0; a half-turn mix-up of two axes: 2; a hard-iron
+#: offset of 30 % of the horizontal field: under 0.4)
+AXES_RATIO = 1.0
 
 _TWO_PI = 2.0 * math.pi
 
@@ -76,7 +91,8 @@ class MagHeading:
                  'min_undisturbed_time', 'max_rejection_time', 'rejection_factor', 'reject',
                  '_lp', 'delta', 'k_init', 'disturbed', 'ref_norm', 'ref_dip', 'undisturbed_t',
                  'reject_t', 'cand_norm', 'cand_dip', 'cand_t', 'cand_steady_t', 'provisional',
-                 'last_disagreement', 'rejected', 'norm', 'dip')
+                 'last_disagreement', 'rejected', 'norm', 'dip', 'wrong_axes', '_yaw', '_az', '_turn',
+                 '_along')
 
     def __init__(self, tau, declination, current_tau, ref_tau, norm_threshold, dip_threshold,
                  new_time, new_first_time, new_min_rate, min_undisturbed_time,
@@ -117,9 +133,34 @@ class MagHeading:
         self.rejected = False          # the last sample's correction was withheld
         self.norm = 0.0
         self.dip = 0.0
+        self.wrong_axes = False        # the field turns with the body: refused
+        self._yaw = None               # the body's heading (6D) and the field's azimuth, last sample
+        self._az = 0.0
+        self._turn = 0.0               # |heading change| summed over the current comparison (rad)
+        self._along = 0.0              # the azimuth's change along the turn, summed (rad)
 
-    def update(self, m, dt, gyro_lp_norm):
-        """One field sample ``m`` (any unit, levelled NED axes) ``dt`` s after the previous one."""
+    def _check_axes(self, m, yaw):
+        # compare the field's azimuth change with the body's turn (see the module's Axes)
+        az = math.atan2(m[1], m[0])
+        if self._yaw is not None:
+            dy = _wrap(yaw - self._yaw)
+            da = _wrap(az - self._az)
+            if dy > 0.0:
+                self._turn += dy
+                self._along += da
+            elif dy < 0.0:
+                self._turn -= dy
+                self._along -= da
+            if self._turn >= AXES_TURN:
+                self.wrong_axes = self._along > AXES_RATIO * self._turn or -self._along > AXES_RATIO * self._turn
+                self._turn = self._along = 0.0
+        self._yaw, self._az = yaw, az
+
+    def update(self, m, dt, gyro_lp_norm, yaw=None):
+        """One field sample ``m`` (any unit, levelled NED axes) ``dt`` s after the previous one;
+        ``yaw``: the body's heading in the levelled frame (rad), for the axes check (None: none)."""
+        if yaw is not None:
+            self._check_axes(m, yaw)
         n = math.sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2])
         k = gain(self.tau, dt)
         if self.reject:
@@ -178,6 +219,9 @@ class MagHeading:
                 if self.provisional and gyro_lp_norm >= self.new_min_rate:
                     k = 0.0                    # turning on a reference not yet confirmed in turns
                     self.rejected = True
+        if self.wrong_axes:
+            k = 0.0
+            self.rejected = True
         # where the levelled field says north is, against where delta puts it
         dis = _wrap(self.declination - math.atan2(m[1], m[0]) - self.delta)
         self.last_disagreement = dis

@@ -18,6 +18,7 @@ MAG_UNUSABLE = {
     'mag_malformed': 'not decodable',
     'mag_stale': 'older than mag_max_age at their IMU sample',
     'mag_out_of_order': 'stamp not after the previous field',
+    'mag_wrong_axes': "turning with the IMU, so not in the IMU's axes (check mag_frame and the driver's frame_id)",
 }
 #: The status before any field came.
 NO_MAG = 'no imu/mag samples: gravity only'

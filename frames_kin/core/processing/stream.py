@@ -97,10 +97,13 @@ class Processor:
             return None
         q_m, static = m
         f = self.filter
-        stale = f.counts['mag_stale'] if f.use_mag else 0
+        if f.use_mag:
+            dropped = f.counts['mag_stale'], f.counts['mag_wrong_axes']
         status = f.update(stamp, rotate(q_m, w_sensor), rotate(q_m, a_sensor), rates_valid)
-        if f.use_mag and f.counts['mag_stale'] != stale:      # dropped in the filter's queue: say so
-            self.events('mag_stale', f"{f.counts['mag_stale'] - stale} at the IMU sample of stamp {stamp} ns")
+        if f.use_mag:                         # fields dropped inside the filter's queue: say so
+            for k, n in zip(('mag_stale', 'mag_wrong_axes'), dropped):
+                if f.counts[k] != n:
+                    self.events(k, f'{f.counts[k] - n} at the IMU sample of stamp {stamp} ns')
         if status not in ACCEPTED_STATUSES:
             if status != 'awaiting_heading':      # held, not rejected: counted by the filter
                 self.events(status)
