@@ -372,3 +372,16 @@ def test_a_slow_vehicle_takes_a_steady_field():
     head, head_default, head_6d = (incl_head_deg(x, Rt)[1] for x in (Re, Rd, R0))
     assert np.array_equal(head, head_default)
     assert head.max() < 12.0 and head[-1] < 3.0 and head_6d[-1] > 15.0, (head.max(), head_6d[-1])
+
+
+def test_a_hard_iron_offset_is_not_taken_for_wrong_axes():
+    # a field in the right axes with a hard-iron offset of 30 % of its horizontal part wobbles
+    # in azimuth as the body turns, but does not turn with it: never refused as wrong axes
+    # (the same field in mixed-up axes is, within the first quarter turn after the first)
+    stamps, gyro, f, m, Rt = simulate(24.0, omega=lambda t: (0.0, 0.0, 30 * D2R))
+    h = 0.3 * math.hypot(M_NED[0], M_NED[1]) * np.array([0.6, 0.8, 0.0])
+    _, _, c = run(stamps, gyro, f, m + h, correction='gravity_mag')
+    # (its norm, which varies with the heading, has some of them rejected as a disturbance)
+    assert c['mag_wrong_axes'] == 0 and c['mag_applied'] > 0.5 * stamps.size, c
+    _, _, c = run(stamps, gyro, f, m * np.array([1.0, -1.0, -1.0]), correction='gravity_mag')
+    assert c['mag_wrong_axes'] > 0.75 * stamps.size, c
