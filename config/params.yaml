@@ -99,5 +99,14 @@
     publish_enu: true                         # also publish attitude/pose_enu (flu in enu)
     orientation_stddev: 0.01                  # 1-sigma put into the orientation covariances (correction none) [rad; 0 to 10]
     diagnostics_period: 1.0                   # between /diagnostics messages (wall time) [s; 0.05 to 60; read-only]
+    # diagnostic_updater's name for diagnostics_period (set one of them) [s; 0.05 to 60; read-only]
+    diagnostic_updater.period: 1.0
+    # IMU rate the frequency status checks (diagnostic_updater FrequencyStatus); 0 = no target, only
+    # the actual rate [Hz; 0 to 100000]
+    expected_rate: 0.0
+    rate_tolerance: 0.1                       # relative tolerance around expected_rate (FrequencyStatus tolerance) [0 to 1]
+    # attitude_lifecycle_node: configure and activate at start (nav2 lifecycle_manager autostart)
+    # [read-only]
+    autostart: false
     no_data_timeout: 1.0                      # without samples before diagnostics WARN [s; 0.01 to 3600]
     output_decimation: 1                      # publish every N-th accepted sample (every one is integrated) [samples; 1 to 100000]

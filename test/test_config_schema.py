@@ -37,6 +37,7 @@ RANGES = {
     'mag_max_age': (1e-3, 60.0), 'accel_stddev_floor_deg': (0.0, 90.0), 'mag_stddev_floor_deg': (0.0, 180.0),
     'history_s': (0.01, 3600.0), 'orientation_stddev': (0.0, 10.0), 'diagnostics_period': (0.05, 60.0),
     'no_data_timeout': (0.01, 3600.0), 'output_decimation': (1, 100000),
+    'diagnostic_updater.period': (0.05, 60.0), 'expected_rate': (0.0, 100000.0), 'rate_tolerance': (0.0, 1.0),
 }
 CHOICES = {
     'integrator': ('magnus6', 'magnus4', 'exp', 'rk4', 'euler', 'dcm', 'euler_angles'),

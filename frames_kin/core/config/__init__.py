@@ -7,7 +7,8 @@ from .params_file import load_params_yaml
 from .schema import (check_range, check_value, coerce, defaults, describe, NODE_NAME, PARAMETERS, READ_ONLY,
                      ROS_KEYS, unknown_keys_warning, validate)
 
-_RESOLVE = ('AIDING_KEYS', 'aiding_config', 'config_errors', 'config_warnings', 'explicit_initial',
+_RESOLVE = ('AIDING_KEYS', 'aiding_config', 'config_errors', 'config_warnings', 'diagnostics_period',
+            'explicit_initial',
             'INTEGRATOR_KEYS', 'integrator_config', 'new_warnings', 'resolved_rate_model')
 
 __all__ = ['check_range', 'check_value', 'coerce', 'defaults', 'describe', 'load_params_yaml', 'NODE_NAME',

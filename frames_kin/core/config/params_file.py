@@ -34,6 +34,17 @@ def _sections(data, prefix=''):
             yield from _sections(v, key)
 
 
+def _flat(params, prefix=''):
+    # rcl's rule: nested keys are one dotted name (diagnostic_updater: {period: 2} = diagnostic_updater.period)
+    out = {}
+    for k, v in params.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f'{prefix}{k}.'))
+        else:
+            out[f'{prefix}{k}'] = v
+    return out
+
+
 def load_params_yaml(path, node=None):
     """``(values, warnings)``: the parameters a params file gives attitude_node.
 
@@ -66,7 +77,7 @@ def load_params_yaml(path, node=None):
                           f'"{NODE_NAME}:", "/**:" or "/<namespace>/{NODE_NAME}:" with ros__parameters)')
     raw = {}
     for sect in use:
-        raw.update(sect)
+        raw.update(_flat(sect))
     warnings = []
     w = unknown_keys_warning(raw, f'params file {path}')
     if w:

@@ -9,7 +9,8 @@ from ..attitude.aiding import AidingConfig
 from ..attitude.integrator import IntegratorConfig
 from ..errors import ConfigError
 
-__all__ = ['aiding_config', 'config_errors', 'config_warnings', 'explicit_initial', 'integrator_config',
+__all__ = ['aiding_config', 'config_errors', 'config_warnings', 'diagnostics_period', 'explicit_initial',
+           'integrator_config',
            'resolved_rate_model']
 
 INTEGRATOR_KEYS = tuple(f.name for f in fields(IntegratorConfig))
@@ -43,9 +44,21 @@ def explicit_initial(values):
     return bool(initial_attitude_set(values))
 
 
+def diagnostics_period(values):
+    """The diagnostics period: ``diagnostics_period``, or diagnostic_updater's
+    ``diagnostic_updater.period`` when only that one is set (config_errors refuses both)."""
+    v, d = dict(defaults(), **values), PARAMETERS['diagnostics_period'].default
+    std = v['diagnostic_updater.period']
+    return std if v['diagnostics_period'] == d and std != d else v['diagnostics_period']
+
+
 def config_errors(values):
     """Combinations refused because one parameter would silently cancel another."""
     v = dict(defaults(), **values)
+    d = PARAMETERS['diagnostics_period'].default
+    if d != v['diagnostics_period'] != v['diagnostic_updater.period'] != d:
+        raise ConfigError(f"diagnostics_period {v['diagnostics_period']:g} s and diagnostic_updater.period "
+                          f"{v['diagnostic_updater.period']:g} s are both set: set one of them")
     if v['bias_estimation_duration'] > 0.0 and any(b != 0.0 for b in v['gyro_bias']):
         raise ConfigError(f"gyro_bias {v['gyro_bias']} is set but bias_estimation_duration "
                           f"{v['bias_estimation_duration']:g} s replaces it with the rest-period "

@@ -142,6 +142,16 @@ PARAMETERS = {
     'orientation_stddev': P(0.01, '1-sigma put into the orientation covariances (correction none)',
                             range=(0.0, 10.0), unit='rad'),
     'diagnostics_period': P(1.0, 'between /diagnostics messages (wall time)', True, (0.05, 60.0), 's'),
+    # diagnostic_updater's name for the same period (REP-107 tools set it): either may be set, not both
+    'diagnostic_updater.period': P(1.0, "diagnostic_updater's name for diagnostics_period (set one of them)",
+                                   True, (0.05, 60.0), 's'),
+    'expected_rate': P(0.0, 'IMU rate the frequency status checks (diagnostic_updater FrequencyStatus); '
+                       '0 = no target, only the actual rate', range=(0.0, 100000.0), unit='Hz'),
+    'rate_tolerance': P(0.1, 'relative tolerance around expected_rate (FrequencyStatus tolerance)',
+                        range=(0.0, 1.0), unit='1'),
+    # attitude_lifecycle_node only (the plain node starts active)
+    'autostart': P(False, 'attitude_lifecycle_node: configure and activate at start (nav2 lifecycle_manager '
+                   'autostart)', True),
     'no_data_timeout': P(1.0, 'without samples before diagnostics WARN', range=(0.01, 3600.0), unit='s'),
     'output_decimation': P(1, 'publish every N-th accepted sample (every one is integrated)', range=(1, 100000),
                            unit='samples'),
@@ -165,6 +175,8 @@ INITIAL_ATTITUDE_KEYS = ('initial_attitude_source', 'initial_quaternion', 'initi
 READ_ONLY = tuple(n for n, v in PARAMETERS.items() if v.read_only)
 #: Keys a params file may hold besides ours (rclpy's own).
 ROS_KEYS = ('use_sim_time',)
+#: rclpy's QoS override parameters start with it (qos_overrides./imu/data_raw.subscription.depth)
+QOS_PREFIX = 'qos_overrides'
 
 
 def defaults():
@@ -317,7 +329,8 @@ def initial_attitude_set(values):
 
 def unknown_keys_warning(keys, where):
     """A warning for keys that are not parameters of the node ('' when there are none)."""
-    unknown = sorted(set(keys) - set(PARAMETERS) - set(ROS_KEYS))
+    # qos_overrides.<topic>.* are rclpy's (QoSOverridingOptions), declared with the endpoints
+    unknown = sorted(set(keys) - set(PARAMETERS) - set(ROS_KEYS) - {k for k in keys if str(k).startswith(QOS_PREFIX)})
     if not unknown:
         return ''
     hints = []
