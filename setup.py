@@ -40,6 +40,7 @@ setup(
     entry_points={
         'console_scripts': [
             'attitude_node = frames_kin.ros.node:main',
+            'attitude_lifecycle_node = frames_kin.ros.lifecycle_node:main',
             'frames-kin-replay = frames_kin.tools.replay:main',
             'frames-kin-simulate = frames_kin.tools.simulate:main',
             'frames-kin-play = frames_kin.tools.play:main',

@@ -327,7 +327,7 @@ def test_every_diagnostics_value(ros):
         assert set(v) == set(want) | {'time_since_last_sample_s'}, set(v) ^ (set(want) | {'time_since_last_sample_s'})
         assert float(v['time_since_last_sample_s']) > float(busy['time_since_last_sample_s']) >= 0.0
         assert float(busy['input_rate_hz']) > 0.0 or int(busy['window_received']) == 0
-        assert c.diag[-1].level == b'\x00' and c.diag[-1].hardware_id == 'frames_kin'
+        assert c.diag[-1].level == b'\x00' and c.diag[-1].hardware_id == 'imu_link'
     finally:
         n.close()
 

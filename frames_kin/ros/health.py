@@ -7,7 +7,7 @@ import time
 
 from ..core.processing.status import MAG_UNUSABLE
 
-__all__ = ['EventLog', 'RefusalLog', 'Window', 'judge']
+__all__ = ['EventLog', 'frequency_status', 'RefusalLog', 'Window', 'judge']
 
 #: Why a sample was dropped or an integration restarted, in words for the log.
 REASON_TEXT = {
@@ -129,3 +129,24 @@ def judge(received, accepted, since_last_s, no_data_timeout, initialized):
     if not initialized:
         return 1, 'initializing: rest period for bias estimation / levelling, attitude held'
     return 0, 'integrating'
+
+
+def frequency_status(events, window_s, total, target_hz, tolerance):
+    """(level, message, [(key, value)]) of the IMU input as diagnostic_updater's FrequencyStatus
+    judges a topic with min = max = ``target_hz`` (0: no target) and ``tolerance``: the same key
+    names and messages, so rqt_robot_monitor and diagnostic_aggregator read it as theirs. The
+    window is the last diagnostics period (``window_s`` long, ``events`` samples in it)."""
+    freq = events / window_s if window_s > 0 else 0.0
+    values = [('Events in window', f'{events}'), ('Events since startup', f'{total}'),
+              ('Duration of window (s)', f'{window_s:f}'), ('Actual frequency (Hz)', f'{freq:f}')]
+    lo, hi = target_hz * (1 - tolerance), target_hz * (1 + tolerance)
+    if target_hz > 0:
+        values += [('Target frequency (Hz)', f'{target_hz:f}'), ('Minimum acceptable frequency (Hz)', f'{lo:f}'),
+                   ('Maximum acceptable frequency (Hz)', f'{hi:f}')]
+    if events == 0:
+        return 2, 'No events recorded.', values
+    if target_hz > 0 and freq < lo:
+        return 1, 'Frequency too low.', values
+    if target_hz > 0 and freq > hi:
+        return 1, 'Frequency too high.', values
+    return 0, 'Desired frequency met', values

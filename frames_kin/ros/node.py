@@ -26,7 +26,8 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSPolicyKind, QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, MagneticField
 from std_srvs.srv import Trigger
@@ -35,14 +36,14 @@ from frames_kin_interfaces.srv import ListFrames, SetAttitude, TransformVector
 
 from .client import RESPONSE_QOS
 from .convert import quat_to_msg, vec_from_msg
-from .health import EventLog, judge, Window
+from .health import EventLog, frequency_status, judge, Window
 from .pump import Pump
 from .srvconv import fast_transform_vector
 from .. import cdr
 from ..core.attitude.integrator import REJECT_REASONS
-from ..core.config import (aiding_config, coerce, config_errors, config_warnings, describe, integrator_config,
-                           new_warnings, NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model, unknown_keys_warning,
-                           validate)
+from ..core.config import (aiding_config, coerce, config_errors, config_warnings, describe, diagnostics_period,
+                           integrator_config, new_warnings, NODE_NAME, PARAMETERS, READ_ONLY, resolved_rate_model,
+                           unknown_keys_warning, validate)
 from ..core.errors import ConfigError, error_code, FramesKinError
 from ..core.frames.frames_config import load_frames
 from ..core.geometry.euler import euler321_from_quaternion
@@ -54,12 +55,24 @@ from ..core.processing.stream import Sample
 from ..paths import share_file
 
 
-class AttitudeNode(Node):
-    """One integrator, one frame tree; IMU and services on a pump thread, parameters on the executor."""
+#: the QoS a user may override from the params file on every IMU input and attitude output:
+#: rclpy's defaults (history, depth, reliability) and durability (docs/node.md, "QoS")
+QOS_OVERRIDES = QoSOverridingOptions([*QoSOverridingOptions.with_default_policies().policy_kinds,
+                                      QoSPolicyKind.DURABILITY])
 
-    def __init__(self, **kwargs):
-        """Declare parameters, load the frames file, create the interfaces (raises FramesKinError)."""
-        super().__init__(NODE_NAME, **kwargs)
+
+class AttitudeBody:
+    """The one body of ``AttitudeNode`` and ``AttitudeLifecycleNode`` (mixed into a rclpy node):
+    ``_setup`` reads the parameters and the frames and creates the outputs, ``_open_input`` the
+    IMU subscriptions, the services (a ``Pump``, started by the caller) and the diagnostics timer;
+    ``_close_input`` and ``_release`` undo them."""
+
+    pump = None
+    proc = None
+
+    def _setup(self):
+        """Declare (once) and read the parameters, load the frames file, create the outputs
+        (raises FramesKinError)."""
         p = self._declare_parameters()
         self._p = p
         self._lock = threading.Lock()
@@ -76,25 +89,39 @@ class AttitudeNode(Node):
         self._aiding_status = AidingStatus()
         self._n_in = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
-        self._last_rx = None
+        self._last_rx = self._last_view = None
         self._clock_back = None            # [clock ns after a jump back, samples then, idle ticks]
         self._encoders()
         self.tf = None
         if p['tf_listen'] or p['publish_tf'] or p['publish_tf_static']:
             from .tf_bridge import TfBridge
             self.tf = TfBridge(self, self.tree, p, self._events)
-        self.add_pre_set_parameters_callback(self._keep_types)
-        self.add_on_set_parameters_callback(self._on_params)
+        if not getattr(self, '_param_callbacks', False):    # once per node, over configure/cleanup cycles
+            self._param_callbacks = True
+            self.add_pre_set_parameters_callback(self._keep_types)
+            self.add_on_set_parameters_callback(self._on_params)
 
-        # depth 100: a subscriber may fall 0.25 s behind at 400 Hz before it loses samples
-        self.pub_pose = self.create_publisher(PoseStamped, 'attitude/pose', 100)
-        self.pub_euler = self.create_publisher(Vector3Stamped, 'attitude/euler', 100)
-        self.pub_twist = self.create_publisher(TwistStamped, 'attitude/twist', 100)
-        self.pub_imu = self.create_publisher(Imu, 'imu/data', 100)
-        self.pub_enu = self.create_publisher(PoseStamped, 'attitude/pose_enu', 100)
+        # depth 100: a subscriber may fall 0.25 s behind at 400 Hz before it loses samples;
+        # reliable, volatile (rclpy's default profile): overridable (QOS_OVERRIDES)
+        def out(msg_type, topic):
+            return self.create_publisher(msg_type, topic, 100, qos_overriding_options=QOS_OVERRIDES)
+        self.pub_pose = out(PoseStamped, 'attitude/pose')
+        self.pub_euler = out(Vector3Stamped, 'attitude/euler')
+        self.pub_twist = out(TwistStamped, 'attitude/twist')
+        self.pub_imu = out(Imu, 'imu/data')
+        self.pub_enu = out(PoseStamped, 'attitude/pose_enu')
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        # sensor-data QoS (best effort, volatile) with a deeper queue than its 5, so that a
-        # burst never pushes samples out; the pump drains every ready sample per wake-up
+        self._fast = fast_transform_vector(TransformVector)
+        # keep the handle: rcl calls back into it, and a collected handle crashes the node
+        self._jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=Duration(seconds=-p['time_jump_threshold']),
+                          on_clock_change=True),
+            post_callback=self._on_clock_jump)
+
+    def _open_input(self):
+        """The IMU subscriptions and the services on a new (not started) pump, the diagnostics timer."""
+        # sensor-data QoS (REP-2003: best effort, volatile) with a deeper queue than its 5, so that
+        # a burst never pushes samples out; the pump drains every ready sample per wake-up
         imu_qos = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
                              history=HistoryPolicy.KEEP_LAST, depth=200)
         # the IMU samples and the frame services share one lean thread (see pump.py): requests
@@ -105,13 +132,13 @@ class AttitudeNode(Node):
         if self.integrator.use_mag:
             # drained before the IMU in each wake-up: a field that came with an IMU sample is
             # queued before the next one is integrated (the filter's order rule, aiding.py)
-            self.pump.add_subscription(MagneticField, 'imu/mag', imu_qos, self._on_mag)
+            self.pump.add_subscription(MagneticField, 'imu/mag', imu_qos, self._on_mag, QOS_OVERRIDES)
             self._imu_index = 1
-        self.pump.add_subscription(Imu, 'imu/data_raw', imu_qos, self._on_raw)
+        self.pump.add_subscription(Imu, 'imu/data_raw', imu_qos, self._on_raw, QOS_OVERRIDES)
+        self._imu_topic = self.resolve_topic_name('imu/data_raw')
         # the request and the response as tuples where the compiled srvconv passes its check;
         # the clients' history of 100 on our side too: every response goes to every client, and
         # a response writer that keeps 10 drops one a slow client has not acknowledged yet
-        self._fast = fast_transform_vector(TransformVector)
         if self._fast is not None:
             self.pump.add_service(TransformVector, 'transform_vector', self._srv_transform_tuple,
                                   qos=RESPONSE_QOS, take_type=self._fast.Request)
@@ -121,13 +148,38 @@ class AttitudeNode(Node):
         self.pump.add_service(Trigger, 'reset_attitude', self._srv_reset, qos=RESPONSE_QOS)
         self.pump.add_service(ListFrames, 'list_frames', self._srv_list, qos=RESPONSE_QOS)
         # wall time: with use_sim_time the status must go on when /clock stops
-        self.create_timer(p['diagnostics_period'], self._diagnostics,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-        # keep the handle: rcl calls back into it, and a collected handle crashes the node
-        self._jump_handle = self.get_clock().create_jump_callback(
-            JumpThreshold(min_forward=None, min_backward=Duration(seconds=-p['time_jump_threshold']),
-                          on_clock_change=True),
-            post_callback=self._on_clock_jump)
+        self._rate_t0, self._rate_n = time.monotonic(), 0
+        self._diag_timer = self.create_timer(diagnostics_period(self._p), self._diagnostics,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _close_input(self):
+        """Stop the pump (its subscriptions and services go with it) and the diagnostics timer."""
+        if self.pump is not None:
+            self.pump.stop()
+            self.pump = None
+        timer, self._diag_timer = getattr(self, '_diag_timer', None), None
+        if timer is not None:
+            self.destroy_timer(timer)
+
+    def _release(self):
+        """Every entity and the state of ``_setup`` (the parameters stay declared)."""
+        self._close_input()
+        for name in ('pub_pose', 'pub_euler', 'pub_twist', 'pub_imu', 'pub_enu', 'pub_diag'):
+            pub = getattr(self, name, None)
+            if pub is not None:
+                self.destroy_publisher(pub)
+                setattr(self, name, None)
+        tf, self.tf = getattr(self, 'tf', None), None
+        if tf is not None:     # TfBridge's endpoints (it has no close of its own)
+            for sub in getattr(tf, 'subs', None) or ():
+                self.destroy_subscription(sub)
+            for pub in (getattr(tf, 'pub', None), getattr(tf, 'static_pub', None)):
+                if pub is not None:
+                    self.destroy_publisher(pub)
+        handle, self._jump_handle = getattr(self, '_jump_handle', None), None
+        if handle is not None:
+            handle.unregister()
+        self.proc = self.integrator = self.tree = None
 
     def log_up(self):
         """The start-up line (tests and users wait on it): everything is serving from here."""
@@ -152,7 +204,10 @@ class AttitudeNode(Node):
         for name, spec in PARAMETERS.items():
             numeric = not isinstance(spec.default, (str, bool))
             d = ParameterDescriptor(description=describe(name), read_only=spec.read_only, dynamic_typing=numeric)
-            raw = self.declare_parameter(name, spec.default, d).value
+            if self.has_parameter(name):            # a second configure: the values set since
+                raw = self.get_parameter(name).value
+            else:
+                raw = self.declare_parameter(name, spec.default, d).value
             try:
                 values[name] = validate(name, raw)
             except ConfigError as exc:
@@ -181,6 +236,14 @@ class AttitudeNode(Node):
         return out
 
     def _on_params(self, params):
+        if self.proc is None:                  # not configured (lifecycle): each value on its own
+            for prm in params:
+                try:
+                    if prm.name in PARAMETERS:
+                        validate(prm.name, prm.value)
+                except ConfigError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+            return SetParametersResult(successful=True)
         new = dict(self._p)
         for prm in params:
             if prm.name not in PARAMETERS:
@@ -228,6 +291,7 @@ class AttitudeNode(Node):
             if d is None:
                 return
         view, w_imu, cov0, a_imu = d
+        self._last_view = view             # its frame is the hardware_id of the diagnostics
         proc = self.proc
         with self._lock:
             cb = self._clock_back
@@ -449,8 +513,11 @@ class AttitudeNode(Node):
             self.tf.refusals.flush()               # refused edges gathered since the last WARN
             if self.tf.waiting is not None:        # publish_tf on, nothing going out
                 level, message = max(level, 1), f'{message}; /tf not published: {self.tf.waiting}'
-        st = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: attitude integrator',
-                              hardware_id='frames_kin', level=bytes([level]), message=message)
+        # REP-107: the hardware is the IMU, named by its frame (imu_frame, else the messages')
+        hw = self._p['imu_frame'] or (self._last_view.frame_id if self._last_view is not None else '') or 'none'
+        fqn = self.get_fully_qualified_name()
+        st = DiagnosticStatus(name=f'{fqn}: attitude integrator', hardware_id=hw, level=bytes([level]),
+                              message=message)
         vals = {'integrator': it.config.integrator, 'rate_model': it.config.rate_model,
                 'input_rate_hz': f'{self.input_rate:.2f}',
                 'last_dt_s': f'{it.last_dt:.9f}', 'received': str(self._n_in),
@@ -468,8 +535,16 @@ class AttitudeNode(Node):
         st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [st]
+        arr.status = [st, self._frequency_status(f'{fqn}: {self._imu_topic} topic status', hw, received, dt)]
         self.pub_diag.publish(arr)
+
+    def _frequency_status(self, name, hw, events, window_s):
+        # diagnostic_updater's FrequencyStatus of the IMU input over the last period (health.py)
+        p = self._p
+        level, message, values = frequency_status(events, window_s, self._n_in, p['expected_rate'],
+                                                  p['rate_tolerance'])
+        return DiagnosticStatus(name=name, hardware_id=hw, level=bytes([level]), message=message,
+                                values=[KeyValue(key=k, value=v) for k, v in values])
 
     def _aiding_values(self, it):
         # what the aiding did: the correction in force, the magnetometer's state, the sigmas
@@ -482,6 +557,17 @@ class AttitudeNode(Node):
             vals['mag_received'] = str(self._mag_rx)
             vals['mag_status'] = self._aiding_status.mag_status
         return vals
+
+
+class AttitudeNode(AttitudeBody, Node):
+    """One integrator, one frame tree; IMU and services on a pump thread, parameters on the executor."""
+
+    def __init__(self, **kwargs):
+        """Declare parameters, load the frames file, create the interfaces (raises FramesKinError);
+        the caller starts ``pump``."""
+        super().__init__(NODE_NAME, **kwargs)
+        self._setup()
+        self._open_input()
 
 
 USAGE = """usage: ros2 run frames_kin attitude_node [--ros-args [-p NAME:=VALUE]... [--params-file FILE]]
@@ -503,8 +589,18 @@ def _wants_help(argv):
     return '-h' in ours or '--help' in ours
 
 
+def _start(node):
+    node.pump.start()
+    node.log_up()
+
+
 def main(args=None):
     """Entry point of ``ros2 run frames_kin attitude_node``; ``--help`` prints the usage."""
+    return run(args, AttitudeNode, _start, 'attitude_node')
+
+
+def run(args, make, start, name):
+    """Make the node, ``start(node)``, spin until shut down (both executables)."""
     if _wants_help(list(sys.argv[1:] if args is None else args[1:])):
         print(USAGE.format(params=share_file('config', 'params.yaml')))
         return 0
@@ -515,13 +611,12 @@ def main(args=None):
         # as a service client was connected; the IMU has its own thread (Pump), the executor
         # serves services, parameters and the timer.
         executor = SingleThreadedExecutor()
-        node = AttitudeNode()
+        node = make()
         executor.add_node(node)
-        node.pump.start()
-        node.log_up()
+        start(node)
         executor.spin()
     except FramesKinError as exc:
-        print(f'attitude_node: configuration error: {exc}', file=sys.stderr)
+        print(f'{name}: configuration error: {exc}', file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -531,7 +626,7 @@ def main(args=None):
         if rclpy.ok():
             raise
     finally:
-        if node is not None:
+        if node is not None and node.pump is not None:
             node.pump.stop()
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)

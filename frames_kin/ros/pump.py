@@ -12,12 +12,15 @@ response)``. The entities belong to the node (they show in the graph under its n
 not in ``node.subscriptions`` or ``node.services``, so the executor, which serves the
 parameters and the timer, never sees them.
 """
+import copy
 import threading
 import time
 
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import qos_profile_services_default
+from rclpy.qos_overriding_options import _declare_qos_parameters
+from rclpy.subscription import Subscription
 from rclpy.type_support import check_for_type_support
 
 __all__ = ['Pump']
@@ -56,9 +59,16 @@ class Pump:
         self._stop = self._stopped = False
         self._thread = threading.Thread(target=self._run, name='frames_kin pump', daemon=True)
 
-    def add_subscription(self, msg_type, topic, qos, callback):
-        """Take ``msg_type`` messages of ``topic`` (expanded and remapped by rcl as usual) as bytes."""
+    def add_subscription(self, msg_type, topic, qos, callback, qos_overriding_options=None):
+        """Take ``msg_type`` messages of ``topic`` (expanded and remapped by rcl as usual) as bytes.
+
+        ``qos_overriding_options``: as ``Node.create_subscription``'s, rclpy's own helper declares
+        ``qos_overrides.<resolved topic>.subscription.<policy>`` and applies them to a copy of ``qos``."""
         check_for_type_support(msg_type)
+        if qos_overriding_options is not None:
+            qos = copy.copy(qos)
+            _declare_qos_parameters(Subscription, self._node, self._node.resolve_topic_name(topic), qos,
+                                    qos_overriding_options)
         with self._node.handle:
             h = _rclpy.Subscription(self._node.handle, msg_type, topic, qos.get_c_qos_profile())
         self._subs.append(_Sub(h, msg_type, callback))

@@ -56,6 +56,7 @@ class Client:
         p = (ns.rstrip('/') + '/') if ns else ''
         self.fqn = f'{p or "/"}{node_name}' if p else f'/{node_name}'
         self.pose, self.euler, self.imu, self.enu, self.twist, self.diag = [], [], [], [], [], []
+        self.freq = []
         self.subs = [node.create_subscription(PoseStamped, p + 'attitude/pose', self.pose.append, 1000),
                      node.create_subscription(Vector3Stamped, p + 'attitude/euler', self.euler.append, 1000),
                      node.create_subscription(Imu, p + 'imu/data', self.imu.append, 1000),
@@ -76,7 +77,10 @@ class Client:
         # the node names its status after its fully qualified name; a build that does not is
         # still followed (by its bare name), so the tests of the name can tell
         for st in m.status:
-            if st.name.startswith(self.fqn + ':') or st.name.startswith('attitude_node:'):
+            if st.name.endswith(' topic status'):             # the FrequencyStatus of the IMU input
+                if st.name.startswith(self.fqn + ':'):
+                    self.freq.append(st)
+            elif st.name.startswith(self.fqn + ':') or st.name.startswith('attitude_node:'):
                 self.diag.append(st)
 
     def spin(self, seconds, until=None):

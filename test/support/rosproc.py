@@ -10,14 +10,14 @@ import threading
 import time
 
 
-def node_executable():
-    """``ros2 run``'s choice: <prefix>/lib/frames_kin/attitude_node of the ament index, or the
-    executable in FRAMES_KIN_NODE_EXE (to run these tests against another build)."""
+def node_executable(name='attitude_node'):
+    """``ros2 run``'s choice: <prefix>/lib/frames_kin/<name> of the ament index, or (for
+    attitude_node) the executable in FRAMES_KIN_NODE_EXE (to run these tests against another build)."""
     other = os.environ.get('FRAMES_KIN_NODE_EXE')
-    if other:
+    if other and name == 'attitude_node':
         return other
     from ament_index_python.packages import get_package_prefix
-    exe = pathlib.Path(get_package_prefix('frames_kin')) / 'lib' / 'frames_kin' / 'attitude_node'
+    exe = pathlib.Path(get_package_prefix('frames_kin')) / 'lib' / 'frames_kin' / name
     assert exe.is_file() and os.access(exe, os.X_OK), exe
     return str(exe)
 
@@ -26,12 +26,12 @@ class NodeProcess:
     """attitude_node with ``--ros-args`` args; its output is read as it comes (``wait_for``);
     stop() ends it by PID with a timeout."""
 
-    def __init__(self, *ros_args, env=None, args=()):
+    def __init__(self, *ros_args, env=None, args=(), exe='attitude_node'):
         e = dict(os.environ)
         e.update(env or {})
         e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         e.setdefault('PYTHONUNBUFFERED', '1')
-        self.proc = subprocess.Popen([node_executable(), *args, '--ros-args', *ros_args], env=e,
+        self.proc = subprocess.Popen([node_executable(exe), *args, '--ros-args', *ros_args], env=e,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self._out, self._err = [], []
         self._cv = threading.Condition()
