@@ -114,6 +114,9 @@ CORE_C = {'_kernels.c', '_rotations.c', '_rotations.h', '_integrator.c', '_integ
           '_frames.c', '_frames.h', 'fk_quat.h', 'fk_args.h'}
 #: private names a module may import from another module of the package (dunders are not private)
 SHARED_PRIVATE = {'_native', '_kernels', '_srvconv', '__version__'}
+#: rclpy's, not ours: the QoS-override declaration Node.create_subscription itself calls; rclpy has no
+#: public one for a subscription made outside the node's create_subscription (the pump's, pump.py)
+RCLPY_PRIVATE = {'_declare_qos_parameters'}
 
 
 def test_core_holds_only_its_subpackages_the_c_files_and_the_kept_modules():
@@ -148,5 +151,5 @@ def test_no_module_imports_a_private_name_from_another_module():
             else:
                 continue
             found += [f'{_rel(p)}:{node.lineno} imports {n}' for n in names
-                      if n.startswith('_') and not n.endswith('__') and n not in SHARED_PRIVATE]
+                      if n.startswith('_') and not n.endswith('__') and n not in SHARED_PRIVATE | RCLPY_PRIVATE]
     assert not found, 'give a helper used by another module a public name there: ' + '; '.join(found)

@@ -42,6 +42,7 @@ CHANGES = [
     ('dcm_orthonormalize_every', 5), ('imu_frame', 'imu_frd'), ('imu_frame', ''),
     ('imu_data_world_frame', 'ned'), ('publish_enu', False), ('orientation_stddev', 0.02),
     ('no_data_timeout', 2.0), ('output_decimation', 2), ('output_decimation', 1), ('rate_model', 'instantaneous'),
+    ('expected_rate', 200), ('rate_tolerance', 0.2),
     ('initial_attitude_source', 'euler'), ('bias_estimation_duration', 0.0),
     # the aiding's settings (correction itself is read-only)
     ('magnetic_declination_deg', 3), ('accel_time_constant', 2.0), ('mag_time_constant', 5),
