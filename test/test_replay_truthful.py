@@ -65,13 +65,16 @@ def test_an_empty_mag_topic_runs_gravity_only_with_a_warning(tmp_path, capsys):
     assert 'warning: correction gravity_mag but /imu/mag has no messages: gravity only' in err, err
     assert replay([str(absent), '--params', params, '-o', str(tmp_path / 'out_absent'), '--quiet']) == 0
     assert 'has no /imu/mag: gravity only' in capsys.readouterr().err
-    # the oracle: the same as a bag without the topic, and as correction gravity itself
+    # the oracle: the same as a bag without the topic, and as correction gravity itself but for
+    # the first mag_max_age (0.5 s), held back waiting for a first field
     assert replay([str(src), '--params', _params(tmp_path, correction='gravity'), '-o', str(tmp_path / 'out_g'),
                    '--quiet']) == 0
     t_e, q_e, _ = _poses(tmp_path / 'out_empty')
-    for other in ('out_absent', 'out_g'):
-        t_o, q_o, _ = _poses(tmp_path / other)
-        assert np.array_equal(t_e, t_o) and np.array_equal(q_e, q_o), other
+    t_a, q_a, _ = _poses(tmp_path / 'out_absent')
+    assert np.array_equal(t_e, t_a) and np.array_equal(q_e, q_a)
+    t_g, q_g, _ = _poses(tmp_path / 'out_g')
+    held = t_g - t_g[0] <= 500_000_000
+    assert np.array_equal(t_e, t_g[~held]) and np.array_equal(q_e, q_g[~held])
 
 
 def test_every_sample_refused_fails_and_writes_nothing(tmp_path, capsys):
