@@ -82,7 +82,18 @@
     # [read-only]
     tf_parent_frame: enu
     tf_child_frame: flu                       # child frame of the /tf transform (e.g. base_link) [read-only]
-    publish_tf_static: false                  # publish the frames file's static edges once on /tf_static (transient local) [read-only]
+    # publish the frames file's static edges once on /tf_static (transient local), less those
+    # another node publishes [read-only]
+    publish_tf_static: false
+    # with tf_listen, a TF edge for a frame of the frames file replaces the file's edge (the URDF is
+    # the truth); false: the file wins and such edges are refused [read-only]
+    tf_overrides_file: true
+    # with tf_listen, how long (IMU stamps) samples of a frame not yet joined to body_frame count as
+    # frame_waiting before they count as unknown_frame [s; 0 to 3600; read-only]
+    tf_frame_wait: 5.0
+    # with tf_listen: /tf of tf_child_frame held this long at start, and after the last edge another
+    # node published for it (wall time) [s; 0 to 3600; read-only]
+    tf_yield_timeout: 5.0
 
     # Frames, topics and diagnostics. The topics and their frame ids: docs/node.md.
     world_frame: ned                          # frame id of attitude/pose (the integrator world) [read-only]

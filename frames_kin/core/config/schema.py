@@ -126,8 +126,14 @@ PARAMETERS = {
     'tf_parent_frame': P('enu', 'parent frame of the /tf transform (e.g. odom: of the frames file, or of TF '
                          'with tf_listen)', True),
     'tf_child_frame': P('flu', 'child frame of the /tf transform (e.g. base_link)', True),
-    'publish_tf_static': P(False, "publish the frames file's static edges once on /tf_static (transient local)",
-                           True),
+    'publish_tf_static': P(False, "publish the frames file's static edges once on /tf_static (transient local), "
+                           'less those another node publishes', True),
+    'tf_overrides_file': P(True, "with tf_listen, a TF edge for a frame of the frames file replaces the file's edge "
+                           '(the URDF is the truth); false: the file wins and such edges are refused', True),
+    'tf_frame_wait': P(5.0, 'with tf_listen, how long (IMU stamps) samples of a frame not yet joined to body_frame '
+                       'count as frame_waiting before they count as unknown_frame', True, (0.0, 3600.0), 's'),
+    'tf_yield_timeout': P(5.0, 'with tf_listen: /tf of tf_child_frame held this long at start, and after the last '
+                          'edge another node published for it (wall time)', True, (0.0, 3600.0), 's'),
     # the node's frames, topics and diagnostics
     'world_frame': P('ned', 'frame id of attitude/pose (the integrator world)', True),
     'body_frame': P('frd', 'frame id of the body (the dynamic edge written)', True),

@@ -332,6 +332,30 @@ class FrameTree:
                 self._roots.add(parent)
             self._structure_changed()
 
+    def replace_edge(self, child, parent, q=_IDENT, p=_ZERO, *, dynamic=False):
+        """Replace the edge of ``child`` (which must have one) by a static or ``dynamic`` edge to
+        ``parent``, re-parenting it with its subtree (TF's edge over the frames file's).
+        FrameTreeError for bad values, an unknown child or a cycle; the tree is unchanged then."""
+        self._check_name(parent, 'parent')
+        q, p, _, _ = self._check_values(child, q, p, _ZERO, _ZERO)
+        with self._lock:
+            old = self._edges.get(child)
+            if old is None:
+                raise FrameTreeError(f'{child!r} has no edge to replace')
+            a = parent
+            while a != child and a in self._edges:
+                a = self._edges[a].parent
+            if a == child:
+                raise FrameTreeError(f'replacing the edge of {child!r} by {parent!r} -> {child!r} would close a cycle')
+            e = _Edge()
+            e.parent, e.kind = parent, 'dynamic' if dynamic else 'static'
+            e.q, e.p, e.w, e.v, e.t_ref = q, p, _ZERO, _ZERO, 0
+            e.hist, e.keep_ns, e.appends = deque(), self._keep_ns, 0
+            self._edges[child] = e
+            if parent not in self._edges:
+                self._roots.add(parent)
+            self._structure_changed()
+
     def update_static(self, child, q, p=_ZERO):
         """New values for the static edge ``child`` (a /tf_static message repeated with other
         numbers); FrameTreeError for bad values or an edge that is not static."""

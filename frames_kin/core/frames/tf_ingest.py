@@ -12,10 +12,13 @@
 - NaN or infinite values, a quaternion off unit norm, an empty frame id or a child that is its
   own parent are refused (``invalid``); a ``/tf`` sample older than the newest one of its edge
   is refused (``old_data``, tf2's TF_OLD_DATA);
-- the edges the tree had before (the frames file, and the integrator's own ``protected`` edge)
-  are not overwritten: a TF edge for one of them is taken only when it agrees (same parent and
-  kind, values within 1e-9 for a static one), otherwise refused naming both sources
-  (``conflict_with_file``, another parent included; ``protected`` for the integrator's edge);
+- the ``protected`` frames (the integrator's body frame and the frames between it and
+  ``tf_child_frame``: ``protected_frames``) are never written by TF (``protected``);
+- a TF edge for another frame of the frames file that disagrees with the file's edge (other
+  parent, kind or values; within 1e-9 agrees) replaces it, re-parenting the frame with its
+  subtree (``overrides_file``, the node's ``tf_overrides_file``: the URDF is the robot's truth);
+  ``add`` returns 'replaced' and ``replaced[child]`` names the file's parent. With
+  ``overrides_file`` False the file wins: such an edge is refused (``conflict_with_file``);
 - a leading ``/`` of a frame id is dropped (tf2 does the same).
 
 Each refusal raises ``TfRejected`` with a ``reason`` (one of ``REASONS``) and a message; the
@@ -27,7 +30,7 @@ import math
 from ..errors import ExtrapolationError, FramesKinError, FrameTreeError
 from ..geometry.checks import QUATERNION_NORM_TOLERANCE
 
-__all__ = ['REASONS', 'static_edges', 'TfIngest', 'TfRejected']
+__all__ = ['for_params', 'protected_frames', 'REASONS', 'replaced_text', 'static_edges', 'TfIngest', 'TfRejected']
 
 REASONS = ('invalid', 'conflicting_parent', 'cycle', 'conflict_with_file', 'protected', 'old_data')
 
@@ -44,13 +47,16 @@ class TfRejected(FramesKinError):
 class TfIngest:
     """The TF side of a frame tree whose file-defined edges (and ``protected``) stay as they are."""
 
-    def __init__(self, tree, protected=()):
+    def __init__(self, tree, protected=(), overrides_file=False):
         """``tree``: a FrameTree already holding the frames file's edges; ``protected``: child
-        frames that TF may never write (the integrator's body frame)."""
+        frames that TF may never write (the integrator's body frame); ``overrides_file``: TF's
+        edge replaces the file's (else it is refused when they disagree)."""
         self.tree = tree
         self.protected = set(protected)
+        self.overrides_file = bool(overrides_file)
         self.file_edges = {f for f in tree.frames() if tree.edge(f) is not None}
         self.from_tf = {}                 # child -> 'static' | 'dynamic'
+        self.replaced = {}                # child -> the frames file's parent it had
 
     def add(self, parent, child, stamp_ns, p, q, static):
         """One transform; returns 'added', 'updated' or 'agrees'; TfRejected otherwise."""
@@ -72,21 +78,11 @@ class TfIngest:
         kind = 'static' if static else 'dynamic'
         if edge is not None:
             old_parent, old_kind, oq, op = edge
-            if old_parent != parent:
-                # a frame of the file is the file's: another parent is a disagreement with it
-                # (README), a second parent of a TF frame is tf2's one-parent rule
-                if child in self.file_edges:
-                    raise TfRejected('conflict_with_file', f'TF edge {parent!r} -> {child!r} disagrees with the '
-                                     f'frames file: {child!r} has parent {old_parent!r} there')
+            if child in self.file_edges:
+                return self._file_edge(parent, child, stamp_ns, p, q, kind, edge)
+            if old_parent != parent:      # a second parent of a TF frame: tf2's one-parent rule
                 raise TfRejected('conflicting_parent', f'TF edge {parent!r} -> {child!r}: {child!r} already has '
                                  f'parent {old_parent!r} (from TF); a frame has one parent')
-            if child in self.file_edges:
-                same = (old_kind == kind == 'static' and max(abs(a - b) for a, b in zip(op, p)) <= 1e-9
-                        and min(max(abs(a - b) for a, b in zip(oq, q)), max(abs(a + b) for a, b in zip(oq, q))) <= 1e-9)
-                if not same:
-                    raise TfRejected('conflict_with_file', f'TF edge {parent!r} -> {child!r} ({kind}) disagrees '
-                                     f"with the frames file's edge ({old_kind}, q {tuple(oq)}, p {tuple(op)})")
-                return 'agrees'
             if self.from_tf.get(child) != kind:
                 raise TfRejected('conflicting_parent', f'TF edge {parent!r} -> {child!r}: published on both '
                                  '/tf and /tf_static')
@@ -109,6 +105,51 @@ class TfIngest:
         if not static:
             self.tree.set_dynamic(child, int(stamp_ns), q, p)
         return 'added'
+
+    def _file_edge(self, parent, child, stamp_ns, p, q, kind, edge):
+        # a TF edge for a frame the frames file defines: 'agrees', 'replaced', or refused
+        old_parent, old_kind, oq, op = edge
+        same = (old_parent == parent and old_kind == kind == 'static' and max(abs(a - b) for a, b in zip(op, p)) <= 1e-9
+                and min(max(abs(a - b) for a, b in zip(oq, q)), max(abs(a + b) for a, b in zip(oq, q))) <= 1e-9)
+        if same:
+            return 'agrees'
+        if not self.overrides_file:
+            if old_parent != parent:
+                raise TfRejected('conflict_with_file', f'TF edge {parent!r} -> {child!r} disagrees with the '
+                                 f'frames file: {child!r} has parent {old_parent!r} there')
+            raise TfRejected('conflict_with_file', f'TF edge {parent!r} -> {child!r} ({kind}) disagrees '
+                             f"with the frames file's edge ({old_kind}, q {tuple(oq)}, p {tuple(op)})")
+        try:
+            self.tree.replace_edge(child, parent, q, p, dynamic=kind == 'dynamic')
+        except FrameTreeError as exc:
+            reason = 'cycle' if 'cycle' in str(exc) else 'invalid'
+            raise TfRejected(reason, f'TF edge {parent!r} -> {child!r}: {exc}') from None
+        self.file_edges.discard(child)
+        self.from_tf[child] = kind
+        self.replaced[child] = old_parent
+        if kind == 'dynamic':
+            self.tree.set_dynamic(child, int(stamp_ns), q, p)
+        return 'replaced'
+
+
+def protected_frames(tree, p):
+    """The frames TF may not write: ``body_frame`` (the integrator's edge) and the frames of the
+    tree between it and ``tf_child_frame`` (the robot's body in TF, e.g. base_link: its parent
+    on TF is a localiser's pose, never a mounting), when tf_child_frame hangs below the body."""
+    body, child = p['body_frame'], p['tf_child_frame']
+    out, f = [body], child
+    chain = []
+    while f and f != body and tree.has_frame(f):
+        chain.append(f)
+        f = tree.parent(f)
+    if f == body:
+        out += chain[::-1]                # top down
+    return tuple(out)
+
+
+def for_params(tree, p):
+    """The ``TfIngest`` of the node's parameters (attitude_node and frames-kin-replay alike)."""
+    return TfIngest(tree, protected=protected_frames(tree, p), overrides_file=p['tf_overrides_file'])
 
 
 def static_edges(tree, tf_parent=None, tf_child=None):
@@ -147,3 +188,9 @@ def static_edges(tree, tf_parent=None, tf_child=None):
                 out.append((u, v, m.q, m.p))
     out += [(e[0], c, e[2], e[3]) for c, e in sorted(static.items()) if c not in seen]
     return out
+
+
+def replaced_text(parent, child, file_parent, topic):
+    """The one INFO line of a frames-file edge that TF replaced, naming both sources."""
+    return (f"{topic} edge {parent!r} -> {child!r} replaces the frames file's {file_parent!r} -> {child!r} "
+            "(tf_overrides_file: the robot's TF is the truth)")

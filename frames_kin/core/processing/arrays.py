@@ -13,7 +13,7 @@ import numpy as np
 from . import decimation
 from .enu import EnuPose
 from .imu_data import covariance_rows, ImuDataOrientation
-from .mounting import mag_override, Mounts, override_warnings, rotate_rows, sensor_frames
+from .mounting import FrameWait, mag_override, Mounts, override_warnings, rotate_rows, sensor_frames
 from .startup import check_frames
 from .stream import NODE_REJECTS, shown_counts
 from .tf_out import TfOut
@@ -21,7 +21,7 @@ from ..attitude.batch import filter_run, propagate
 from ..attitude.integrator import ACCEPTED_STATUSES
 from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
 from ..frames.frames_config import load_frames
-from ..frames.tf_ingest import TfIngest, TfRejected
+from ..frames.tf_ingest import for_params, replaced_text, TfRejected
 from ..geometry.euler import euler321_from_quaternion
 from ..geometry.quaternion import multiply_arrays
 
@@ -69,11 +69,12 @@ class Outputs:
 def _tree(p, frames_file, tf_static, counts, warnings):
     tree = load_frames(frames_file, history_s=p['history_s'])
     if tf_static:
-        ing = TfIngest(tree, protected=(p['body_frame'],))
+        ing = for_params(tree, p)                 # the node's rules (ros/tf_bridge.py)
         for parent, child, pos, q in tf_static:
             counts['tf_received'] = counts.get('tf_received', 0) + 1
             try:
-                ing.add(parent, child, 0, pos, q, True)
+                if ing.add(parent, child, 0, pos, q, True) == 'replaced':
+                    warnings.append(replaced_text(parent, child, ing.replaced[child], '/tf_static'))
             except TfRejected as exc:
                 counts[f'tf_{exc.reason}'] = counts.get(f'tf_{exc.reason}', 0) + 1
                 warnings.append(f'/tf_static: {exc}')
@@ -144,7 +145,10 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
         counts['mag_unknown_frame'] = n_mag_unknown
     status = status.astype(str)
     pub = np.isin(status, ACCEPTED_STATUSES)
-    counts['unknown_frame'] = int(len(frames) - len(idx))
+    waiting, unknown = FrameWait(p).rows(imu.stamps, ~known)
+    counts['unknown_frame'] = unknown
+    if p['tf_listen']:
+        counts['frame_waiting'] = waiting
     for k in NODE_REJECTS:
         counts.setdefault(k, 0)
     shown_counts(counts, aid.correction != 'none')

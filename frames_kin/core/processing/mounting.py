@@ -13,7 +13,8 @@ import numpy as np
 from ..errors import FramesKinError
 from ..geometry.quaternion import rotate_tuple
 
-__all__ = ['mag_override', 'Mounts', 'override_warning', 'override_warnings', 'rotate', 'rotate_rows', 'sensor_frame',
+__all__ = ['FrameWait', 'mag_override', 'Mounts', 'override_warning', 'override_warnings', 'rotate', 'rotate_rows',
+           'sensor_frame',
            'sensor_frames']
 
 
@@ -103,3 +104,33 @@ class Mounts:
             q[sel] = qf
             known[sel] = True
         return q, known
+
+
+class FrameWait:
+    """Which count a sample of a frame not joined to the body goes to: with ``tf_listen``, TF may
+    still bring the frame, so for ``tf_frame_wait`` s of IMU stamps from the first such sample it
+    is ``frame_waiting``, then ``unknown_frame`` (without tf_listen always ``unknown_frame``).
+    The sample is not used in either case (nothing is buffered). Only the rejection path calls
+    it: the accepted samples' path is unchanged."""
+
+    def __init__(self, p):
+        """``p``: the node's parameters (tf_listen, tf_frame_wait)."""
+        self.on = bool(p['tf_listen'])
+        self.wait_ns = int(p['tf_frame_wait'] * 1e9)
+        self.first = None
+
+    def reason(self, stamp_ns):
+        """'frame_waiting' or 'unknown_frame' for a sample at ``stamp_ns`` whose frame is unknown."""
+        if not self.on:
+            return 'unknown_frame'
+        if self.first is None:
+            self.first = stamp_ns
+        return 'frame_waiting' if stamp_ns - self.first < self.wait_ns else 'unknown_frame'
+
+    def rows(self, stamps, unknown):
+        """(waiting, unknown) counts of the (N,) stamps of a recording where ``unknown`` is True."""
+        if not self.on or not unknown.any():
+            return 0, int(np.count_nonzero(unknown))
+        first = stamps[np.argmax(unknown)]
+        waiting = int(np.count_nonzero(unknown & (stamps - first < self.wait_ns)))
+        return waiting, int(np.count_nonzero(unknown)) - waiting

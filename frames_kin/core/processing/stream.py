@@ -11,7 +11,7 @@ whole recording; test/test_node_equals_replay.py holds the two equal over real D
 from . import decimation
 from .enu import EnuPose
 from .imu_data import ImuDataOrientation
-from .mounting import mag_override, Mounts, override_warning, rotate, sensor_frame
+from .mounting import FrameWait, mag_override, Mounts, override_warning, rotate, sensor_frame
 from .startup import check_frames
 from .tf_out import TfOut
 from ..attitude.aiding import AttitudeFilter, FILTER_COUNTS
@@ -47,7 +47,9 @@ class Processor:
         self.warn = warn or (lambda text: None)
         check_frames(tree, p)
         self.filter = AttitudeFilter(integrator_config(p), aiding_config(p), explicit_initial(p))
-        self.rejected = dict.fromkeys(NODE_REJECTS, 0)
+        self.rejected = dict.fromkeys(NODE_REJECTS + (('frame_waiting',) if p['tf_listen'] else ()), 0)
+        self.wait = FrameWait(p)
+        self.missing = None                    # why the last sample's frame was not joined to the body
         self.n_accepted = 0
         self._moving_starts = 0
         self._rules(p)
@@ -76,8 +78,12 @@ class Processor:
         try:
             return self.mounts.of(frame, stamp)
         except FramesKinError as exc:
+            if reason == 'unknown_frame':     # TF may bring it yet (FrameWait)
+                reason = self.wait.reason(stamp)
+            self.missing = f'{frame!r} is not joined to body_frame {self.body!r}: {exc}'
             self.rejected[reason] += 1
-            self.events(reason, str(exc))
+            if reason != 'frame_waiting':
+                self.events(reason, str(exc))
             return None
 
     def _frame(self, header_frame, override, topic, name):
