@@ -435,7 +435,7 @@ class AttitudeNode(Node):
         self.input_rate = self._rate_n / dt if dt > 0 else 0.0
         self._rate_t0, self._rate_n = now, 0
         c = self.counts()
-        rejected = sum(c[k] for k in REJECT_REASONS) + c['unknown_frame'] + c['malformed']
+        rejected = sum(c[k] for k in REJECT_REASONS) + c['unknown_frame'] + c['malformed'] + c.get('frame_waiting', 0)
         received, accepted = self._window.take()
         since = (now - self._last_rx) if self._last_rx is not None else math.inf
         it = self.integrator
@@ -449,6 +449,12 @@ class AttitudeNode(Node):
             self.tf.refusals.flush()               # refused edges gathered since the last WARN
             if self.tf.waiting is not None:        # publish_tf on, nothing going out
                 level, message = max(level, 1), f'{message}; /tf not published: {self.tf.waiting}'
+            why = self.tf.yielding()               # another node publishes tf_child_frame's parent
+            if why is not None:
+                level, message = max(level, 1), f'{message}; {why}'
+        missing = self._frame_missing(c)
+        if missing is not None:
+            level, message = max(level, 1), f'{message}; {missing}'
         st = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: attitude integrator',
                               hardware_id='frames_kin', level=bytes([level]), message=message)
         vals = {'integrator': it.config.integrator, 'rate_model': it.config.rate_model,
@@ -470,6 +476,16 @@ class AttitudeNode(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [st]
         self.pub_diag.publish(arr)
+
+    def _frame_missing(self, c):
+        """What is missing, when IMU samples of the last period had a frame not joined to the body."""
+        n = c['unknown_frame'] + c.get('frame_waiting', 0)
+        last, self._n_unknown = getattr(self, '_n_unknown', 0), n
+        if n == last or self.proc.missing is None:
+            return None
+        what = 'waiting for TF (tf_frame_wait)' if c.get('frame_waiting', 0) and c['unknown_frame'] == 0 else \
+            'samples rejected (unknown_frame)'
+        return f'IMU frame {what}: {self.proc.missing}'
 
     def _aiding_values(self, it):
         # what the aiding did: the correction in force, the magnetometer's state, the sigmas
