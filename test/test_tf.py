@@ -368,15 +368,16 @@ def test_bad_tf_is_rejected_counted_and_the_node_goes_on(ros):
             pub.wait(timeout=60)
         want = collections.Counter(r for _, _, r in BAD)
         assert c.spin(10.0, lambda: all(int(c.values().get(f'count_tf_{r}', 0)) >= k for r, k in want.items())), \
-            {k: v for k, v in c.values().items() if k.startswith('count_tf')}
+            repr({k: v for k, v in c.values().items() if k.startswith('count_tf')})
         v = c.values()
         assert {r: int(v[f'count_tf_{r}']) for r in want} == dict(want), v
         # one WARN for the message, naming each refused edge with its reason (not one per reason)
         m = n.proc.wait_for(r'TF: \d+ edge\(s\) refused in one message: .*', 10.0)
         assert m, n.proc.err[-3000:]
         line = m.group(0)
-        assert line.startswith(f'TF: {len(BAD)} edge(s) refused'), line
-        for parent, child, reason in BAD:
+        refused = [b for b in BAD if b[2] != 'other_parent']
+        assert line.startswith(f'TF: {len(refused)} edge(s) refused'), line
+        for parent, child, reason in refused:
             assert f'tf_{reason}: TF edge {parent!r} -> {child!r}' in line, (parent, child, reason, line)
         frames = c.call(c.lf, c.LF.Request(), timeout=60.0).frames     # 10 000 frames' YAML: seconds
         assert 'flood_9999' in frames and 'cam2' not in frames and 'cam3' not in frames
@@ -407,8 +408,9 @@ def test_own_tf_output_read_back_is_not_tf_input(ros):
     from frames_kin.core.frames.frames_config import load_frames
     from support.rosclient import FRAMES
     n_static = len(static_edges(load_frames(FRAMES), 'enu', 'base_link'))
+    # tf_yield_timeout 0: no start hold (test_robot_tf.py has it), every sample's /tf goes out
     n = Running(ros, '-p', 'tf_listen:=true', '-p', 'publish_tf:=true', '-p', 'publish_tf_static:=true',
-                '-p', 'tf_parent_frame:=enu', '-p', 'tf_child_frame:=base_link')
+                '-p', 'tf_parent_frame:=enu', '-p', 'tf_child_frame:=base_link', '-p', 'tf_yield_timeout:=0.0')
     pub = None
     try:
         c = n.c
@@ -423,7 +425,7 @@ def test_own_tf_output_read_back_is_not_tf_input(ros):
         assert {k: v[k] for k in v if k.startswith('count_tf_') and k not in
                 ('count_tf_received', 'count_tf_published', 'count_tf_own')} == \
             {f'count_tf_{r}': '0' for r in ('invalid', 'conflicting_parent', 'cycle', 'conflict_with_file', 'protected',
-                                            'old_data', 'unpublished')}, v
+                                            'old_data', 'unpublished', 'other_parent', 'held', 'static_left_out')}, v
         assert v['count_tf_own'] == v['count_tf_received'], v          # ... and were known as our own
         after = c.call(c.lf, c.LF.Request())
         assert (list(after.frames), list(after.parents)) == (list(before.frames), list(before.parents))
@@ -454,7 +456,8 @@ def test_tf_parent_frame_not_on_tf_yet_warns_then_publishes(ros):
     from tf2_msgs.msg import TFMessage
     got = []
     sub = ros.create_subscription(TFMessage, '/tf', got.append, 1000)
-    n = Running(ros, '-p', 'tf_listen:=true', '-p', 'publish_tf:=true', '-p', 'tf_parent_frame:=odom')
+    n = Running(ros, '-p', 'tf_listen:=true', '-p', 'publish_tf:=true', '-p', 'tf_parent_frame:=odom',
+                '-p', 'tf_yield_timeout:=0.0')
     pub = None
     try:
         c = n.c

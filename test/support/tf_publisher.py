@@ -19,10 +19,12 @@ from tf2_msgs.msg import TFMessage
 
 OMEGA = 0.1
 CAMERA = ((0.3, -0.1, 0.5), (math.cos(0.3), 0.0, math.sin(0.3), 0.0))   # 0.6 rad about y, (w, x, y, z)
-BAD = (('imu_link', 'camera_link', 'conflicting_parent'), ('camera_link', 'flu', 'conflict_with_file'),
+# flu is the default tf_child_frame: another node's parent for it is not taken, and not a
+# refusal either (other_parent: the second-parent guard of ros/tf_bridge.py)
+BAD = (('imu_link', 'camera_link', 'conflicting_parent'), ('camera_link', 'flu', 'other_parent'),
        ('camera_link', 'ned', 'cycle'), ('camera_link', 'cam2', 'invalid'), ('camera_link', 'cam3', 'invalid'),
        ('camera_link', 'cam5', 'invalid'), ('', 'cam4', 'invalid'), ('ned', 'frd', 'protected'),
-       ('frd', 'flu', 'conflict_with_file'))
+       ('frd', 'flu', 'other_parent'))
 
 
 def spawn(t0, seconds, bad=False):
