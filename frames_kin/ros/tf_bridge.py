@@ -84,11 +84,12 @@ class TfBridge:
             self.subs = [node.create_subscription(TFMessage, '/tf_static', lambda m: self._on_tf(m, True), _STATIC_IN),
                          node.create_subscription(TFMessage, '/tf', lambda m: self._on_tf(m, False), DYNAMIC_QOS)]
         self.static_pub = None
-        self._static_all, self._left_out = [], {}
+        self._static_all, self._left_out, self._static_children = [], {}, frozenset()
         if p['publish_tf_static']:
             self.static_pub = node.create_publisher(TFMessage, '/tf_static', _STATIC_OUT)
             ends = (self.parent, self.child) if p['publish_tf'] else ()
             self._static_all = static_edges(self.tree, *ends)     # the file's: before any TF is taken
+            self._static_children = frozenset(e[1] for e in self._static_all)
             self.echo.sent_static(self._static_all)       # the full set stays ours when reduced
             if not self.listen:                           # only to hear who else publishes which edge
                 self.subs.append(node.create_subscription(TFMessage, '/tf_static',
@@ -130,8 +131,7 @@ class TfBridge:
                 self.counts['tf_own'] += 1
                 continue
             child = child.lstrip('/')
-            if self.static_pub is not None and any(e[1] == child for e in self._static_all) \
-                    and child not in self._left_out:
+            if child in self._static_children and child not in self._left_out:
                 self._leave_out(parent.lstrip('/'), child, static)
             if not self.listen:
                 continue
