@@ -36,6 +36,7 @@ RANGES = {
     'mag_dip_threshold_deg': (0.0, 180.0), 'mag_max_rejection_time': (0.0, 1e5), 'mag_new_min_rate': (0.0, 10.0),
     'mag_max_age': (1e-3, 60.0), 'accel_stddev_floor_deg': (0.0, 90.0), 'mag_stddev_floor_deg': (0.0, 180.0),
     'history_s': (0.01, 3600.0), 'orientation_stddev': (0.0, 10.0), 'diagnostics_period': (0.05, 60.0),
+    'tf_frame_wait': (0.0, 3600.0), 'tf_yield_timeout': (0.0, 3600.0),
     'no_data_timeout': (0.01, 3600.0), 'output_decimation': (1, 100000),
 }
 CHOICES = {

@@ -236,6 +236,7 @@ def test_the_urdf_mounting_on_tf_static_drives_the_attitude(ros, robot):
         for m in c.pose:
             t = (stamp_ns(m.header) - T0) * 1e-9
             worst = max(worst, _angle_deg(quat(m.pose.orientation), Rotation.from_rotvec(w_frd * t)))
+        print(f'URDF mounting: worst attitude error over 300 samples {worst:.2e} deg')
         assert len(c.pose) == 300 and worst < 1e-6, worst
         # the file's own mounting (FLU axes) would be far off: the test can tell
         assert _angle_deg(quat(c.pose[-1].pose.orientation), Rotation.from_rotvec(
@@ -264,6 +265,7 @@ def test_the_urdf_mounting_on_tf_static_drives_the_attitude(ros, robot):
         worst = max(_angle_deg(quat(m.pose.orientation),
                                r_a * Rotation.from_rotvec(w2 * (stamp_ns(m.header) - stamp_ns(after[0].header)) * 1e-9))
                     for m in after)
+        print(f'after the URDF changed: worst attitude error over {len(after)} samples {worst:.2e} deg')
         assert worst < 1e-6, worst
     finally:
         n.close()

@@ -88,7 +88,14 @@ def main():
     ex = SingleThreadedExecutor()
     ex.add_node(rsp)
     ex.add_node(loc)
-    spinner = threading.Thread(target=ex.spin, daemon=True)
+
+    def spin():
+        try:
+            ex.spin()
+        except Exception:                   # ExternalShutdownException at quit
+            pass
+
+    spinner = threading.Thread(target=spin, daemon=True)
     spinner.start()
     print('robot_tf up', flush=True)
     for line in sys.stdin:
