@@ -120,6 +120,11 @@ def test_replay_and_stream_apply_the_same_rule():
     np.testing.assert_array_equal(np.array(got), res.q)
     assert res.counts['frame_waiting'] == proc.counts()['frame_waiting'] == 100      # 0.5 s at 200 Hz
     assert res.counts['unknown_frame'] == proc.counts()['unknown_frame'] == 100
+    # publish_tf_static: the frames file's set, less the children the input's /tf_static gives
+    res2 = arrays.run(Imu, dict(p, publish_tf=True, publish_tf_static=True, tf_child_frame='base_link'), str(FRAMES),
+                      tf_static=tf_static)
+    sent = {(a, b) for a, b, _, _ in res2.static_out}
+    assert ('frd', 'imu_link') not in sent and ('base_link', 'imu_link') not in sent and ('flu', 'frd') in sent, sent
     r_truth = Rotation.from_rotvec(np.outer((Imu.stamps[399] - T0) * 1e-9, (R_FRD_FLU * MOUNT1[0]).apply(W_IMU)))
     assert _angle_deg(res.q[-1], r_truth[0]) < 1e-6
 

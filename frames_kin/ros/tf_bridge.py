@@ -23,7 +23,7 @@ from tf2_msgs.msg import TFMessage
 from .health import RefusalLog
 from ..cdr import TfEncoder
 from ..core.frames.tf_echo import TfEcho
-from ..core.frames.tf_ingest import for_params, REASONS, replaced_text, static_edges, TfRejected
+from ..core.frames.tf_ingest import for_params, published_static, REASONS, replaced_text, static_edges, TfRejected
 
 __all__ = ['TfBridge', 'TF_COUNTS']
 
@@ -103,7 +103,7 @@ class TfBridge:
             self._timer = node.create_timer(0.1, self._tick, clock=_steady())
 
     def _publish_static(self):
-        edges = [e for e in self._static_all if e[1] not in self._left_out]
+        edges = published_static(self._static_all, self._left_out)
         self.counts['tf_static_left_out'] = len(self._static_all) - len(edges)
         self.static_pub.publish(self._message(edges, self.node.get_clock().now().nanoseconds))
 

@@ -30,7 +30,8 @@ import math
 from ..errors import ExtrapolationError, FramesKinError, FrameTreeError
 from ..geometry.checks import QUATERNION_NORM_TOLERANCE
 
-__all__ = ['for_params', 'protected_frames', 'REASONS', 'replaced_text', 'static_edges', 'TfIngest', 'TfRejected']
+__all__ = ['for_params', 'protected_frames', 'published_static', 'REASONS', 'replaced_text', 'static_edges', 'TfIngest',
+           'TfRejected']
 
 REASONS = ('invalid', 'conflicting_parent', 'cycle', 'conflict_with_file', 'protected', 'old_data')
 
@@ -194,3 +195,9 @@ def replaced_text(parent, child, file_parent, topic):
     """The one INFO line of a frames-file edge that TF replaced, naming both sources."""
     return (f"{topic} edge {parent!r} -> {child!r} replaces the frames file's {file_parent!r} -> {child!r} "
             "(tf_overrides_file: the robot's TF is the truth)")
+
+
+def published_static(edges, others):
+    """``edges`` (``static_edges`` of the frames file, before TF) without those whose child frame
+    another node publishes (``others``): what publish_tf_static sends, never a second parent."""
+    return [e for e in edges if e[1] not in others]

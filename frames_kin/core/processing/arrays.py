@@ -21,7 +21,7 @@ from ..attitude.batch import filter_run, propagate
 from ..attitude.integrator import ACCEPTED_STATUSES
 from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
 from ..frames.frames_config import load_frames
-from ..frames.tf_ingest import for_params, replaced_text, TfRejected
+from ..frames.tf_ingest import for_params, published_static, replaced_text, static_edges, TfRejected
 from ..geometry.euler import euler321_from_quaternion
 from ..geometry.quaternion import multiply_arrays
 
@@ -34,7 +34,8 @@ class Result:
     """Every accepted sample: ``index`` into the input, ``stamps``, ``q`` (N, 4) q_frd_ned,
     ``w`` (N, 3) rad/s, ``frames`` and ``q_mount`` of the sensor, ``q_imu_world`` (the sensor
     frame in world_frame, for truth comparisons), ``stddev`` (N, 2) rad or None; ``counts``
-    (the node's ``count_*``), ``integrated``, ``params``, ``tree``, ``warnings``."""
+    (the node's ``count_*``), ``integrated``, ``params``, ``tree``, ``static_out`` (the /tf_static
+    edges of publish_tf_static: the frames file's less those the input's /tf_static has), ``warnings``."""
 
     def __init__(self, **kw):
         """Plain attribute bag."""
@@ -67,7 +68,10 @@ class Outputs:
 
 
 def _tree(p, frames_file, tf_static, counts, warnings):
+    # (tree, the /tf_static edges publish_tf_static sends): the file's, less those TF gives (the node's rule)
     tree = load_frames(frames_file, history_s=p['history_s'])
+    ends = (p['tf_parent_frame'], p['tf_child_frame']) if p['publish_tf'] else ()
+    static_out = static_edges(tree, *ends) if p['publish_tf_static'] else []
     if tf_static:
         ing = for_params(tree, p)                 # the node's rules (ros/tf_bridge.py)
         for parent, child, pos, q in tf_static:
@@ -78,7 +82,7 @@ def _tree(p, frames_file, tf_static, counts, warnings):
             except TfRejected as exc:
                 counts[f'tf_{exc.reason}'] = counts.get(f'tf_{exc.reason}', 0) + 1
                 warnings.append(f'/tf_static: {exc}')
-    return tree
+    return tree, published_static(static_out, {str(e[1]).lstrip('/') for e in tf_static})
 
 
 def _arrival(imu, idx, mag, keep):
@@ -112,7 +116,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     cfg, aid = integrator_config(p), aiding_config(p)
     config_errors(p)
     counts, warnings = {}, []
-    tree = _tree(p, frames_file, tf_static if p['tf_listen'] else (), counts, warnings)
+    tree, static_out = _tree(p, frames_file, tf_static if p['tf_listen'] else (), counts, warnings)
     check_frames(tree, p)
     enu = EnuPose(tree, p)
     if enu.warning:
@@ -159,4 +163,4 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
                   q_mount=q_mount, q_imu_world=multiply_arrays(q, q_mount),
                   stddev=None if stddev is None else stddev[pub],
                   counts=counts, integrated=int(np.count_nonzero(np.isin(status, _INTEGRATED))), params=p,
-                  tree=tree, warnings=warnings)
+                  tree=tree, static_out=static_out, warnings=warnings)

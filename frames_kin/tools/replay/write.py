@@ -73,11 +73,9 @@ def write_outputs(writer, imu, res, quiet=False):
             encoded.append(('/tf', bagio.encode_tf(out.stamps, p['tf_parent_frame'], p['tf_child_frame'],
                                                    out.tf[1], out.tf[0])))
         if p.get('publish_tf_static') and n:
-            from ...core.frames.tf_ingest import static_edges
             w.add('/tf_static', bagio.TF)
-            ends = (p['tf_parent_frame'], p['tf_child_frame']) if p.get('publish_tf') else ()
-            t0 = int(out.stamps[0])
-            w.write('/tf_static', t0, bagio.encode_tf_many(t0, static_edges(res.tree, *ends)))
+            t0 = int(out.stamps[0])          # the node's set (core.processing.arrays: Result.static_out)
+            w.write('/tf_static', t0, bagio.encode_tf_many(t0, res.static_out))
         stamps = out.stamps.tolist()
         for k in range(n):
             for topic, msgs in encoded:
