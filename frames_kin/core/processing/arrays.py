@@ -13,7 +13,7 @@ import numpy as np
 from . import decimation
 from .enu import EnuPose
 from .imu_data import covariance_rows, ImuDataOrientation
-from .mounting import mag_override, Mounts, override_warnings, rotate_rows, sensor_frames
+from .mounting import FrameWait, mag_override, Mounts, override_warnings, rotate_rows, sensor_frames
 from .startup import check_frames
 from .stream import NODE_REJECTS, shown_counts
 from .tf_out import TfOut
@@ -21,7 +21,7 @@ from ..attitude.batch import filter_run, propagate
 from ..attitude.integrator import ACCEPTED_STATUSES
 from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
 from ..frames.frames_config import load_frames
-from ..frames.tf_ingest import TfIngest, TfRejected
+from ..frames.tf_ingest import for_params, published_static, replaced_text, static_edges, TfRejected
 from ..geometry.euler import euler321_from_quaternion
 from ..geometry.quaternion import multiply_arrays
 
@@ -34,7 +34,8 @@ class Result:
     """Every accepted sample: ``index`` into the input, ``stamps``, ``q`` (N, 4) q_frd_ned,
     ``w`` (N, 3) rad/s, ``frames`` and ``q_mount`` of the sensor, ``q_imu_world`` (the sensor
     frame in world_frame, for truth comparisons), ``stddev`` (N, 2) rad or None; ``counts``
-    (the node's ``count_*``), ``integrated``, ``params``, ``tree``, ``warnings``."""
+    (the node's ``count_*``), ``integrated``, ``params``, ``tree``, ``static_out`` (the /tf_static
+    edges of publish_tf_static: the frames file's less those the input's /tf_static has), ``warnings``."""
 
     def __init__(self, **kw):
         """Plain attribute bag."""
@@ -67,17 +68,21 @@ class Outputs:
 
 
 def _tree(p, frames_file, tf_static, counts, warnings):
+    # (tree, the /tf_static edges publish_tf_static sends): the file's, less those TF gives (the node's rule)
     tree = load_frames(frames_file, history_s=p['history_s'])
+    ends = (p['tf_parent_frame'], p['tf_child_frame']) if p['publish_tf'] else ()
+    static_out = static_edges(tree, *ends) if p['publish_tf_static'] else []
     if tf_static:
-        ing = TfIngest(tree, protected=(p['body_frame'],))
+        ing = for_params(tree, p)                 # the node's rules (ros/tf_bridge.py)
         for parent, child, pos, q in tf_static:
             counts['tf_received'] = counts.get('tf_received', 0) + 1
             try:
-                ing.add(parent, child, 0, pos, q, True)
+                if ing.add(parent, child, 0, pos, q, True) == 'replaced':
+                    warnings.append(replaced_text(parent, child, ing.replaced[child], '/tf_static'))
             except TfRejected as exc:
                 counts[f'tf_{exc.reason}'] = counts.get(f'tf_{exc.reason}', 0) + 1
                 warnings.append(f'/tf_static: {exc}')
-    return tree
+    return tree, published_static(static_out, {str(e[1]).lstrip('/') for e in tf_static})
 
 
 def _arrival(imu, idx, mag, keep):
@@ -111,7 +116,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     cfg, aid = integrator_config(p), aiding_config(p)
     config_errors(p)
     counts, warnings = {}, []
-    tree = _tree(p, frames_file, tf_static if p['tf_listen'] else (), counts, warnings)
+    tree, static_out = _tree(p, frames_file, tf_static if p['tf_listen'] else (), counts, warnings)
     check_frames(tree, p)
     enu = EnuPose(tree, p)
     if enu.warning:
@@ -144,7 +149,10 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
         counts['mag_unknown_frame'] = n_mag_unknown
     status = status.astype(str)
     pub = np.isin(status, ACCEPTED_STATUSES)
-    counts['unknown_frame'] = int(len(frames) - len(idx))
+    waiting, unknown = FrameWait(p).rows(imu.stamps, ~known)
+    counts['unknown_frame'] = unknown
+    if p['tf_listen']:
+        counts['frame_waiting'] = waiting
     for k in NODE_REJECTS:
         counts.setdefault(k, 0)
     shown_counts(counts, aid.correction != 'none')
@@ -155,4 +163,4 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
                   q_mount=q_mount, q_imu_world=multiply_arrays(q, q_mount),
                   stddev=None if stddev is None else stddev[pub],
                   counts=counts, integrated=int(np.count_nonzero(np.isin(status, _INTEGRATED))), params=p,
-                  tree=tree, warnings=warnings)
+                  tree=tree, static_out=static_out, warnings=warnings)
