@@ -97,6 +97,12 @@
     # frame assumed for the imu/mag messages; '' = imu_frame (one chip), or header.frame_id when
     # that is empty too
     mag_frame: ''
+    # hard-iron offset h of m_cal = S (m - h), taken off every imu/mag field before the aiding, in
+    # the messages' own frame (before their mounting); frames-kin-calibrate-mag fits it [T]
+    mag_hard_iron: [0.0, 0.0, 0.0]
+    # soft-iron matrix S of m_cal = S (m - h), row-major, in the messages' own frame; identity =
+    # none; frames-kin-calibrate-mag fits it (symmetric); its determinant must be > 0
+    mag_soft_iron: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     imu_data_world_frame: enu                 # world frame of the imu/data orientation (REP-145)
     publish_enu: true                         # also publish attitude/pose_enu (flu in enu)
     orientation_stddev: 0.01                  # 1-sigma put into the orientation covariances (correction none) [rad; 0 to 10]

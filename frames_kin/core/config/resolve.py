@@ -50,6 +50,12 @@ def config_errors(values):
         raise ConfigError(f"gyro_bias {v['gyro_bias']} is set but bias_estimation_duration "
                           f"{v['bias_estimation_duration']:g} s replaces it with the rest-period "
                           'estimate: set one of them')
+    s = v['mag_soft_iron']
+    det = (s[0] * (s[4] * s[8] - s[5] * s[7]) - s[1] * (s[3] * s[8] - s[5] * s[6])
+           + s[2] * (s[3] * s[7] - s[4] * s[6]))
+    if not det > 0.0:       # a singular S flattens the field, a negative one mirrors the heading
+        raise ConfigError(f'mag_soft_iron {s} has determinant {det:g}: it must be > 0 (a calibration '
+                          'neither flattens nor mirrors the field)')
 
 
 def config_warnings(values):
@@ -83,6 +89,13 @@ def config_warnings(values):
     if v['correction'] != 'none' and v['orientation_stddev'] != d['orientation_stddev']:
         out.append('orientation_stddev has no effect: with correction on the covariances are the '
                    "filter's own")
+    iron = [k for k in ('mag_hard_iron', 'mag_soft_iron') if v[k] != d[k]]
+    if iron and v['correction'] != 'gravity_mag':
+        out.append(f"{', '.join(iron)} {'has' if len(iron) == 1 else 'have'} no effect: correction is "
+                   f"{v['correction']!r}, not 'gravity_mag'")
+    if any(abs(x) > 1e-3 for x in v['mag_hard_iron']):
+        out.append(f"mag_hard_iron {v['mag_hard_iron']} is over 1 mT (the Earth's field is 25-65 uT): it is in "
+                   'tesla, as sensor_msgs/MagneticField')
     if v['constant_dt'] > 0.0 and v['max_dt'] != d['max_dt']:
         out.append(f"max_dt has no effect: constant_dt {v['constant_dt']:g} s integrates every "
                    'sample with that step, gaps included')

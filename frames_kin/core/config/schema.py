@@ -139,6 +139,12 @@ PARAMETERS = {
                    'header.frame_id'),
     'mag_frame': P('', "frame assumed for the imu/mag messages; '' = imu_frame (one chip), or header.frame_id "
                    'when that is empty too'),
+    'mag_hard_iron': P([0.0, 0.0, 0.0], 'hard-iron offset h of m_cal = S (m - h), taken off every imu/mag field '
+                       "before the aiding, in the messages' own frame (before their mounting); "
+                       'frames-kin-calibrate-mag fits it', unit='T'),
+    'mag_soft_iron': P([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], 'soft-iron matrix S of m_cal = S (m - h), '
+                       "row-major, in the messages' own frame; identity = none; frames-kin-calibrate-mag fits it "
+                       '(symmetric); its determinant must be > 0', unit='1'),
     'imu_data_world_frame': P('enu', 'world frame of the imu/data orientation (REP-145)'),
     'publish_enu': P(True, 'also publish attitude/pose_enu (flu in enu)'),
     'orientation_stddev': P(0.01, '1-sigma put into the orientation covariances (correction none)',

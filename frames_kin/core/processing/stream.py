@@ -16,6 +16,7 @@ from .startup import check_frames
 from .tf_out import TfOut
 from ..attitude.aiding import AttitudeFilter, FILTER_COUNTS
 from ..attitude.integrator import ACCEPTED_STATUSES
+from ..attitude.mag_calibration import correct, from_params
 from ..config import aiding_config, explicit_initial, integrator_config
 from ..errors import FramesKinError
 
@@ -56,6 +57,7 @@ class Processor:
         self.p = p
         self.body = p['body_frame']
         self.mounts = Mounts(self.tree, self.body)
+        self.mag_cal = from_params(p)
         self.imu_data = ImuDataOrientation(self.tree, p)
         self.enu = EnuPose(self.tree, p)
         self.tf = TfOut(self.tree, p)
@@ -128,12 +130,15 @@ class Processor:
             self.tree.set_dynamic(self.body, stamp, q, w=w)
 
     def mag(self, stamp, header_frame, field):
-        """One magnetometer field (any unit, in its message's frame, or in ``mag_frame`` /
-        ``imu_frame`` where set: ``mounting.mag_override``) into the filter's queue."""
+        """One magnetometer field (tesla, in its message's frame, or in ``mag_frame`` / ``imu_frame``
+        where set: ``mounting.mag_override``) into the filter's queue, calibrated in that frame
+        (``mag_hard_iron``, ``mag_soft_iron``) before its mounting rotation."""
         override, name = mag_override(self.p)
         m = self._mount(self._frame(header_frame, override, 'imu/mag', name), stamp, 'mag_unknown_frame')
         if m is None:
             return
+        if self.mag_cal is not None and any(field):      # a zero field stays one (mag_invalid)
+            field = correct(self.mag_cal, field[0], field[1], field[2])
         status = self.filter.add_mag(stamp, rotate(m[0], field))
         if status != 'queued':
             self.events(status)
