@@ -45,6 +45,7 @@ setup(
             'frames-kin-play = frames_kin.tools.play:main',
             'frames-kin-regress = frames_kin.tools.regress:main',
             'frames-kin-demo = frames_kin.tools.demo:main',
+            'frames-kin-calibrate-mag = frames_kin.tools.calibrate_mag:main',
         ],
     },
 )
