@@ -51,7 +51,8 @@ CHANGES = [
     ('rest_time_constant', 1), ('rest_gyro_threshold', 0.05), ('rest_accel_threshold', 0.4),
     ('rest_min_duration', 2), ('mag_rejection', False), ('mag_norm_threshold', 0.2), ('mag_dip_threshold_deg', 5),
     ('mag_max_rejection_time', 30), ('mag_new_min_rate', 0.0), ('mag_max_age', 1), ('accel_stddev_floor_deg', 1),
-    ('mag_stddev_floor_deg', 3), ('mag_hard_iron', [1e-6, 0, -2e-6]), ('mag_soft_iron', [1.1, 0, 0, 0, 0.9, 0, 0, 0, 1]),
+    ('mag_stddev_floor_deg', 3), ('mag_hard_iron', [1e-6, 0, -2e-6]),
+    ('mag_soft_iron', [1.1, 0, 0, 0, 0.9, 0, 0, 0, 1]),
 ]
 
 

@@ -21,8 +21,8 @@ import numpy as np
 
 from ..errors import FramesKinError
 
-__all__ = ['apply', 'CalibrationError', 'cell_centres', 'correct', 'coverage', 'Coverage', 'fibonacci_directions', 'fit', 'Fit',
-           'from_params', 'MAX_AXIS_RATIO', 'MIN_CELLS_SHARE', 'MIN_EIGEN_RATIO', 'MIN_SAMPLES']
+__all__ = ['apply', 'CalibrationError', 'cell_centres', 'correct', 'coverage', 'Coverage', 'fibonacci_directions',
+           'fit', 'Fit', 'from_params', 'MAX_AXIS_RATIO', 'MIN_CELLS_SHARE', 'MIN_EIGEN_RATIO', 'MIN_SAMPLES']
 
 #: Fewest valid fields the fit takes (nine unknowns, and noise to average).
 MIN_SAMPLES = 100
