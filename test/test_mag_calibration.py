@@ -221,3 +221,17 @@ def test_node_applies_the_calibration(ros_node, tmp_path):
         return incl_head_deg(Rotation.from_quat(q), Rt[idx])[1][late].max()
     h_cal, h_uncal = heading(node_out['/attitude/pose']), heading(uncal['/attitude/pose'])
     assert h_cal < 2.0 and h_uncal > 5.0, (h_cal, h_uncal)
+
+
+def test_defaults_touch_no_field_and_settings_are_warned_about():
+    from frames_kin.core.config import config_warnings, defaults
+    assert mc.from_params(defaults()) is None          # the node and the replay skip the correction
+    cal = {'mag_hard_iron': [0.0, 0.0, 0.0], 'mag_soft_iron': [1.0, 0.1, 0, 0.1, 1.0, 0, 0, 0, 1.0]}
+    assert any('no effect' in w and 'mag_soft_iron' in w for w in config_warnings({'correction': 'gravity', **cal}))
+    assert not any('mag_' in w for w in config_warnings({'correction': 'gravity_mag', **cal}))
+    assert any('tesla' in w for w in config_warnings({'correction': 'gravity_mag', 'mag_hard_iron': [20.0, 0, 0]}))
+    # one field, as the node corrects it, equals the rows the replay corrects
+    f = np.random.default_rng(3).normal(size=(5, 3)) * 3e-5
+    c = mc.from_params(cal)
+    rows = np.stack(mc.correct(c, f[:, 0], f[:, 1], f[:, 2]), axis=1)
+    assert all(tuple(rows[k]) == mc.correct(c, *map(float, f[k])) for k in range(5))

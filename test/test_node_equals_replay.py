@@ -50,6 +50,9 @@ MORE_SETS = {
     'dcm_max_rate': {'integrator': 'dcm', 'max_rate': 20.0, 'max_dt': 0.2},
     'euler_angles_level': {'integrator': 'euler_angles', 'initial_attitude_source': 'accelerometer',
                            'bias_estimation_duration': 1.0},
+    # a magnetometer calibration (a zero field among the faults stays invalid in both forms)
+    'gravity_mag_iron': {'correction': 'gravity_mag', 'mag_hard_iron': [1e-6, -2e-6, 5e-7],
+                         'mag_soft_iron': [1.02, 0.01, 0.0, 0.01, 0.98, 0.005, 0.0, 0.005, 1.01]},
 }
 
 
