@@ -57,22 +57,33 @@ def params_text(fit, source):
             f'    mag_soft_iron: {_floats(np.ravel(fit.soft_iron))}\n')
 
 
-def _write(path, text, overwrite):
-    # into a temporary file beside it, renamed on success: never half a file
+def _check_output(path, overwrite):
+    # before the fit: a refused output costs no reading
     path = pathlib.Path(path)
-    if path.exists() and not overwrite:
-        raise ToolError(f'output {path} exists; pass --overwrite to replace it')
     if path.is_dir():
         raise ToolError(f'output {path} is a folder')
+    if path.exists() and not overwrite:
+        raise ToolError(f'output {path} exists; pass --overwrite to replace it')
     bagio.check_writable_folder(path.resolve().parent, 'output folder')
-    path.resolve().parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.' + path.name + '.', dir=path.resolve().parent)
+
+
+def _write(path, text):
+    # into a temporary file beside it, renamed on success: never half a file
+    folder = pathlib.Path(path).resolve().parent
+    tmp = None
     try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix='.' + pathlib.Path(path).name + '.', dir=folder)
         with os.fdopen(fd, 'w', encoding='utf-8') as f:
             f.write(text)
         os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+        raise ToolError(f'cannot write {path}: {exc.strerror or exc}') from None
     except BaseException:
-        os.unlink(tmp)
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
         raise
 
 
@@ -98,8 +109,7 @@ def main(argv=None):
     """Entry point; returns the exit code."""
     a = parser().parse_args(argv)
     try:
-        if pathlib.Path(a.output).exists() and not a.overwrite:
-            raise ToolError(f'output {a.output} exists; pass --overwrite to replace it')
+        _check_output(a.output, a.overwrite)
         fields, frame = _read(a.bag, a.topic)
         try:
             fit = mag_calibration.fit(fields)
@@ -120,7 +130,7 @@ def main(argv=None):
         print(f'  coverage: {c.cells} of {c.n_cells} direction cells (at least '
               f'{math.ceil(mag_calibration.MIN_CELLS_SHARE * c.n_cells)}), eigenvalue ratio {c.eigen_ratio:.3f} '
               f'(at least {mag_calibration.MIN_EIGEN_RATIO:g})')
-        _write(a.output, params_text(fit, pathlib.Path(a.bag).name), a.overwrite)
+        _write(a.output, params_text(fit, pathlib.Path(a.bag).name))
         print(f'  -> {a.output} (attitude_node --params-file, frames-kin-replay --params)')
     except (ToolError, FramesKinError) as exc:
         print(f'frames-kin-calibrate-mag: error: {exc}', file=sys.stderr)
