@@ -212,6 +212,7 @@ class TfBridge:
             self.events.event('tf_unpublished', self.waiting)
             return
         self.waiting = None
-        self.echo.sent(self.parent, self.child, stamp_ns, edge[0], edge[1])
+        if self.listen:                       # only a node that listens reads it back
+            self.echo.sent(self.parent, self.child, stamp_ns, edge[0], edge[1])
         self.pub.publish(self._enc.encode(stamp_ns, edge[0], edge[1]))       # serialized, as the other outputs
         self.counts['tf_published'] += 1
