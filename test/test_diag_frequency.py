@@ -9,7 +9,6 @@ import time
 
 import pytest
 
-from support.env import require_ros
 from support.rosclient import Client, Running, stamp_ns, T0
 from support.rosproc import NodeProcess
 
@@ -18,15 +17,8 @@ KEYS = ['Events in window', 'Events since startup', 'Duration of window (s)', 'A
 
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('frames_kin_diag_test')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def ros(ros_node):
+    return ros_node
 
 
 def _paced(c, hz, seconds, sent):

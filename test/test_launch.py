@@ -7,7 +7,7 @@ namespaces (lifecycle, autostart), and one node namespaced with its IMU topic re
 import numpy as np
 import pytest
 
-from support.env import REPO, require_ros
+from support.env import REPO
 from support.launch_stub import commands
 from support.rosclient import Client, offline, quat, stamp_ns, stream, T0
 from support.rosproc import NodeProcess
@@ -50,15 +50,8 @@ def test_arguments_and_the_command_lines_they_give():
 
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('frames_kin_launch_test')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def ros(ros_node):
+    return ros_node
 
 
 def _spawn(cmds):

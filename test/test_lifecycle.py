@@ -7,7 +7,6 @@ run offline on the whole stream), and a configure that fails on a bad frames fil
 import numpy as np
 import pytest
 
-from support.env import require_ros
 from support.rosclient import Client, offline, quat, stamp_ns, stream
 from support.rosproc import NodeProcess
 
@@ -15,15 +14,8 @@ FQN = '/attitude_node'
 
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('frames_kin_lifecycle_test')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def ros(ros_node):
+    return ros_node
 
 
 class Lifecycle:
@@ -57,18 +49,40 @@ def _graph(ros, c):
             c.tv.service_is_ready())
 
 
+class Managed:
+    """A managed node process, a client and (once ``connect``ed) its lifecycle client; on a clean
+    exit of the block the process must have ended with 0 and no traceback (``err`` its log)."""
+
+    def __init__(self, ros, *args):
+        self.ros, self.proc, self.c, self.lc, self.err = ros, NodeProcess(*args, exe='attitude_lifecycle_node'), \
+            Client(ros), None, ''
+
+    def connect(self):
+        self.lc = Lifecycle(self.ros, self.c)
+        return self.lc
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if self.lc is not None:
+            self.lc.destroy()
+        self.c.destroy()
+        _, rc, _, self.err = self.proc.stop()
+        if exc_type is None:
+            assert rc == 0 and 'Traceback' not in self.err, self.err
+
+
 def _wait_graph(ros, c, want, timeout=15.0):
     assert c.spin(timeout, lambda: _graph(ros, c) == want), (_graph(ros, c), want)
 
 
 def test_every_transition_over_dds(ros):
     from lifecycle_msgs.msg import Transition as T
-    proc = NodeProcess('-p', 'diagnostics_period:=0.2', exe='attitude_lifecycle_node')
-    c = Client(ros)
-    lc = None
-    try:
+    with Managed(ros, '-p', 'diagnostics_period:=0.2') as m:
+        proc, c = m.proc, m.c
         assert proc.wait_for('waiting for configure', 30.0), proc.err
-        lc = Lifecycle(ros, c)
+        lc = m.connect()
         assert lc.state() == 'unconfigured'
         _wait_graph(ros, c, (0, 0, False))
         assert lc.change(T.TRANSITION_CONFIGURE) and lc.state() == 'inactive'
@@ -106,55 +120,33 @@ def test_every_transition_over_dds(ros):
         _wait_graph(ros, c, (1, 0, False))
         assert lc.change(T.TRANSITION_INACTIVE_SHUTDOWN) and lc.state() == 'finalized'
         _wait_graph(ros, c, (0, 0, False))
-    finally:
-        if lc is not None:
-            lc.destroy()
-        c.destroy()
-        _, rc, _, err = proc.stop()
-    assert rc == 0 and 'Traceback' not in err, err
     for word in ('configured', 'attitude_node up', 'deactivated: attitude kept', 'cleaned up'):
-        assert word in err, word
+        assert word in m.err, word
 
 
 def test_failed_configure_reports_why_and_stays_unconfigured(ros, tmp_path):
     from lifecycle_msgs.msg import Transition as T
     bad = tmp_path / 'frames.yaml'
     bad.write_text('frames:\n  imu_link: {parent: nowhere, rpy_deg: [0, 0, 0]\n')     # not YAML
-    proc = NodeProcess('-p', f'frames_file:={bad}', exe='attitude_lifecycle_node')
-    c = Client(ros)
-    lc = None
-    try:
+    with Managed(ros, '-p', f'frames_file:={bad}') as m:
+        proc, c = m.proc, m.c
         assert proc.wait_for('waiting for configure', 30.0), proc.err
-        lc = Lifecycle(ros, c)
+        lc = m.connect()
         assert not lc.change(T.TRANSITION_CONFIGURE)
         assert lc.state() == 'unconfigured'
         line = proc.wait_for('configure failed: .*', 10.0)
         assert line and str(bad) in line.group(0), proc.err
         _wait_graph(ros, c, (0, 0, False))
         assert proc.proc.poll() is None                 # still there, for a configure with a good file
-    finally:
-        if lc is not None:
-            lc.destroy()
-        c.destroy()
-        _, rc, _, err = proc.stop()
-    assert rc == 0 and 'Traceback' not in err, err
 
 
 def test_autostart_drives_it_to_active(ros):
-    proc = NodeProcess('-p', 'autostart:=true', '-p', 'diagnostics_period:=0.2', exe='attitude_lifecycle_node')
-    c = Client(ros)
-    lc = None
-    try:
+    with Managed(ros, '-p', 'autostart:=true', '-p', 'diagnostics_period:=0.2') as m:
+        proc, c = m.proc, m.c
         assert proc.wait_up(), proc.err
-        lc = Lifecycle(ros, c)
+        lc = m.connect()
         assert lc.state() == 'active'
         c.wait_ready()
         samples = stream(50)
         assert c.send_stream(samples)
-        assert [stamp_ns(m.header) for m in c.pose] == [s for s, _ in samples]
-    finally:
-        if lc is not None:
-            lc.destroy()
-        c.destroy()
-        _, rc, _, err = proc.stop()
-    assert rc == 0 and 'Traceback' not in err, err
+        assert [stamp_ns(x.header) for x in c.pose] == [s for s, _ in samples]

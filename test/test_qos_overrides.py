@@ -7,7 +7,6 @@ sample, and make attitude/pose transient local for a late subscriber."""
 import numpy as np
 import pytest
 
-from support.env import require_ros
 from support.rosclient import Client, offline, quat, Running, stamp_ns, stream
 from support.rosproc import NodeProcess
 
@@ -28,15 +27,8 @@ OVERRIDES = """/**:
 
 
 @pytest.fixture(scope='module')
-def ros():
-    require_ros()
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('frames_kin_qos_test')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def ros(ros_node):
+    return ros_node
 
 
 def _latched_driver(ros, samples):

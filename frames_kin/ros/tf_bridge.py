@@ -35,8 +35,9 @@ DYNAMIC_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=Dura
                          history=HistoryPolicy.KEEP_LAST, depth=100)
 _STATIC_IN = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                         history=HistoryPolicy.KEEP_LAST, depth=100)
-_STATIC_OUT = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                         history=HistoryPolicy.KEEP_LAST, depth=1)
+#: what tf2 and robot_state_publisher use: /tf_static latched, /tf reliable
+STATIC_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                        history=HistoryPolicy.KEEP_LAST, depth=1)
 
 
 def _steady():
@@ -86,7 +87,7 @@ class TfBridge:
         self.static_pub = None
         self._static_all, self._left_out, self._static_children = [], {}, frozenset()
         if p['publish_tf_static']:
-            self.static_pub = node.create_publisher(TFMessage, '/tf_static', _STATIC_OUT)
+            self.static_pub = node.create_publisher(TFMessage, '/tf_static', STATIC_QOS)
             ends = (self.parent, self.child) if p['publish_tf'] else ()
             self._static_all = static_edges(self.tree, *ends)     # the file's: before any TF is taken
             self._static_children = frozenset(e[1] for e in self._static_all)

@@ -64,17 +64,14 @@ def _tf(parent, child, stamp_ns, p, q):
 def main():
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from tf2_msgs.msg import TFMessage
+
+    from frames_kin.ros.tf_bridge import DYNAMIC_QOS, STATIC_QOS
     rclpy.init()
     rsp = rclpy.create_node('robot_state_publisher')
     loc = rclpy.create_node('localiser')
-    static = rsp.create_publisher(TFMessage, '/tf_static', QoSProfile(
-        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        history=HistoryPolicy.KEEP_LAST, depth=1))
-    dyn = loc.create_publisher(TFMessage, '/tf', QoSProfile(
-        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
-        history=HistoryPolicy.KEEP_LAST, depth=100))
+    static = rsp.create_publisher(TFMessage, '/tf_static', STATIC_QOS)
+    dyn = loc.create_publisher(TFMessage, '/tf', DYNAMIC_QOS)
     state = {'odom': False}
 
     def odom():

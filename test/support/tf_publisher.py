@@ -14,8 +14,9 @@ import time
 
 from geometry_msgs.msg import TransformStamped
 import rclpy
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
+
+from frames_kin.ros.tf_bridge import DYNAMIC_QOS, STATIC_QOS
 
 OMEGA = 0.1
 CAMERA = ((0.3, -0.1, 0.5), (math.cos(0.3), 0.0, math.sin(0.3), 0.0))   # 0.6 rad about y, (w, x, y, z)
@@ -56,12 +57,8 @@ def main():
     bad = len(sys.argv) > 3 and sys.argv[3] == 'bad'
     rclpy.init()
     node = rclpy.create_node('tf_publisher')
-    static = node.create_publisher(TFMessage, '/tf_static', QoSProfile(
-        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        history=HistoryPolicy.KEEP_LAST, depth=1))
-    dyn = node.create_publisher(TFMessage, '/tf', QoSProfile(
-        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
-        history=HistoryPolicy.KEEP_LAST, depth=100))
+    static = node.create_publisher(TFMessage, '/tf_static', STATIC_QOS)
+    dyn = node.create_publisher(TFMessage, '/tf', DYNAMIC_QOS)
     static.publish(TFMessage(transforms=[tf('flu', 'base_link', t0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),
                                          tf('base_link', 'camera_link', t0, *CAMERA)]))
     print('tf_publisher up', flush=True)
