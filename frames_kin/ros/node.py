@@ -87,6 +87,7 @@ class AttitudeBody:
         self.integrator = self.proc.filter
         self._window = Window()
         self._aiding_status = AidingStatus()
+        self._n_unknown = 0                # samples of an unjoined frame at the last diagnostics
         self._n_in = 0
         self._rate_t0, self._rate_n, self.input_rate = time.monotonic(), 0, 0.0
         self._last_rx = self._last_view = None
@@ -555,7 +556,7 @@ class AttitudeBody:
     def _frame_missing(self, c):
         """What is missing, when IMU samples of the last period had a frame not joined to the body."""
         n = c['unknown_frame'] + c.get('frame_waiting', 0)
-        last, self._n_unknown = getattr(self, '_n_unknown', 0), n
+        last, self._n_unknown = self._n_unknown, n
         if n == last or self.proc.missing is None:
             return None
         what = 'waiting for TF (tf_frame_wait)' if c.get('frame_waiting', 0) and c['unknown_frame'] == 0 else \

@@ -14,8 +14,7 @@ from ..errors import FramesKinError
 from ..geometry.quaternion import rotate_tuple
 
 __all__ = ['FrameWait', 'mag_override', 'Mounts', 'override_warning', 'override_warnings', 'rotate', 'rotate_rows',
-           'sensor_frame',
-           'sensor_frames']
+           'sensor_frame', 'sensor_frames']
 
 
 def sensor_frame(header_frame, imu_frame):
