@@ -31,6 +31,7 @@ class NodeProcess:
         e.update(env or {})
         e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         e.setdefault('PYTHONUNBUFFERED', '1')
+        e.setdefault('PYTHONFAULTHANDLER', '1')        # a hung exit shows its threads (stop)
         self.proc = subprocess.Popen([node_executable(exe), *args, '--ros-args', *ros_args], env=e,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self._out, self._err = [], []
@@ -74,15 +75,22 @@ class NodeProcess:
         return self.wait_for(r'attitude_node up', timeout) is not None
 
     def stop(self, sig=signal.SIGTERM, timeout=5.0):
-        """Send ``sig``; return (seconds to exit, returncode, stdout, stderr)."""
+        """Send ``sig``; return (seconds to exit, returncode, stdout, stderr). Not gone within
+        ``timeout`` s: SIGABRT (its threads' stacks in stderr), then SIGKILL."""
         t0 = time.monotonic()
         if self.proc.poll() is None:
             self.proc.send_signal(sig)
         try:
             self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait(timeout=5)
+            # SIGABRT first: faulthandler writes every thread's stack to stderr (the test's
+            # message shows where the exit hung), then the kill
+            self.proc.send_signal(signal.SIGABRT)
+            try:
+                self.proc.wait(timeout=3)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=5)
         dt = time.monotonic() - t0
         for t in self._readers:
             t.join(timeout=5)
