@@ -1,9 +1,10 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
-"""The compiled twin of the aided filter's batch loop (core/_filter.c) against its Python
-original, sample for sample and bit for bit: on messy simulated streams that reach every
-branch (bad samples, gaps, a bag loop, rest, missing and bad specific force, magnetometer
-samples invalid, out of order, stale, disturbed, at another rate) and on a real BROAD trial."""
+"""The compiled twins of the aided filter (core/_filter.c), the batch loop and the per-sample step
+(``FilterState``, what the node runs), against the Python step, sample for sample and bit for
+bit: on messy simulated streams that reach every branch (bad samples, gaps, a bag loop, rest,
+missing and bad specific force, magnetometer samples invalid, out of order, stale, disturbed,
+at another rate), across resets, set attitudes and parameter changes, and on a real BROAD trial."""
 import math
 import sys
 
@@ -99,9 +100,67 @@ CASES = {
 
 
 def both(stamps, gyro, cfg, aid, **kw):
+    """The compiled batch and the Python loop; the compiled per-sample step is held to the Python
+    step on the same stream on the way (``assert_steps_identical``), and gives the batch's outputs."""
     c = filter_run(stamps, gyro, cfg, aid, **kw)
     p = filter_run(stamps, gyro, cfg, aid, pure_python=True, **kw)
+    s = assert_steps_identical(stamps, gyro, cfg, aid, **kw)
+    assert_identical(s, c)
     return c, p
+
+
+def _bits(x):
+    # floats by their bits (a -0.0 for a 0.0 counts, NaN equals NaN), recursively
+    if isinstance(x, float):
+        return x.hex()
+    if isinstance(x, (tuple, list)):
+        return tuple(_bits(v) for v in x)
+    return x
+
+
+def step_trace(stamps, gyro, cfg, aid, pure, accel=None, rates_valid=None, mag_stamps=None, mag_fields=None,
+               mag_before=None, explicit_initial=False, initial_q=None, events=None):
+    """The per-sample loop as the node runs it (``add_mag`` before the IMU sample each field came
+    before, then ``update``), recording after every call all that the node, its diagnostics and the
+    replay read from the filter. ``events``: {sample index: f(filter)} called before that sample."""
+    flt = AttitudeFilter(cfg, aid, explicit_initial or initial_q is not None, pure_python=pure)
+    assert flt.compiled_step is (not pure)
+    if initial_q is not None:
+        flt.reset(tuple(initial_q))
+    n = len(stamps)
+    ms = np.zeros(0, np.int64) if mag_stamps is None else np.asarray(mag_stamps, np.int64)
+    mb = _mag_before(np.asarray(stamps, np.int64), ms, mag_before)
+    st, r = np.asarray(stamps).tolist(), np.asarray(gyro, float).tolist()
+    a = None if accel is None else np.asarray(accel, float).tolist()
+    ok = [True] * n if rates_valid is None else np.asarray(rates_valid, bool).tolist()
+    mf, ms, mb = ([] if mag_fields is None else np.asarray(mag_fields, float).tolist()), ms.tolist(), mb.tolist()
+    rows, j = [], 0
+    for k in range(n):
+        if events and k in events:
+            events[k](flt)
+        while j < len(ms) and mb[j] <= k:
+            rows.append(('mag', flt.add_mag(ms[j], mf[j]), flt.mag_received, flt.counts['mag_invalid'],
+                         flt.counts['mag_out_of_order']))
+            j += 1
+        status = flt.update(st[k], r[k], None if a is None else a[k], ok[k])
+        rows.append((status, flt.q_at_stamp, flt.angular_velocity, flt.inclination_stddev, flt.heading_stddev,
+                     flt.gyro_bias, flt.heading_offset, flt.mag_received, flt.stamp_ns, flt.initialized,
+                     flt.last_dt, flt.last_message, tuple(flt.counts.items())))
+    return rows, flt
+
+
+def assert_steps_identical(stamps, gyro, cfg, aid, events=None, **kw):
+    """The compiled per-sample step against the Python step, every recorded value after every call
+    bit for bit; returns the step's outputs as filter_run's ``(q, status, w, stddev, counts)``."""
+    rc, fc = step_trace(stamps, gyro, cfg, aid, False, events=events, **kw)
+    rp, _ = step_trace(stamps, gyro, cfg, aid, True, events=events, **kw)
+    assert len(rc) == len(rp)
+    for i, (c, p) in enumerate(zip(rc, rp)):
+        assert _bits(c) == _bits(p), f'call {i} differs: compiled {c}, python {p}'
+    imu = [row for row in rc if row[0] != 'mag']
+    return (np.array([row[1] for row in imu]).reshape(-1, 4), np.array([row[0] for row in imu]),
+            np.array([row[2] for row in imu]).reshape(-1, 3), np.array([row[3:5] for row in imu]).reshape(-1, 2),
+            dict(fc.counts))
 
 
 def assert_identical(c, p):
@@ -187,6 +246,38 @@ def test_explicit_start_and_no_specific_force(need_kernels):
     c, p = both(stamps, gyro, cfg, aid, mag_stamps=ms, mag_fields=mf, explicit_initial=True)
     assert_identical(c, p)
     assert c[4]['accel_missing'] > 0.9 * stamps.size
+
+
+def test_the_step_stays_the_twin_across_resets_set_attitudes_and_parameter_changes(need_kernels):
+    # the node's runtime calls between samples: parameter changes (one that rebuilds the compiled
+    # state, one of the integrator only, one to the excursion gate, which the compiled step does
+    # not run, and back, to gravity only and to none and back), the set-attitude and reset services
+    stamps, gyro, f, valid, ms, mf = messy_aided_stream(6, seconds=24.0)
+    n = len(stamps)
+    cfg, mag = IntegratorConfig(), {'correction': 'gravity_mag'}
+    q_set = tuple(Rotation.from_euler('xyz', [5, 10, -40], degrees=True).as_quat()[[3, 0, 1, 2]])
+    compiled = []
+
+    def change(icfg=None, **aid):
+        def go(flt):
+            flt.reconfigure(icfg or flt.config, AidingConfig(**aid))
+            compiled.append(flt.compiled_step)
+        return go
+    events = {n // 10: change(mag_time_constant=5.0, **mag),
+              n // 6: change(IntegratorConfig(integrator='magnus4', time_jump_threshold=2.0), mag_time_constant=5.0,
+                             **mag),
+              n // 5: lambda flt: flt.set_attitude(q_set),
+              n // 4: change(accel_rejection_deg=5.0, **mag),
+              2 * n // 5: change(**mag),
+              n // 2 + 7: lambda flt: flt.reset(),
+              3 * n // 5: change(correction='gravity'),
+              2 * n // 3: change(**mag),
+              7 * n // 10: change(correction='none'),
+              4 * n // 5: change(**mag)}
+    assert_steps_identical(stamps, gyro, cfg, AidingConfig(**mag), events=events, accel=f, rates_valid=valid,
+                           mag_stamps=ms, mag_fields=mf)
+    # the compiled run went over to the Python step and back (the Python run's entries follow)
+    assert compiled[:8] == [True, True, False, True, True, True, False, True]
 
 
 def test_compiled_filter_is_bit_identical_on_broad(need_kernels):

@@ -16,6 +16,7 @@
  */
 #include "_filter.h"
 
+#include <structmember.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -542,6 +543,12 @@ enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_I
 enum { FILTER_PARAMS(P_ENUM) N_PARAMS };
 #undef P_ENUM
 
+/* one queued magnetometer sample: its stamp (ns) and field (body axes) */
+typedef struct {
+    long long s;
+    double m[3];
+} MagEntry;
+
 /* (stamp, q_incl, q_frd_gyr, gyro_lp) per accepted IMU sample, mag_max_age back
  * (AttitudeFilter._hist): live entries [head, n) of arrays of cap; q holds 8 doubles a row */
 typedef struct {
@@ -561,10 +568,17 @@ typedef struct {
     double q_incl[4], q[4], P_incl, P_head;
     int aided_once, has_mag_stamp, heading_found;
     long long mag_stamp, t_aided;
-    /* indices into the magnetometer arrays: queued [qhead, qpark), parked [qpark, qtail) (fields
-     * that jumped back: a new epoch, taken when the IMU's stamps jump back too) */
-    Py_ssize_t *queue, qhead, qpark, qtail;
+    /* the magnetometer queue (AttitudeFilter._mags, _parked): queued [qhead, qpark), parked
+     * [qpark, qtail) (fields that jumped back: a new epoch, taken when the IMU's stamps jump back
+     * too), in arrays of qcap entries */
+    MagEntry *queue;
+    Py_ssize_t qhead, qpark, qtail, qcap;
+    int mag_received;
     long long counts[N_COUNTS];
+    /* the status codes (integrator.STATUS_CODE) and the flags the step needs */
+    PyObject *codes;
+    long code_accepted, n_accepted, code_jump, code_wait;
+    int explicit_initial;
     int pending;                /* a magnetometer step composed q (done lazily: see filter_update) */
     Memo acc_memo, mag_memo;    /* the gains of the two variance corrections */
     Hist hist;
@@ -576,6 +590,34 @@ hist_free(Hist *h)
     PyMem_Free(h->t);
     PyMem_Free(h->q);
     PyMem_Free(h->g);
+    h->t = NULL;
+    h->q = h->g = NULL;
+    h->head = h->n = h->cap = 0;
+}
+
+/* room for one more queue entry: the live entries moved to the front, or the array doubled */
+static int
+queue_room(Filt *F)
+{
+    if (F->qtail < F->qcap)
+        return 0;
+    Py_ssize_t live = F->qtail - F->qhead;
+    if (F->qhead > 0 && live <= F->qcap / 2) {
+        memmove(F->queue, F->queue + F->qhead, live * sizeof(MagEntry));
+        F->qpark -= F->qhead;
+        F->qtail = live;
+        F->qhead = 0;
+        return 0;
+    }
+    Py_ssize_t cap = F->qcap ? 2 * F->qcap : 16;
+    MagEntry *q = PyMem_Realloc(F->queue, cap * sizeof(MagEntry));
+    if (q == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    F->queue = q;
+    F->qcap = cap;
+    return 0;
 }
 
 /* room for one more entry: the live window moved to the front, or the arrays doubled */
@@ -649,6 +691,7 @@ reset_filters(Filt *F, int known)
     mag_reset(&F->mag, 0.0, known);
     F->qhead = F->qpark;            /* the parked epoch is the queue now; the old one is dropped */
     F->qpark = F->qtail;
+    F->mag_received = F->qhead < F->qpark;
     F->has_mag_stamp = 0;
     F->hist.head = F->hist.n;
     F->aided_once = 0;
@@ -816,11 +859,11 @@ older_than(long long d, double limit)
 }
 
 static int
-apply_mags(Filt *F, long long t_at, const long long *ms, const double *mf)
+apply_mags(Filt *F, long long t_at)
 {
-    while (F->qhead < F->qpark && ms[F->queue[F->qhead]] <= t_at) {
-        Py_ssize_t j = F->queue[F->qhead++];
-        long long s = ms[j];
+    while (F->qhead < F->qpark && F->queue[F->qhead].s <= t_at) {
+        const MagEntry *e = F->queue + F->qhead++;
+        long long s = e->s;
         if (older_than(t_at - s, F->mag_max_age * 1e9)) {
             F->counts[C_MAG_STALE] += 1;
             F->mag_stamp = s;
@@ -830,67 +873,76 @@ apply_mags(Filt *F, long long t_at, const long long *ms, const double *mf)
         double dt = !F->has_mag_stamp ? 0.0 : (double)(s - F->mag_stamp) * 1e-9;
         F->mag_stamp = s;
         F->has_mag_stamp = 1;
-        if (mag_step(F, s, mf + 3 * j, dt) < 0)
+        if (mag_step(F, s, e->m, dt) < 0)
             return -1;
     }
     return 0;
 }
 
-static void
-add_mag(Filt *F, Py_ssize_t j, const long long *ms, const double *mf)
+/* AttitudeFilter.add_mag's outcomes */
+enum { MAG_QUEUED, MAG_IGNORED, MAG_INVALID, MAG_OUT_OF_ORDER };
+
+/* AttitudeFilter.add_mag: one of MAG_*, or -1 with an exception set (no memory) */
+static int
+add_mag(Filt *F, long long s, const double *m)
 {
     if (!F->use_mag)
-        return;
-    const double *m = mf + 3 * j;
+        return MAG_IGNORED;
     double n2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
     if (!(1e-300 < n2 && n2 < INFINITY)) {
         F->counts[C_MAG_INVALID] += 1;
-        return;
+        return MAG_INVALID;
     }
     int has_last = F->qhead < F->qpark || F->has_mag_stamp;
-    long long last = F->qhead < F->qpark ? ms[F->queue[F->qpark - 1]] : F->mag_stamp;
-    if (!has_last || ms[j] > last) {    /* the current epoch goes on: before the parked ones */
-        memmove(F->queue + F->qpark + 1, F->queue + F->qpark, (F->qtail - F->qpark) * sizeof(Py_ssize_t));
-        F->queue[F->qpark++] = j;
-        F->qtail++;
-        return;
-    }
-    if (!older_than(last - ms[j], F->mag_jump_ns)
-        || (F->qpark < F->qtail && ms[j] <= ms[F->queue[F->qtail - 1]])) {
+    long long last = F->qhead < F->qpark ? F->queue[F->qpark - 1].s : F->mag_stamp;
+    int current = !has_last || s > last;
+    if (!current && (!older_than(last - s, F->mag_jump_ns)
+                     || (F->qpark < F->qtail && s <= F->queue[F->qtail - 1].s))) {
         F->counts[C_MAG_OUT_OF_ORDER] += 1;
-        return;
+        return MAG_OUT_OF_ORDER;
     }
-    F->queue[F->qtail++] = j;           /* parked: a new epoch (see AttitudeFilter.add_mag) */
+    if (queue_room(F) < 0)
+        return -1;
+    MagEntry e = {s, {m[0], m[1], m[2]}};
+    if (current) {                      /* the current epoch goes on: before the parked ones */
+        memmove(F->queue + F->qpark + 1, F->queue + F->qpark, (F->qtail - F->qpark) * sizeof(MagEntry));
+        F->queue[F->qpark++] = e;
+    } else {
+        F->queue[F->qtail] = e;         /* parked: a new epoch (see AttitudeFilter.add_mag) */
+    }
+    F->qtail++;
+    F->mag_received = 1;
+    return MAG_QUEUED;
 }
 
-/* AttitudeFilter.update for row i (correction on, gate off); -1 with an exception set */
+/* AttitudeFilter.update for one IMU sample (correction on, gate off): the status's code into
+ * code_out; -1 with an exception set. The batch loop and FilterState.update both step this. */
 static int
-filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok, PyObject *codes,
-              long code_accepted, long n_accepted, long code_jump, long code_wait, int explicit_initial,
-              const long long *ms, const double *mf, signed char *code_out)
+filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok, long *code_out)
 {
+    long code_accepted = F->code_accepted, n_accepted = F->n_accepted, code_jump = F->code_jump;
     Base *it = F->it;
     /* Python composes q after each magnetometer step; when the IMU sample then goes on to the
      * final compose that is overwritten, so it is only done when the sample ends early, from
      * the integrator's attitude as it was then */
     double snap[4];
     F->pending = 0;
-    if (F->qhead < F->qpark && it->has_stamp && apply_mags(F, it->stamp_ns, ms, mf) < 0)
+    if (F->qhead < F->qpark && it->has_stamp && apply_mags(F, it->stamp_ns) < 0)
         return -1;
     if (F->pending && fk_q_at_stamp(it, snap) < 0)
         return -1;
     if (F->online_bias && it->initialized)
         memcpy(it->bias, F->kf.b, sizeof(it->bias));
-    long code = fk_update_values(it, stamp, w, a, ok, codes, code_accepted);
+    long code = fk_update_values(it, stamp, w, a, ok, F->codes, code_accepted);
     if (code == -1 && PyErr_Occurred())
         return -1;
-    *code_out = (signed char)code;
+    *code_out = code;
     if (code < 0 || code >= n_accepted || (code != code_jump && !it->initialized)) {
         if (F->pending)
             compose_from(F, snap);
         return code >= 0 && code < n_accepted && F->use_mag ? remember(F, NULL) : 0;
     }
-    if (code == code_jump && reset_filters(F, explicit_initial) < 0)
+    if (code == code_jump && reset_filters(F, F->explicit_initial) < 0)
         return -1;
     if (!it->initialized)
         return F->use_mag ? remember(F, NULL) : 0;
@@ -918,13 +970,13 @@ filter_update(Filt *F, long long stamp, const double *w, const double *a, int ok
     double qa[4];
     if (fk_q_at_stamp(it, qa) < 0 || (F->use_mag && remember(F, qa) < 0))
         return -1;
-    if (F->qhead < F->qpark && apply_mags(F, stamp, ms, mf) < 0)
+    if (F->qhead < F->qpark && apply_mags(F, stamp) < 0)
         return -1;
     /* AttitudeFilter._awaiting_heading */
     if (code == code_accepted && F->use_mag && !F->known && !F->heading_found
         && !older_than(stamp - F->t_aided, F->mag_max_age * 1e9)) {
         F->counts[C_AWAITING_HEADING] += 1;
-        *code_out = (signed char)code_wait;
+        *code_out = F->code_wait;
     }
     compose_from(F, qa);        /* the integrator's attitude is as it was: fields change delta only */
     return 0;
@@ -976,6 +1028,46 @@ setup(Filt *F, const double *p)
     lp_init(&F->acc_lp, 3, p[P_LP_ACC]);
     lp_init(&F->R_lp, 9, p[P_LP_R]);
     lp_init(&F->Rb_lp, 2, p[P_LP_RB]);
+}
+
+/* the status codes and flags of filter_update; -1 with an exception set */
+static int
+setup_codes(Filt *F, PyObject *codes, long n_accepted, long code_jump, long code_wait, int explicit_initial)
+{
+    F->code_accepted = fk_accepted_code(codes);
+    if (F->code_accepted == -1 && PyErr_Occurred())
+        return -1;
+    F->codes = codes;
+    F->n_accepted = n_accepted;
+    F->code_jump = code_jump;
+    F->code_wait = code_wait;
+    F->explicit_initial = explicit_initial;
+    return 0;
+}
+
+static void
+filt_free(Filt *F)
+{
+    PyMem_Free(F->queue);
+    F->queue = NULL;
+    F->qhead = F->qpark = F->qtail = F->qcap = 0;
+    hist_free(&F->hist);
+}
+
+/* AttitudeFilter._set_all after the integrator's set_attitude: the corrections restart from it */
+static int
+set_all(Filt *F)
+{
+    F->q_incl[0] = 1.0;
+    F->q_incl[1] = F->q_incl[2] = F->q_incl[3] = 0.0;
+    F->mag.delta = 0.0;
+    F->mag.k_init = 0.0;
+    lp_reset(&F->acc_lp);
+    lp_reset(&F->R_lp);
+    lp_reset(&F->Rb_lp);
+    F->known = 1;
+    F->hist.head = F->hist.n;
+    return compose(F);
 }
 
 enum { A_IT, A_PARAMS, A_FLAGS, A_STAMPS, A_RATES, A_ACCEL, A_VALID, A_MS, A_MF, A_MB, A_Q, A_W, A_SD,
@@ -1030,16 +1122,10 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
                         "(N, 4), w_out (N, 3), sd_out (N, 2), code_out (N,) int8");
         goto done;
     }
-    long code_accepted = fk_accepted_code(codes);
-    if (code_accepted == -1 && PyErr_Occurred())
-        goto done;
     F.it = (Base *)args[A_IT];
-    setup(&F, p);
-    F.queue = PyMem_Malloc((nm > 0 ? nm : 1) * sizeof(Py_ssize_t));
-    if (F.queue == NULL) {
-        PyErr_NoMemory();
+    if (setup_codes(&F, codes, n_accepted, code_jump, code_wait, explicit_initial) < 0)
         goto done;
-    }
+    setup(&F, p);
     if (reset_filters(&F, known) < 0)
         goto done;
     const long long *st = v[A_STAMPS].buf, *ms = v[A_MS].buf, *mb = v[A_MB].buf;
@@ -1049,11 +1135,13 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
     signed char *co = v[A_CODE].buf;
     Py_ssize_t j = 0;
     for (Py_ssize_t i = 0; i < n; i++) {
-        while (j < nm && mb[j] <= i)      /* the fields that arrived before IMU sample i */
-            add_mag(&F, j++, ms, mf);
-        if (filter_update(&F, st[i], rt + 3 * i, ac ? ac + 3 * i : NULL, ok == NULL || ok[i], codes,
-                          code_accepted, n_accepted, code_jump, code_wait, explicit_initial, ms, mf, co + i) < 0)
+        for (; j < nm && mb[j] <= i; j++)      /* the fields that arrived before IMU sample i */
+            if (add_mag(&F, ms[j], mf + 3 * j) < 0)
+                goto done;
+        long code;
+        if (filter_update(&F, st[i], rt + 3 * i, ac ? ac + 3 * i : NULL, ok == NULL || ok[i], &code) < 0)
             goto done;
+        co[i] = (signed char)code;
         memcpy(qo + 4 * i, F.q, sizeof(F.q));
         if (fk_last_rate(F.it, wo + 3 * i) < 0)
             goto done;
@@ -1063,12 +1151,473 @@ fk_filter_batch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
     res = Py_BuildValue("(LLLLLLLLL)", F.counts[0], F.counts[1], F.counts[2], F.counts[3], F.counts[4],
                         F.counts[5], F.counts[6], F.counts[7], F.counts[8]);
 done:
-    PyMem_Free(F.queue);
-    hist_free(&F.hist);
+    filt_free(&F);
     for (int i = 0; i < N_ARGS; i++)
         if (v[i].obj)
             PyBuffer_Release(&v[i]);
     return res;
+}
+
+/* ------------------------------------------------------------- FilterState ---- */
+
+/* The filter's state between samples, for AttitudeFilter's per-sample path: update and add_mag
+ * step the same filter_update and add_mag as filter_batch's loop. The integrator stays the
+ * Python object (its state is read and stepped through _integrator.h); the filter's counters
+ * are added to its counts dict after every call, so the dict is always current. */
+typedef struct {
+    PyObject_HEAD
+    Filt F;
+    PyObject *it, *codes, *statuses, *names, *counts;
+    long long synced[N_COUNTS];
+} FState;
+
+static PyObject *s_queued, *s_ignored, *s_mag_invalid, *s_mag_out_of_order;
+
+static int
+sync_counts(FState *self)
+{
+    for (int i = 0; i < N_COUNTS; i++) {
+        long long d = self->F.counts[i] - self->synced[i];
+        if (d == 0)
+            continue;
+        PyObject *key = PyTuple_GET_ITEM(self->names, i);
+        PyObject *old = PyDict_GetItemWithError(self->counts, key);
+        if (old == NULL && PyErr_Occurred())
+            return -1;
+        PyObject *dv = PyLong_FromLongLong(d);
+        PyObject *nv = dv == NULL ? NULL : old == NULL ? (Py_INCREF(dv), dv) : PyNumber_Add(old, dv);
+        Py_XDECREF(dv);
+        if (nv == NULL)
+            return -1;
+        int r = PyDict_SetItem(self->counts, key, nv);
+        Py_DECREF(nv);
+        if (r < 0)
+            return -1;
+        self->synced[i] = self->F.counts[i];
+    }
+    return 0;
+}
+
+/* a stamp as AttitudeIntegrator.update takes it (int(), then 64 bits); -1 with an exception set */
+static int
+stamp_arg(PyObject *o, long long *out)
+{
+    PyObject *i = PyLong_CheckExact(o) ? (Py_INCREF(o), o) : PyNumber_Long(o);
+    if (i == NULL)
+        return -1;
+    *out = PyLong_AsLongLong(i);
+    Py_DECREF(i);
+    return *out == -1 && PyErr_Occurred() ? -1 : 0;
+}
+
+/* three numbers (float() of each, as the Python step reads them); -1 with an exception set */
+static int
+vec3_arg(PyObject *o, double *out, const char *what)
+{
+    if (PyTuple_CheckExact(o) && PyTuple_GET_SIZE(o) == 3) {
+        for (int i = 0; i < 3; i++) {
+            PyObject *v = PyTuple_GET_ITEM(o, i);
+            out[i] = PyFloat_CheckExact(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
+            if (out[i] == -1.0 && PyErr_Occurred())
+                return -1;
+        }
+        return 0;
+    }
+    return fk_doubles(o, out, 3, what, what);
+}
+
+static PyObject *
+FState_new(PyTypeObject *type, PyObject *args, PyObject *kw)
+{
+    PyObject *it, *params, *flags, *codes, *statuses, *names, *counts;
+    if (kw != NULL && PyDict_GET_SIZE(kw)) {
+        PyErr_SetString(PyExc_TypeError, "FilterState takes no keyword arguments");
+        return NULL;
+    }
+    if (!PyArg_ParseTuple(args, "OOO!O!O!O!O!:FilterState", &it, &params, &PyTuple_Type, &flags,
+                          &PyDict_Type, &codes, &PyTuple_Type, &statuses, &PyTuple_Type, &names,
+                          &PyDict_Type, &counts))
+        return NULL;
+    if (fk_base_type == NULL || !PyObject_TypeCheck(it, (PyTypeObject *)fk_base_type)) {
+        PyErr_SetString(PyExc_TypeError, "FilterState: it must be an IntegratorBase");
+        return NULL;
+    }
+    if (PyTuple_GET_SIZE(names) != N_COUNTS) {
+        PyErr_Format(PyExc_ValueError, "FilterState: %d count names are needed", N_COUNTS);
+        return NULL;
+    }
+    double p[N_PARAMS];
+    int known, explicit_initial;
+    long n_accepted, code_jump, code_wait;
+    if (fk_doubles(params, p, N_PARAMS, "params must be a sequence of numbers",
+                   "params: %zd numbers are needed") < 0
+        || !PyArg_ParseTuple(flags, "pplll", &known, &explicit_initial, &n_accepted, &code_jump, &code_wait))
+        return NULL;
+    if (n_accepted < 0 || n_accepted > PyTuple_GET_SIZE(statuses) || code_wait < 0
+        || code_wait >= PyTuple_GET_SIZE(statuses)) {
+        PyErr_SetString(PyExc_ValueError, "FilterState: the status codes must index statuses");
+        return NULL;
+    }
+    FState *self = (FState *)type->tp_alloc(type, 0);
+    if (self == NULL)
+        return NULL;
+    PyObject *keep[5] = {it, codes, statuses, names, counts};
+    for (int i = 0; i < 5; i++)
+        Py_INCREF(keep[i]);
+    self->it = it;
+    self->codes = codes;
+    self->statuses = statuses;
+    self->names = names;
+    self->counts = counts;
+    Filt *F = &self->F;
+    F->it = (Base *)it;
+    if (setup_codes(F, codes, n_accepted, code_jump, code_wait, explicit_initial) < 0) {
+        Py_DECREF(self);
+        return NULL;
+    }
+    setup(F, p);
+    if (reset_filters(F, known) < 0) {
+        Py_DECREF(self);
+        return NULL;
+    }
+    return (PyObject *)self;
+}
+
+static int
+FState_traverse(FState *self, visitproc visit, void *arg)
+{
+    Py_VISIT(self->it);
+    Py_VISIT(self->codes);
+    Py_VISIT(self->statuses);
+    Py_VISIT(self->names);
+    Py_VISIT(self->counts);
+    Py_VISIT(Py_TYPE(self));
+    return 0;
+}
+
+static int
+FState_clear(FState *self)
+{
+    self->F.it = NULL;
+    self->F.codes = NULL;
+    Py_CLEAR(self->it);
+    Py_CLEAR(self->codes);
+    Py_CLEAR(self->statuses);
+    Py_CLEAR(self->names);
+    Py_CLEAR(self->counts);
+    return 0;
+}
+
+static void
+FState_dealloc(FState *self)
+{
+    PyTypeObject *tp = Py_TYPE(self);
+    PyObject_GC_UnTrack(self);
+    FState_clear(self);
+    filt_free(&self->F);
+    tp->tp_free((PyObject *)self);
+    Py_DECREF(tp);
+}
+
+static int
+alive(FState *self)
+{
+    if (self->it != NULL)
+        return 0;
+    PyErr_SetString(PyExc_RuntimeError, "FilterState: cleared");
+    return -1;
+}
+
+/* update(stamp_ns, rate, accel=None, rates_valid=True): AttitudeFilter.update */
+static PyObject *
+FState_update(FState *self, PyObject *const *args, size_t nargsf, PyObject *kwnames)
+{
+    Py_ssize_t nargs = PyVectorcall_NARGS(nargsf);
+    PyObject *a[4] = {NULL, NULL, Py_None, Py_True};
+    static const char *const kws[4] = {"stamp_ns", "rate", "accel", "rates_valid"};
+    if (nargs > 4) {
+        PyErr_SetString(PyExc_TypeError, "update() takes at most 4 arguments");
+        return NULL;
+    }
+    for (Py_ssize_t i = 0; i < nargs; i++)
+        a[i] = args[i];
+    Py_ssize_t nk = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+    for (Py_ssize_t i = 0; i < nk; i++) {
+        const char *k = PyUnicode_AsUTF8(PyTuple_GET_ITEM(kwnames, i));
+        int j = 0;
+        while (k != NULL && j < 4 && strcmp(k, kws[j]) != 0)
+            j++;
+        if (k == NULL || j == 4 || j < nargs) {
+            if (k != NULL)
+                PyErr_Format(PyExc_TypeError, "update() got an unexpected or repeated argument '%s'", k);
+            return NULL;
+        }
+        a[j] = args[nargs + i];
+    }
+    if (a[0] == NULL || a[1] == NULL) {
+        PyErr_SetString(PyExc_TypeError, "update() needs stamp_ns and rate");
+        return NULL;
+    }
+    if (alive(self) < 0)
+        return NULL;
+    long long stamp;
+    double w[3], acc[3];
+    int ok = PyObject_IsTrue(a[3]);
+    if (ok < 0 || stamp_arg(a[0], &stamp) < 0)
+        return NULL;
+    if (vec3_arg(a[1], w, "rate must be 3 numbers") < 0) {
+        if (ok)
+            return NULL;
+        PyErr_Clear();                  /* no rates in this message: never read (no_rates) */
+        w[0] = w[1] = w[2] = NAN;
+    }
+    if (a[2] != Py_None && vec3_arg(a[2], acc, "accel must be None or 3 numbers") < 0)
+        return NULL;
+    long code;
+    int r = filter_update(&self->F, stamp, w, a[2] != Py_None ? acc : NULL, ok, &code);
+    if (sync_counts(self) < 0 || r < 0)
+        return NULL;
+    if (code < 0 || code >= PyTuple_GET_SIZE(self->statuses)) {
+        PyErr_Format(PyExc_ValueError, "FilterState: status code %ld has no name", code);
+        return NULL;
+    }
+    PyObject *st = PyTuple_GET_ITEM(self->statuses, code);
+    Py_INCREF(st);
+    return st;
+}
+
+/* add_mag(stamp_ns, field): AttitudeFilter.add_mag */
+static PyObject *
+FState_add_mag(FState *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "add_mag(stamp_ns, field)");
+        return NULL;
+    }
+    if (alive(self) < 0)
+        return NULL;
+    if (!self->F.use_mag) {
+        Py_INCREF(s_ignored);
+        return s_ignored;
+    }
+    long long stamp;
+    double m[3];
+    if (vec3_arg(args[1], m, "field must be 3 numbers") < 0 || stamp_arg(args[0], &stamp) < 0)
+        return NULL;
+    int r = add_mag(&self->F, stamp, m);
+    if (sync_counts(self) < 0 || r < 0)
+        return NULL;
+    PyObject *st = r == MAG_QUEUED ? s_queued : r == MAG_INVALID ? s_mag_invalid : r == MAG_IGNORED ? s_ignored
+                   : s_mag_out_of_order;
+    Py_INCREF(st);
+    return st;
+}
+
+/* reset(known): AttitudeFilter._reset_filters, after the integrator's reset */
+static PyObject *
+FState_reset(FState *self, PyObject *known)
+{
+    int k = PyObject_IsTrue(known);
+    if (k < 0 || alive(self) < 0 || reset_filters(&self->F, k) < 0)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
+/* set_all(): AttitudeFilter._set_all, after the integrator's set_attitude */
+static PyObject *
+FState_set_all(FState *self, PyObject *unused)
+{
+    if (alive(self) < 0 || set_all(&self->F) < 0)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
+/* fresh(): the parts AttitudeFilter._build makes anew (bias, rest, heading) as constructed */
+static PyObject *
+FState_fresh(FState *self, PyObject *unused)
+{
+    static const double zero[3] = {0.0, 0.0, 0.0};
+    bias_reset(&self->F.kf, zero);
+    rest_reset(&self->F.rest);
+    mag_reset(&self->F.mag, 0.0, 0);
+    Py_RETURN_NONE;
+}
+
+static PyObject *
+entries(const MagEntry *e, Py_ssize_t n)
+{
+    PyObject *l = PyList_New(n);
+    for (Py_ssize_t i = 0; l != NULL && i < n; i++) {
+        PyObject *t = Py_BuildValue("(L(ddd))", e[i].s, e[i].m[0], e[i].m[1], e[i].m[2]);
+        if (t == NULL)
+            Py_CLEAR(l);
+        else
+            PyList_SET_ITEM(l, i, t);
+    }
+    return l;
+}
+
+static PyObject *
+opt_stamp(int has, long long s)
+{
+    if (!has)
+        Py_RETURN_NONE;
+    return PyLong_FromLongLong(s);
+}
+
+/* carried(): what AttitudeFilter.reconfigure keeps over a rebuild (see set_carried) */
+static PyObject *
+FState_carried(FState *self, PyObject *unused)
+{
+    Filt *F = &self->F;
+    PyObject *q = entries(F->queue + F->qhead, F->qpark - F->qhead);
+    PyObject *pk = entries(F->queue + F->qpark, F->qtail - F->qpark);
+    PyObject *ms = opt_stamp(F->has_mag_stamp, F->mag_stamp), *ta = opt_stamp(F->aided_once, F->t_aided);
+    PyObject *r = NULL;
+    if (q && pk && ms && ta)
+        r = Py_BuildValue("(OOOOOOOdd)", q, pk, ms, F->mag_received ? Py_True : Py_False,
+                          F->aided_once ? Py_True : Py_False, ta, F->heading_found ? Py_True : Py_False,
+                          F->P_incl, F->P_head);
+    Py_XDECREF(q);
+    Py_XDECREF(pk);
+    Py_XDECREF(ms);
+    Py_XDECREF(ta);
+    return r;
+}
+
+/* set_carried((queue, parked, mag_stamp, mag_received, aided_once, t_aided, heading_found,
+ * P_incl, P_head)), the queues as sequences of (stamp, (mx, my, mz)) */
+static PyObject *
+FState_set_carried(FState *self, PyObject *t)
+{
+    PyObject *q, *pk, *ms, *ta;
+    int rx, ao, hf;
+    double pi, ph;
+    if (!PyArg_ParseTuple(t, "OOOppOpdd", &q, &pk, &ms, &rx, &ao, &ta, &hf, &pi, &ph))
+        return NULL;
+    Filt *F = &self->F;
+    long long mstamp = 0, tstamp = 0;
+    if ((ms != Py_None && stamp_arg(ms, &mstamp) < 0) || (ta != Py_None && stamp_arg(ta, &tstamp) < 0))
+        return NULL;
+    F->qhead = F->qpark = F->qtail = 0;
+    PyObject *lists[2] = {q, pk};
+    for (int k = 0; k < 2; k++) {
+        PyObject *f = PySequence_Fast(lists[k], "the queues must be sequences");
+        if (f == NULL)
+            return NULL;
+        for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(f); i++) {
+            PyObject *e = PySequence_Fast_GET_ITEM(f, i), *so, *mo;
+            MagEntry m;
+            if (!PyArg_ParseTuple(e, "OO", &so, &mo) || stamp_arg(so, &m.s) < 0
+                || vec3_arg(mo, m.m, "a field must be 3 numbers") < 0 || queue_room(F) < 0) {
+                Py_DECREF(f);
+                return NULL;
+            }
+            F->queue[F->qtail++] = m;
+        }
+        Py_DECREF(f);
+        if (k == 0)
+            F->qpark = F->qtail;
+    }
+    F->has_mag_stamp = ms != Py_None;
+    F->mag_stamp = mstamp;
+    F->mag_received = rx;
+    F->aided_once = ao;
+    F->t_aided = tstamp;
+    F->heading_found = hf;
+    F->P_incl = pi;
+    F->P_head = ph;
+    Py_RETURN_NONE;
+}
+
+static PyObject *
+get_q(FState *self, void *c)
+{
+    const double *q = self->F.q;
+    return Py_BuildValue("(dddd)", q[0], q[1], q[2], q[3]);
+}
+
+static PyObject *
+get_bias(FState *self, void *c)
+{
+    const double *b = self->F.kf.b;
+    return Py_BuildValue("(ddd)", b[0], b[1], b[2]);
+}
+
+static PyObject *
+get_double(FState *self, void *c)
+{
+    const char *k = c;
+    const Filt *F = &self->F;
+    return PyFloat_FromDouble(k[0] == 'i' ? sqrt(F->P_incl) : k[0] == 'h' ? sqrt(F->P_head) : F->mag.delta);
+}
+
+static PyObject *
+get_flag(FState *self, void *c)
+{
+    const char *k = c;
+    const Filt *F = &self->F;
+    return PyBool_FromLong(k[0] == 'k' ? F->known : k[0] == 'h' ? F->heading_found : F->mag_received);
+}
+
+static PyGetSetDef FState_getset[] = {
+    {"q", (getter)get_q, NULL, "q_frd_ned after the last step (w, x, y, z)", NULL},
+    {"bias", (getter)get_bias, NULL, "the online bias estimate (rad/s, frd)", NULL},
+    {"inclination_stddev", (getter)get_double, NULL, "1-sigma of roll/pitch (rad)", "i"},
+    {"heading_stddev", (getter)get_double, NULL, "1-sigma of the heading (rad)", "h"},
+    {"delta", (getter)get_double, NULL, "the heading offset (rad, about down)", "d"},
+    {"known", (getter)get_flag, NULL, "the start was set, not found from the data", "k"},
+    {"heading_found", (getter)get_flag, NULL, "a field has been used since the start", "h"},
+    {"mag_received", (getter)get_flag, NULL, "a field was queued since the start", "m"},
+    {NULL}
+};
+
+static PyMemberDef FState_members[] = {
+    {"mag_jump_ns", T_DOUBLE, offsetof(FState, F.mag_jump_ns), 0, "time_jump_threshold (ns) for the fields"},
+    {NULL}
+};
+
+static PyMethodDef FState_methods[] = {
+    {"update", (PyCFunction)(void (*)(void))FState_update, METH_FASTCALL | METH_KEYWORDS,
+     "update(stamp_ns, rate, accel=None, rates_valid=True) -> status: AttitudeFilter.update"},
+    {"add_mag", (PyCFunction)(void (*)(void))FState_add_mag, METH_FASTCALL,
+     "add_mag(stamp_ns, field) -> 'queued' or why not: AttitudeFilter.add_mag"},
+    {"reset", (PyCFunction)FState_reset, METH_O, "reset(known): the filters' start"},
+    {"set_all", (PyCFunction)FState_set_all, METH_NOARGS, "set_all(): restart at the integrator's attitude"},
+    {"fresh", (PyCFunction)FState_fresh, METH_NOARGS, "fresh(): bias, rest and heading as constructed"},
+    {"carried", (PyCFunction)FState_carried, METH_NOARGS, "carried() -> the state a rebuild keeps"},
+    {"set_carried", (PyCFunction)FState_set_carried, METH_O, "set_carried(t): see carried()"},
+    {NULL}
+};
+
+static PyType_Slot FState_slots[] = {
+    {Py_tp_new, FState_new},
+    {Py_tp_dealloc, FState_dealloc},
+    {Py_tp_traverse, FState_traverse},
+    {Py_tp_clear, FState_clear},
+    {Py_tp_getset, FState_getset},
+    {Py_tp_members, FState_members},
+    {Py_tp_methods, FState_methods},
+    {Py_tp_doc, "FilterState(it, params, flags, codes, statuses, count_names, counts): the compiled "
+                "per-sample step of aiding.AttitudeFilter (the one filter_batch loops over)."},
+    {0, NULL}
+};
+
+PyType_Spec fk_filter_spec = {
+    "frames_kin.core._kernels.FilterState", sizeof(FState), 0, Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
+    FState_slots
+};
+
+int
+fk_filter_init(void)
+{
+#define INTERN(var, text) if ((var = PyUnicode_InternFromString(text)) == NULL) return -1
+    INTERN(s_queued, "queued");
+    INTERN(s_ignored, "ignored");
+    INTERN(s_mag_invalid, "mag_invalid");
+    INTERN(s_mag_out_of_order, "mag_out_of_order");
+#undef INTERN
+    return 0;
 }
 
 PyObject *

@@ -1,14 +1,16 @@
 /* Copyright 2026 frames_kin developers
  * SPDX-License-Identifier: Apache-2.0
  *
- * The module frames_kin.core._kernels: its method table, IntegratorBase and FILTER_PARAM_NAMES.
+ * The module frames_kin.core._kernels: its method table, IntegratorBase, FilterState and
+ * FILTER_PARAM_NAMES.
  * Each kernel has its own file, and none calls another but the filter, which steps the
  * integrator (docs/kernels.md):
  * - _rotations.c: quat_to_matrix, rotate_vectors and set_threads (batches across threads),
  *   rotate_tuple (one rotation);
  * - _integrator.c: IntegratorBase, the hot path of AttitudeIntegrator.update and run;
  * - _frames.c: frame_apply, frame_tree._frame_apply;
- * - _filter.c: filter_batch, the loop of core.attitude.batch.filter_run (through _integrator.h);
+ * - _filter.c: FilterState, AttitudeFilter's per-sample step, and filter_batch, the loop of
+ *   core.attitude.batch.filter_run over the same step (through _integrator.h);
  * - fk_quat.h: the quaternion primitives they share.
  * Each kernel repeats, operation for operation, a Python/numpy path that stays in the package
  * as the fallback and as the oracle in the tests. Only the Python C API is used: arrays come in
@@ -56,6 +58,12 @@ PyInit__kernels(void)
         goto fail;
     fk_base_type = base;    /* borrowed: the module holds the type */
     base = NULL;
+    PyObject *filt = NULL;
+    if (fk_filter_init() < 0 || (filt = PyType_FromSpec(&fk_filter_spec)) == NULL
+        || PyModule_AddObject(m, "FilterState", filt) < 0) {
+        Py_XDECREF(filt);
+        goto fail;
+    }
     names = fk_filter_param_names();
     if (names == NULL || PyModule_AddObject(m, "FILTER_PARAM_NAMES", names) < 0)
         goto fail;

@@ -45,7 +45,7 @@ from operator import attrgetter
 
 from . import mag_heading as mh
 from .gyro_bias import BiasEstimator, SIGMA_FORGET
-from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, IntegratorConfig
+from .integrator import ACCEPTED_STATUSES, AttitudeIntegrator, IntegratorConfig, STATUS_CODE, STATUSES
 from .lowpass import LowPass
 from .rest import RestDetector
 from .._native import c_order, kernels
@@ -110,12 +110,19 @@ class AttitudeFilter:
     integrator's status; ``add_mag(stamp_ns, field)`` queues a magnetometer sample (any unit,
     body axes). ``q_at_stamp`` is ``q_frd_ned``; ``counts`` holds the integrator's counts and
     ``FILTER_COUNTS``. With ``correction: none`` it is the integrator, bit for bit.
+
+    Where ``compiled_batch`` holds (and not ``pure_python``), ``update`` and ``add_mag`` are the
+    compiled step (``_kernels.FilterState``, the one ``filter_batch`` loops over), bit for bit
+    this class's Python step; everything read after a step comes from its state.
     """
 
-    def __init__(self, config=None, aiding=None, explicit_initial=False, integrator_cls=None):
+    def __init__(self, config=None, aiding=None, explicit_initial=False, integrator_cls=None, pure_python=False):
         """``config``: IntegratorConfig; ``aiding``: AidingConfig; ``explicit_initial``: the
-        initial attitude was set (``initial_attitude_explicit``)."""
+        initial attitude was set (``initial_attitude_explicit``); ``pure_python``: the Python step
+        even where the compiled one could run."""
         self._cls = integrator_cls or AttitudeIntegrator
+        self._pure = bool(pure_python)
+        self._k = None
         self.config = config if config is not None else IntegratorConfig()
         self.aiding = aiding if aiding is not None else AidingConfig()
         self.explicit_initial = bool(explicit_initial)
@@ -126,6 +133,7 @@ class AttitudeFilter:
         self._build()
         self._parked = deque()
         self.reset()
+        self._attach()
 
     # -- set-up -----------------------------------------------------------------------------
 
@@ -152,7 +160,45 @@ class AttitudeFilter:
     def reset(self, q_frd_ned=None):
         """Back to the start (the integrator's reset, the filters' start)."""
         self.it.reset(q_frd_ned)
-        self._reset_filters(q_frd_ned is not None or self.explicit_initial)
+        known = q_frd_ned is not None or self.explicit_initial
+        self._reset_filters(known)
+        if self._k is not None:
+            self._k.reset(known)
+
+    def _attach(self, rebuilt=False):
+        # the compiled step where it runs this filter, started from the Python state (just
+        # reset, or ``rebuilt`` by reconfigure); update and add_mag become its methods
+        self._k = None
+        self.__dict__.pop('update', None)
+        self.__dict__.pop('add_mag', None)
+        if self._pure or not self.compiled_batch:
+            return
+        k = kernels.FilterState(self.it, self._kernel_params(), self._kernel_flags(), STATUS_CODE, STATUSES,
+                                FILTER_COUNTS, self.counts)
+        if rebuilt:               # the parts _build made anew, what reconfigure keeps, _set_all
+            k.fresh()
+            k.set_carried((self._mags, self._parked, self._mag_stamp, self._mag_received, self._aided_once,
+                           self._t_aided, self._heading_found, self._P_incl, self._P_head))
+            k.set_all()
+        self._k = k
+        self.update = k.update
+        self.add_mag = k.add_mag
+
+    def _detach(self):
+        # the compiled step's state that outlives a rebuild, back into the Python attributes
+        k = self._k
+        if k is None:
+            return
+        (mags, parked, self._mag_stamp, self._mag_received, self._aided_once, self._t_aided,
+         self._heading_found, self._P_incl, self._P_head) = k.carried()
+        self._mags, self._parked = deque(mags), deque(parked)
+        self._k = None
+        self.__dict__.pop('update', None)
+        self.__dict__.pop('add_mag', None)
+
+    def _kernel_flags(self):
+        return (self._known, self.explicit_initial, len(ACCEPTED_STATUSES), STATUS_CODE['time_jump_reset'],
+                STATUS_CODE['awaiting_heading'])
 
     def _reset_filters(self, known):
         self.q_incl = _IDENTITY
@@ -172,7 +218,7 @@ class AttitudeFilter:
         self._exc_t = 0.0
         self._exc_moved = False
         self.accel_rejected_t = None      # stamp of the last dropped excursion
-        self.mag_received = bool(self._mags)
+        self._mag_received = bool(self._mags)
         self._aided_once = False
         self._t_aided = None              # stamp of the first aided sample
         self._heading_found = False       # a field has been used since the start
@@ -185,12 +231,16 @@ class AttitudeFilter:
         q = self.q_at_stamp
         self.config = config
         if aiding is not None and aiding != self.aiding:
+            self._detach()                # the Python step rebuilds; the compiled one starts from it
             self.aiding = aiding
             self._build()
             self.it.reconfigure(self._integrator_config())
             self._set_all(q)
+            self._attach(rebuilt=True)
         else:
             self.it.reconfigure(self._integrator_config())
+            if self._k is not None:
+                self._k.mag_jump_ns = self._KERNEL_PARAMS['mag_jump_ns'](self)
             self._set_all(q)
 
     def set_attitude(self, q_frd_ned):
@@ -200,6 +250,9 @@ class AttitudeFilter:
 
     def _set_all(self, q):
         self.it.set_attitude(q)
+        if self._k is not None:
+            self._k.set_all()
+            return
         self.q_incl = _IDENTITY
         self.mag.delta = 0.0
         self.mag.k_init = 0.0
@@ -262,6 +315,12 @@ class AttitudeFilter:
         return tuple(self._KERNEL_PARAMS[n](self) for n in self._KERNEL_PARAM_ORDER)
 
     @property
+    def compiled_step(self):
+        """Whether ``update`` and ``add_mag`` run the compiled step (``compiled_batch``, and not
+        ``pure_python``)."""
+        return self._k is not None
+
+    @property
     def compiled_batch(self):
         """Whether ``core.attitude.batch.filter_run`` can run this filter in C: the kernels are built,
         the correction is on and the excursion gate is off (the default)."""
@@ -283,7 +342,7 @@ class AttitudeFilter:
         last = self._mags[-1][0] if self._mags else self._mag_stamp
         if last is None or stamp_ns > last:
             self._mags.append((int(stamp_ns), (mx, my, mz)))
-            self.mag_received = True
+            self._mag_received = True
             return 'queued'
         # back beyond time_jump_threshold (a bag loop, a driver restart): a new epoch, parked
         # until the IMU's stamps jump back too and the filter restarts; the current one goes on
@@ -292,7 +351,7 @@ class AttitudeFilter:
             self.counts['mag_out_of_order'] += 1
             return 'mag_out_of_order'
         parked.append((int(stamp_ns), (mx, my, mz)))
-        self.mag_received = True
+        self._mag_received = True
         return 'queued'
 
     def update(self, stamp_ns, rate, accel=None, rates_valid=True):
@@ -519,12 +578,26 @@ class AttitudeFilter:
     @property
     def inclination_stddev(self):
         """1-sigma of the roll/pitch error (rad)."""
-        return math.sqrt(self._P_incl)
+        k = self._k
+        return math.sqrt(self._P_incl) if k is None else k.inclination_stddev
 
     @property
     def heading_stddev(self):
         """1-sigma of the heading error (rad)."""
-        return math.sqrt(self._P_head)
+        k = self._k
+        return math.sqrt(self._P_head) if k is None else k.heading_stddev
+
+    @property
+    def heading_offset(self):
+        """The heading correction ``delta`` (rad, about down) in force."""
+        k = self._k
+        return self.mag.delta if k is None else k.delta
+
+    @property
+    def mag_received(self):
+        """A magnetometer sample was queued since the start."""
+        k = self._k
+        return self._mag_received if k is None else k.mag_received
 
     # -- outputs ----------------------------------------------------------------------------
 
@@ -538,6 +611,9 @@ class AttitudeFilter:
     @property
     def q_at_stamp(self):
         """``q_frd_ned`` at the last accepted stamp."""
+        k = self._k
+        if k is not None:
+            return k.q
         return self.q if self.on else self.it.q_at_stamp
 
     # the integrator's state, read through (attrgetter: as fast as the attribute)
@@ -556,7 +632,9 @@ class AttitudeFilter:
     @property
     def gyro_bias(self):
         """The bias in use (rad/s, frd)."""
-        return tuple(self.bias_kf.b) if self.on and self.aiding.online_bias else tuple(self.it.bias)
+        if self.on and self.aiding.online_bias:
+            return tuple(self.bias_kf.b) if self._k is None else self._k.bias
+        return tuple(self.it.bias)
 
 
 def _conj(q):

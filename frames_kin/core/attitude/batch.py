@@ -48,7 +48,8 @@ def propagate(stamps_ns, rates, config, accel=None, rates_valid=None, initial_q=
 
 
 def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, mag_stamps=None,
-               mag_fields=None, explicit_initial=False, initial_q=None, pure_python=False, mag_before=None):
+               mag_fields=None, explicit_initial=False, initial_q=None, pure_python=False, mag_before=None,
+               per_sample=False):
     """``AttitudeFilter`` over a recording, the node's per-sample path (the batch twin of
     ``aiding.AttitudeFilter.update``/``add_mag``).
 
@@ -58,7 +59,9 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
     default: before the first IMU sample whose stamp is later than theirs (never late).
 
     With the kernels built and the excursion gate off (the default), the loop runs in C
-    (``_filter.c``, the same numbers bit for bit); ``pure_python=True`` forces the Python loop.
+    (``_filter.c``, the same numbers bit for bit); ``pure_python=True`` forces the Python loop
+    over the Python step; ``per_sample=True`` runs the Python loop over ``AttitudeFilter.update``
+    as the node calls it (the compiled step where built, unless ``pure_python``).
 
     Returns ``(q, status, w, stddev, counts)``: (N, 4) ``q_frd_ned``, (N,) status strings,
     (N, 3) bias-corrected ``w_frd_ned`` rad/s, (N, 2) inclination and heading 1-sigma (rad),
@@ -67,11 +70,13 @@ def filter_run(stamps_ns, rates, config, aiding, accel=None, rates_valid=None, m
     from .aiding import AttitudeFilter, FILTER_COUNTS
     st, r, a, ok, ms, mf = _filter_inputs(stamps_ns, rates, accel, rates_valid, mag_stamps, mag_fields)
     mb = _mag_before(st, ms, mag_before)
-    f = AttitudeFilter(config, aiding, explicit_initial or initial_q is not None)
+    # the compiled loop reads only f.it and the parameters; the Python loop steps f as the node does
+    f = AttitudeFilter(config, aiding, explicit_initial or initial_q is not None,
+                       pure_python=pure_python or not per_sample)
     if initial_q is not None:
         f.reset(tuple(initial_q))
     n = len(st)
-    if f.compiled_batch and not pure_python:
+    if f.compiled_batch and not (pure_python or per_sample):
         q, w, sd = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 2))
         codes = np.empty(n, dtype=np.int8)
         counts = kernels.filter_batch(
