@@ -220,4 +220,12 @@ def run():
         cost_t.add('correction gravity_mag, compiled loop against the Python loop (one run)',
                    f'{gm_t[0] / n * 1e6:.2f} us', f'Python {py_s / n * 1e6:.1f} us', f'{py_s / gm_t[0]:.0f}x faster',
                    '-', None)
+        # the node's form (issue 31): the Python loop over AttitudeFilter.update, compiled step against Python step
+        t0 = time.perf_counter()
+        filter_run(imu.stamps, rates, cfg, AidingConfig(correction='gravity_mag'), accel=acc,
+                   mag_stamps=mag.stamps, mag_fields=mag_b, per_sample=True)
+        step_s = time.perf_counter() - t0
+        cost_t.add("correction gravity_mag, per-sample step (the node's), compiled against Python (one run; "
+                   'both with the Python loop around them) (issue 31)', f'{step_s / n * 1e6:.2f} us',
+                   f'Python {py_s / n * 1e6:.1f} us', f'{py_s / step_s:.0f}x faster', '-', None)
     return [acc_t, time_t, cost_t]

@@ -1,9 +1,11 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
 """attitude_node on a shared robot computer (issue 13) and under load (issue 8): CPU per IMU
-sample against bare rclpy echo nodes, the highest lossless rate with service clients while
-another process keeps one core busy, FrameListener lookups, a 60 s load run and faults.
-Every process is separate, DDS on loopback."""
+sample against bare rclpy echo nodes, with the aiding on against off (issue 31), the highest
+lossless rate with service clients while another process keeps one core busy (with gravity_mag
+too), FrameListener lookups, a 60 s load run and faults. Every process is separate, DDS on
+loopback. ``python benchmarks/bench_node.py --short`` is a quick check that it runs (its
+figures are not the table's)."""
 import os
 import random
 import subprocess
@@ -15,6 +17,8 @@ from support.env import SUPPORT
 
 RATED_HZ = 400
 STEPS = (100, 200, 300, 400, 600, 800, 1000, 1250, 1500, 2000, 2500, 3000)
+#: seconds of each CPU run and of each lossless step, and the CPU runs per case (--short lowers them)
+RUN = {'cpu_s': 10.0, 'cpu_runs': 2, 'step_s': 2.0}
 
 
 def cpu_s(pid):
@@ -60,13 +64,15 @@ def echo_cmd(raw=False):
     return [sys.executable, str(SUPPORT / 'echo_node.py')] + (['--raw'] if raw else [])
 
 
-def cpu_per_sample(cmd, up, rate=RATED_HZ, seconds=10.0):
-    """CPU seconds of the node's process per IMU sample over a paced stream (us)."""
-    node = Proc(cmd)
+def cpu_per_sample(cmd, up, rate=RATED_HZ, seconds=None, mag_every=0, env=None):
+    """CPU seconds of the node's process per IMU sample over a paced stream (us); ``mag_every``:
+    a MagneticField with every that many IMU samples (0: none)."""
+    seconds = seconds or RUN['cpu_s']
+    node = Proc(cmd, env=env)
     try:
         assert node.wait_line(up), f'{cmd} did not come up'
-        pub = subprocess.Popen([sys.executable, str(SUPPORT / 'imu_publisher.py'), str(rate), str(seconds)],
-                               stdout=subprocess.PIPE, text=True)
+        pub = subprocess.Popen([sys.executable, str(SUPPORT / 'imu_publisher.py'), str(rate), str(seconds),
+                                str(1_750_000_000_000_000_000), str(mag_every)], stdout=subprocess.PIPE, text=True)
         assert pub.stdout.readline().startswith('imu_publisher matched')
         c0 = cpu_s(node.p.pid)
         pub.wait(timeout=seconds + 60)
@@ -83,25 +89,39 @@ def cpu_table():
               'CPU per sample (best of 2 runs), the peers are bare rclpy echo nodes (Imu in, PoseStamped out, no '
               'maths): '
               'the plain one (message classes, executor callback) and one with raw=True and a pre-serialized output. '
-              'Target: <= 1.0x the plain echo node.')
+              'With the aiding on (issue 31) the node runs its compiled per-sample step (docs/kernels.md); gravity_mag '
+              'gets a MagneticField with every IMU sample from the same driver process; the Python step '
+              '(FRAMES_KIN_PURE_PYTHON=1) is the figure before issue 31. '
+              'Targets: <= 1.0x the plain echo node; correction gravity <= 1.15x and gravity_mag <= 1.25x correction '
+              'none, in the same run.')
     runs = {}
-    cases = [('echo', echo_cmd(), 'echo_node up'), ('echo_raw', echo_cmd(True), 'echo_node up'),
-             ('node', node_cmd(), 'attitude_node up'),
-             ('node_dec10', node_cmd('-p', 'output_decimation:=10'), 'attitude_node up'),
-             ('node_gravity', node_cmd('-p', 'correction:=gravity'), 'attitude_node up'),
-             ('node_tf', node_cmd('-p', 'publish_tf:=true'), 'attitude_node up')]
-    for _ in range(2):
-        for name, cmd, up in cases:
-            runs.setdefault(name, []).append(cpu_per_sample(cmd, up))
+    pure = {'FRAMES_KIN_PURE_PYTHON': '1'}
+    cases = [('echo', echo_cmd(), 'echo_node up', 0, None), ('echo_raw', echo_cmd(True), 'echo_node up', 0, None),
+             ('node', node_cmd(), 'attitude_node up', 0, None),
+             ('node_dec10', node_cmd('-p', 'output_decimation:=10'), 'attitude_node up', 0, None),
+             ('node_gravity', node_cmd('-p', 'correction:=gravity'), 'attitude_node up', 0, None),
+             ('node_gravity_mag', node_cmd('-p', 'correction:=gravity_mag'), 'attitude_node up', 1, None),
+             ('node_gravity_py', node_cmd('-p', 'correction:=gravity'), 'attitude_node up', 0, pure),
+             ('node_gravity_mag_py', node_cmd('-p', 'correction:=gravity_mag'), 'attitude_node up', 1, pure),
+             ('node_tf', node_cmd('-p', 'publish_tf:=true'), 'attitude_node up', 0, None)]
+    for _ in range(RUN['cpu_runs']):
+        for name, cmd, up, mag_every, env in cases:
+            runs.setdefault(name, []).append(cpu_per_sample(cmd, up, mag_every=mag_every, env=env))
     best = {k: min(v) for k, v in runs.items()}
     e, er = best['echo'], best['echo_raw']
     t.add('attitude_node, every output', f'{best["node"]:.0f} us', f'echo {e:.0f} us', f'{best["node"] / e:.2f}x',
           '<= 1.0x', best['node'] <= e)
     t.add('attitude_node vs the raw echo node', f'{best["node"]:.0f} us', f'echo raw {er:.0f} us',
           f'{best["node"] / er:.2f}x', '-', None)
-    t.add('attitude_node, correction gravity (issue 15)', f'{best["node_gravity"]:.0f} us',
-          f'correction none {best["node"]:.0f} us', f'{best["node_gravity"] / best["node"]:.2f}x', '<= 2x',
-          best['node_gravity'] <= 2 * best['node'])
+    n, g, gm = best['node'], best['node_gravity'], best['node_gravity_mag']
+    t.add('attitude_node, correction gravity (issues 15, 31)', f'{g:.0f} us', f'correction none {n:.0f} us',
+          f'{g / n:.2f}x', '<= 1.15x', g <= 1.15 * n)
+    t.add('attitude_node, correction gravity_mag, a field with every sample (issue 31)', f'{gm:.0f} us',
+          f'correction none {n:.0f} us', f'{gm / n:.2f}x', '<= 1.25x', gm <= 1.25 * n)
+    for kind, k in (('gravity', 'node_gravity'), ('gravity_mag, a field with every sample', 'node_gravity_mag')):
+        t.add(f'attitude_node, correction {kind}: the compiled step against the Python step (issue 31)',
+              f'{best[k]:.0f} us', f'Python step {best[k + "_py"]:.0f} us',
+              f'-{best[k + "_py"] - best[k]:.0f} us per sample', '-', None)
     t.add('attitude_node, publish_tf (issue 16)', f'{best["node_tf"]:.0f} us',
           f'publish_tf false {best["node"]:.0f} us',
           f'+{best["node_tf"] - best["node"]:.0f} us per sample', '-', None)
@@ -110,9 +130,12 @@ def cpu_table():
     return t
 
 
-def lossless(kind, rates=STEPS, seconds=2.0):
+def lossless(kind, rates=None, seconds=None):
     """(highest lossless rate, {rate: (received, sent)}) with 3 service clients calling, while
-    a busy-loop process keeps one core busy."""
+    a busy-loop process keeps one core busy. ``kind``: 'echo', 'node' or 'node_gravity_mag' (fields
+    at 100 Hz with the IMU stream; every IMU sample's output must come back)."""
+    seconds, rates = seconds or RUN['step_s'], rates or STEPS
+    mag_hz = 100.0 if kind == 'node_gravity_mag' else 0.0
     import rclpy  # noqa: F401
 
     from support.loadgen import Driver, HammerProcess
@@ -126,20 +149,21 @@ def lossless(kind, rates=STEPS, seconds=2.0):
             assert bare.wait_line('trigger_server up')
             ham = HammerProcess(3, trigger=True)
         else:
-            node = Proc(node_cmd('-p', 'diagnostics_period:=0.5'))
+            aid = ('-p', 'correction:=gravity_mag') if mag_hz else ()
+            node = Proc(node_cmd('-p', 'diagnostics_period:=0.5', *aid))
             assert node.wait_line('attitude_node up')
             ham = None
         d = Driver(f'bench_lossless_{kind}')
         assert d.wait_matched(node_reports=kind != 'echo'), f'{kind} did not come up'
         t0 = 1_800_000_000_000_000_000
-        d.collect(d.stream(200, 0.5, t0))
+        d.collect(d.stream(200, 0.5, t0, mag_hz=mag_hz))
         if ham is None:
             ham = HammerProcess(3)
         ham.start()
         assert ham.wait_answers(3)
         best, seen = 0, {}
         for k, r in enumerate(rates):
-            sent = d.stream(r, seconds, t0 + (k + 1) * 10_000_000_000)
+            sent = d.stream(r, seconds, t0 + (k + 1) * 10_000_000_000, mag_hz=mag_hz)
             n, _ = d.collect(sent, timeout=5)
             seen[r] = (n, len(sent))
             if n != len(sent):
@@ -162,13 +186,19 @@ def lossless_table():
     t = Table('Highest lossless IMU rate on a shared computer (issue 13)',
               'Steps of ' + ', '.join(map(str, STEPS)) + ' Hz, 2 s each, with 3 service clients calling in a loop '
               '(transform_vector on attitude_node; a bare std_srvs/Trigger server beside the echo node) while a '
-              'busy-loop process keeps one of the 2 cores busy. Targets: >= 400 Hz and >= 0.9x the echo node under '
-              'the same conditions.')
+              'busy-loop process keeps one of the 2 cores busy. With correction gravity_mag (issue 31) the driver also '
+              'sends a MagneticField at 100 Hz, and a step counts as lossless when the output of every IMU sample '
+              'came back. Targets: >= 400 Hz and >= 0.9x the echo node under the same conditions; gravity_mag '
+              '>= 2000 Hz.')
     eb, es = lossless('echo')
     nb, ns = lossless('node')
+    gb, gs = lossless('node_gravity_mag')
     t.add('highest lossless rate, one core busy, 3 service clients', f'{nb} Hz', f'echo {eb} Hz',
           f'{nb / eb:.2f}x' if eb else '-', '>= 400 Hz and >= 0.9x', nb >= 400 and (not eb or nb / eb >= 0.9))
-    for kind, seen in (('attitude_node', ns), ('echo node', es)):
+    t.add('highest lossless rate, correction gravity_mag, fields at 100 Hz, one core busy, 3 service clients '
+          '(issue 31)', f'{gb} Hz', f'correction none {nb} Hz', f'{gb / nb:.2f}x' if nb else '-', '>= 2000 Hz',
+          gb >= 2000)
+    for kind, seen in (('attitude_node', ns), ('attitude_node gravity_mag', gs), ('echo node', es)):
         first = [r for r in seen if seen[r][0] != seen[r][1]]
         if first:
             r = first[0]
@@ -269,6 +299,21 @@ def soak_table():
     return soak
 
 
+def short():
+    """A quick check that the CPU and lossless tables run (2 s runs, one of each, three lossless
+    steps): the figures of a noisy or short run are not the table's (bash scripts/bench.sh node)."""
+    global STEPS
+    RUN.update(cpu_s=2.0, cpu_runs=1, step_s=0.5)
+    STEPS = (400, 1000, 2000)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    import rclpy
+    rclpy.init()
+    try:
+        return [cpu_table(), lossless_table()]
+    finally:
+        rclpy.try_shutdown()
+
+
 def run():
     """Return the tables."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -287,5 +332,5 @@ def run():
 
 
 if __name__ == '__main__':
-    for tb in run():
+    for tb in (short() if '--short' in sys.argv else run()):
         print(tb.markdown())

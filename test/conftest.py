@@ -23,6 +23,28 @@ def need_kernels():
                     'FRAMES_KIN_PURE_PYTHON=1); the pure-Python paths are in use')
 
 
+@pytest.fixture(params=('batch', 'step', 'python'))
+def filter_path(request):
+    """The test on each of the aided filter's paths (support.aiding.FILTER_PATHS): the compiled
+    ones need the kernels (and fail, not skip, in CI without them)."""
+    from support import aiding
+    if request.param != 'python':
+        request.getfixturevalue('need_kernels')
+    aiding.set_filter_path(request.param)
+    yield request.param
+    aiding.set_filter_path('batch')
+
+
+@pytest.fixture(params=('compiled', 'python'))
+def node_path(request):
+    """The environment of a node process on each of its paths: the compiled step where built, or
+    every compiled path off (FRAMES_KIN_PURE_PYTHON=1)."""
+    if request.param == 'compiled':
+        request.getfixturevalue('need_kernels')
+        return {}
+    return {'FRAMES_KIN_PURE_PYTHON': '1'}
+
+
 @pytest.fixture(scope='module')
 def ros_node(request):
     """An rclpy context and a client node for one test module (named after the module)."""

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from frames_kin.core.attitude.aiding import AidingConfig, AttitudeFilter, initial_attitude_explicit
-from frames_kin.core.attitude.batch import filter_run, propagate
+from frames_kin.core.attitude.aiding import AidingConfig, initial_attitude_explicit
+from frames_kin.core.attitude.batch import propagate
 from frames_kin.core.attitude.integrator import IntegratorConfig
 from frames_kin.core.errors import ConfigError
-from support.aiding import (BROAD, broad_score, broad_trial, D2R, incl_head_deg, M_NED, R_ENU_NED, R_FRD_IMU,
-                            simulate, wobble)
+# filter_run and AttitudeFilter on the path of filter_path: the exact-truth cases run on every path
+from support.aiding import (AttitudeFilter, BROAD, broad_score, broad_trial, D2R, filter_run, incl_head_deg, M_NED,
+                            R_ENU_NED, R_FRD_IMU, simulate, wobble)
 from support.env import DATA, require_data
 
 
@@ -42,6 +43,7 @@ def test_config_refuses_bad_values_naming_them():
     assert initial_attitude_explicit({'initial_attitude_source': 'accelerometer'})
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_correction_none_is_the_integrator_bit_for_bit():
     stamps, gyro, f, _, _ = simulate(5.0, omega=wobble, bias=(0.01, -0.02, 0.005))
     cfg = IntegratorConfig()
@@ -52,6 +54,7 @@ def test_correction_none_is_the_integrator_bit_for_bit():
 
 # -- simulated motions with exact truth ----------------------------------------------------
 
+@pytest.mark.usefixtures('filter_path')
 def test_tilt_from_gravity_under_pure_rotation():
     # tilted 25 deg and tumbling, no linear acceleration: started from the data the gravity
     # direction is exact, and stays so (the propagation is exact for these rates)
@@ -70,6 +73,7 @@ def test_tilt_from_gravity_under_pure_rotation():
     assert incl_head_deg(Rn, Rt)[0][-1] > 3.0
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_a_wrong_set_start_is_corrected():
     # the params set the start level while the body is tilted 25 deg: the filter starts from
     # the set attitude (it does not jump) and the specific force pulls it over
@@ -80,6 +84,7 @@ def test_a_wrong_set_start_is_corrected():
     assert incl[0] > 24.0 and incl[-1] < 0.5, (incl[0], incl[-1])
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_start_from_the_data_levels_and_finds_north():
     R0 = Rotation.from_euler('ZYX', [-70.0, 8.0, 12.0], degrees=True)
     stamps, gyro, f, m, Rt = simulate(20.0, R0=R0)
@@ -88,6 +93,7 @@ def test_start_from_the_data_levels_and_finds_north():
     assert incl[0] < 1e-6 and head[-1] < 0.05, (incl[0], head[-1])
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_declination_turns_the_heading():
     stamps, gyro, f, m, Rt = simulate(20.0)
     Re, _, _ = run(stamps, gyro, f, m, correction='gravity_mag', magnetic_declination_deg=10.0)
@@ -97,6 +103,7 @@ def test_declination_turns_the_heading():
     assert yaw == pytest.approx(10.0, abs=0.05)
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_a_bias_step_is_tracked_in_motion_and_at_rest():
     step = np.array([0.3, -0.2, 0.25]) * D2R
 
@@ -115,6 +122,7 @@ def test_a_bias_step_is_tracked_in_motion_and_at_rest():
     assert np.abs(b[:2] - step[:2]).max() < 0.1 * D2R, np.degrees(b - step)
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_a_lasting_acceleration_is_rejected_with_the_gate_and_counted():
     # 3 m/s^2 north for 1 s (a vehicle speeding up by 3 m/s), level and still otherwise
     stamps, gyro, f, _, Rt = simulate(30.0, accel_ned=lambda t: (3.0 if 10.0 <= t < 11.0 else 0.0, 0.0, 0.0))
@@ -127,6 +135,7 @@ def test_a_lasting_acceleration_is_rejected_with_the_gate_and_counted():
     assert ungated < 5.0                                     # ... but bounded by the 3 s time constant
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_a_tap_that_returns_is_used_and_not_counted():
     # a 30 m/s^2 tap for 20 ms and back (no lasting velocity): the gate lets it through
     def acc(t):
@@ -136,6 +145,7 @@ def test_a_tap_that_returns_is_used_and_not_counted():
     assert incl_head_deg(Re, Rt)[0].max() < 0.5 and c['accel_rejected'] == 0, c
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_a_magnetic_disturbance_is_rejected():
     # iron nearby for 20 s: the field gains 40 uT sideways (norm and dip change)
     def dist(t):
@@ -148,6 +158,7 @@ def test_a_magnetic_disturbance_is_rejected():
     assert incl_head_deg(Ro, Rt)[1].max() > 5.0              # taken in, it pulls the heading away
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_magnetometer_order_late_stale_and_missing():
     stamps, gyro, f, m, Rt = simulate(15.0, omega=wobble)
     cfg = IntegratorConfig(rate_model='average')
@@ -163,7 +174,7 @@ def test_magnetometer_order_late_stale_and_missing():
             for j in schedule(k, 'after'):
                 flt.add_mag(int(stamps[j]), m[j])
             out.append(flt.q_at_stamp)
-            flt.deltas.append(flt.mag.delta)     # the heading offset after sample k
+            flt.deltas.append(flt.heading_offset)     # the heading offset after sample k
         return np.array(out), flt
     # sample k's field just before or just after the IMU sample of its stamp, or one IMU
     # sample late: each is levelled with the attitude of its own stamp, so the heading offsets
@@ -190,6 +201,7 @@ def test_magnetometer_order_late_stale_and_missing():
     assert not fe.mag_received and incl[-1] < 0.1 and fe.heading_stddev > fa.heading_stddev
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_set_attitude_holds_and_the_corrections_continue_from_it():
     stamps, gyro, f, m, Rt = simulate(40.0, omega=wobble)
     flt = AttitudeFilter(IntegratorConfig(rate_model='average'), AidingConfig(correction='gravity'))
@@ -247,6 +259,7 @@ def broad_runs(broad):
 VQF_GRAVITY = AidingConfig(correction='gravity', bias_sigma_motion=0.1 * D2R)
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_gravity_reproduces_vqf_with_its_integration():
     # with VQF's own propagation (exp, each sample the rate over the interval before it) and
     # its parameters, the gravity filter is VQF's 6D filter: the same inclination at every
@@ -356,6 +369,7 @@ def test_replay_applies_the_correction_from_the_yaml(tmp_path, capsys):
     assert '--mag-topic needs correction: gravity_mag' in capsys.readouterr().err
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_a_slow_vehicle_takes_a_steady_field():
     # a vehicle that never turns faster than mag_new_min_rate (20 deg/s): its first reference
     # is the field that stays steady for 5 s (issue 32 item 3; VQF waits for 5 s of fast turns,
@@ -374,6 +388,7 @@ def test_a_slow_vehicle_takes_a_steady_field():
     assert head.max() < 12.0 and head[-1] < 3.0 and head_6d[-1] > 15.0, (head.max(), head_6d[-1])
 
 
+@pytest.mark.usefixtures('filter_path')
 def test_a_hard_iron_offset_is_not_taken_for_wrong_axes():
     # a field in the right axes with a hard-iron offset of 30 % of its horizontal part wobbles
     # in azimuth as the body turns, but does not turn with it: never refused as wrong axes

@@ -49,10 +49,11 @@ def _status(c):
     return st.level[0] if isinstance(st.level, bytes) else st.level, st.message, c.values()
 
 
-def test_the_aiding_status_names_what_went_wrong(ros):
+def test_the_aiding_status_names_what_went_wrong(ros, node_path):
+    # node_path: the node on its compiled per-sample step and on the Python step
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import MagneticField
-    n = Running(ros, '-p', 'correction:=gravity_mag', '-p', 'mag_max_age:=0.5')
+    n = Running(ros, '-p', 'correction:=gravity_mag', '-p', 'mag_max_age:=0.5', env=node_path)
     pub = ros.create_publisher(MagneticField, 'imu/mag', qos_profile_sensor_data)
     try:
         c = n.c
@@ -62,6 +63,7 @@ def test_the_aiding_status_names_what_went_wrong(ros):
                    lambda level, msg, v: level == 1)
         level, msg, v = _status(c)
         assert v['count_mag_applied'] == '0'                        # the oracle: none could be applied
+        assert v['filter_step'] == ('python' if node_path else 'compiled'), v
         assert v['mag_status'].startswith('none usable') and MAG_UNUSABLE['mag_stale'] in v['mag_status'], v
         assert level == 1 and 'stale' in msg, (level, msg)
         # then clean fields: at the IMU's stamps, in its frame

@@ -124,7 +124,7 @@ def step_trace(stamps, gyro, cfg, aid, pure, accel=None, rates_valid=None, mag_s
     before, then ``update``), recording after every call all that the node, its diagnostics and the
     replay read from the filter. ``events``: {sample index: f(filter)} called before that sample."""
     flt = AttitudeFilter(cfg, aid, explicit_initial or initial_q is not None, pure_python=pure)
-    assert flt.compiled_step is (not pure)
+    assert flt.compiled_step is (flt.compiled_batch and not pure)
     if initial_q is not None:
         flt.reset(tuple(initial_q))
     n = len(stamps)
@@ -316,6 +316,27 @@ def test_counts_and_inputs_survive(need_kernels):
     assert np.isfinite(q).all() and np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
 
 
+@pytest.mark.parametrize('pure', [False, True])
+def test_the_step_refuses_unreadable_arguments_and_keeps_its_state(need_kernels, pure):
+    # a rate, specific force or field that is not 3 numbers is an error in both steps, and
+    # changes nothing; rates marked invalid are never read (no_rates), whatever they hold
+    stamps, gyro, f, m, _ = simulate(2.0)
+    flt = AttitudeFilter(IntegratorConfig(), AidingConfig(correction='gravity_mag'), pure_python=pure)
+    assert flt.compiled_step is not pure
+    for k in range(200):
+        flt.add_mag(int(stamps[k]), m[k])
+        flt.update(int(stamps[k]), gyro[k], f[k])
+    before = (flt.q_at_stamp, flt.inclination_stddev, flt.heading_stddev, dict(flt.counts))
+    t = int(stamps[200])
+    for call in (lambda: flt.update(t, (0.1, 0.2)), lambda: flt.update(t, (0.0, 0.0, 0.0), (1.0, 2.0)),
+                 lambda: flt.update(t, 'abc'), lambda: flt.add_mag(t, (1e-5, 0.0))):
+        with pytest.raises((TypeError, ValueError)):
+            call()
+    assert (flt.q_at_stamp, flt.inclination_stddev, flt.heading_stddev, dict(flt.counts)) == before
+    assert flt.update(t, None, None, False) == 'no_rates' and flt.counts['no_rates'] == before[3]['no_rates'] + 1
+    assert flt.update(t, gyro[200], f[200]) == 'accepted'
+
+
 def test_bad_arguments_raise(need_kernels):
     from frames_kin.core._native import kernels
     it = AttitudeFilter(IntegratorConfig(), AidingConfig(correction='gravity')).it
@@ -330,6 +351,16 @@ def test_bad_arguments_raise(need_kernels):
             {'accepted': 0}]
     with pytest.raises(ValueError, match='code_out'):
         kernels.filter_batch(f.it, f._kernel_params(), (0, 0, 4, 2, 10), *args)
+    from frames_kin.core.attitude.integrator import STATUS_CODE, STATUSES
+    good = (f.it, f._kernel_params(), (0, 0, 4, 2, 10), STATUS_CODE, STATUSES, FILTER_COUNTS, {})
+    with pytest.raises(TypeError, match='IntegratorBase'):
+        kernels.FilterState(object(), *good[1:])
+    with pytest.raises(ValueError, match='numbers are needed'):
+        kernels.FilterState(f.it, (1.0,), *good[2:])
+    with pytest.raises(ValueError, match='count names'):
+        kernels.FilterState(*good[:5], FILTER_COUNTS[1:], {})
+    with pytest.raises(ValueError, match='index statuses'):
+        kernels.FilterState(f.it, f._kernel_params(), (0, 0, 4, 2, 99), *good[3:])
 
 
 def test_a_run_that_raises_raises_the_same_in_both(need_kernels):

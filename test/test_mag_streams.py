@@ -106,14 +106,16 @@ def _heading_errors(stamps, Rt, pose_raws):
 
 
 @pytest.mark.parametrize('name', sorted(CASES))
-def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name):
+def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name, node_path):
+    # node_path: the node on its compiled per-sample step and on the Python step; the replay's
+    # compiled batch loop is the other side of both comparisons
     make, seconds, rate = CASES[name]
     stamps, gyro, f, m, Rt, late = make(seconds)
     bag = _write(tmp_path / name, stamps, gyro, f, m, late)
     params = params_file(tmp_path / 'params.yaml', {'correction': 'gravity_mag'})
     out, counts = replay(bag, params, tmp_path / 'replayed')
     counts = {k: counts.get(k, 0) for k in ('mag_applied', 'mag_rejected', 'mag_stale', 'awaiting_heading')} | counts
-    node_out, diag, log = through_node(ros_node, bag, params, len(stamps), ('--rate', str(rate)))
+    node_out, diag, log = through_node(ros_node, bag, params, len(stamps), ('--rate', str(rate)), env=node_path)
     same(node_out, out, diag, counts)
     st, head = _heading_errors(stamps, Rt, out['/attitude/pose'])
     t = (st - stamps[0]) * 1e-9

@@ -565,7 +565,7 @@ class AttitudeBody:
 
     def _aiding_values(self, it):
         # what the aiding did: the correction in force, the magnetometer's state, the sigmas
-        vals = {'correction': it.aiding.correction,
+        vals = {'correction': it.aiding.correction, 'filter_step': 'compiled' if it.compiled_step else 'python',
                 'inclination_stddev_deg': f'{math.degrees(it.inclination_stddev):.4g}',
                 'accel_rejected_recently': str(it.accel_rejected_t is not None and it.stamp_ns is not None
                                                and it.stamp_ns - it.accel_rejected_t < 5_000_000_000)}

@@ -1,19 +1,50 @@
 # Copyright 2026 frames_kin developers
 # SPDX-License-Identifier: Apache-2.0
 """Aiding's test material, shared by test_aiding, test_filter_kernel, test_node_aiding and the
-aiding benchmarks: simulated motions with exact truth, and the BROAD trials with BROAD's own
-metrics (written here with scipy)."""
+aiding benchmarks: simulated motions with exact truth, the BROAD trials with BROAD's own
+metrics (written here with scipy), and the filter's paths the behaviour tests run on."""
 import math
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from frames_kin.core.attitude import aiding, batch
 from support.env import DATA, require_data
 
 G = 9.81
 D2R = math.pi / 180.0
 M_NED = 50e-6 * np.array([math.cos(60 * D2R), 0.0, math.sin(60 * D2R)])    # north, dip 60 deg down
 BROAD = ('broad_02_undisturbed_slow_rotation_B', 'broad_11_undisturbed_slow_translation_B')
+
+
+#: The aided filter's paths: the compiled batch loop (the replay's), the compiled per-sample step
+#: (the node's) and the Python step (the fallback, and the twin of both). conftest's
+#: ``filter_path`` runs a test on each; ``filter_run`` and ``AttitudeFilter`` below take its path.
+FILTER_PATHS = ('batch', 'step', 'python')
+_PATH = ['batch']
+
+
+def set_filter_path(path):
+    """The path ``filter_run`` and ``AttitudeFilter`` take from now on (one of FILTER_PATHS)."""
+    assert path in FILTER_PATHS, path
+    _PATH[0] = path
+
+
+def filter_run(*args, **kw):
+    """``batch.filter_run`` on the current path: the compiled loop, the Python loop over the
+    compiled step, or over the Python step."""
+    kw.setdefault('pure_python', _PATH[0] == 'python')
+    kw.setdefault('per_sample', _PATH[0] == 'step')
+    return batch.filter_run(*args, **kw)
+
+
+def AttitudeFilter(*args, **kw):
+    """``aiding.AttitudeFilter`` with the Python step on the ``python`` path (else compiled where
+    it can be), held to it."""
+    kw.setdefault('pure_python', _PATH[0] == 'python')
+    flt = aiding.AttitudeFilter(*args, **kw)
+    assert flt.compiled_step == (flt.compiled_batch and not kw['pure_python'])
+    return flt
 
 
 def simulate(seconds, hz=200.0, omega=lambda t: (0.0, 0.0, 0.0), accel_ned=None, bias=(0.0, 0.0, 0.0),

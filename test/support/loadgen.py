@@ -30,7 +30,10 @@ class Driver:
         self.rclpy = rclpy
         self.node = rclpy.create_node(name)
         self.Imu = Imu
+        from sensor_msgs.msg import MagneticField
+        self.MagneticField = MagneticField
         self.pub = self.node.create_publisher(Imu, 'imu/data_raw', qos_profile_sensor_data)
+        self.mag_pub = self.node.create_publisher(MagneticField, 'imu/mag', qos_profile_sensor_data)
         self.recv = {}
         self.lock = threading.Lock()
         self.sub = self.node.create_subscription(PoseStamped, 'attitude/pose', self._on_pose, 10000)
@@ -81,11 +84,14 @@ class Driver:
             time.sleep(0.05)
         return False
 
-    def stream(self, rate_hz, seconds, t0_ns, w=(0.01, -0.02, 0.03), frame='imu_link', bad=None):
-        """Publish a paced stream; returns {stamp: send time}. ``bad(k, msg)`` may spoil a message."""
+    def stream(self, rate_hz, seconds, t0_ns, w=(0.01, -0.02, 0.03), frame='imu_link', bad=None, mag_hz=0.0):
+        """Publish a paced stream; returns {stamp: send time}. ``bad(k, msg)`` may spoil a message.
+        ``mag_hz`` > 0: also a MagneticField on imu/mag at about that rate (with the IMU sample of
+        its stamp, before it), and the IMU level (specific force 9.81 m/s^2 up), for the aiding."""
         sent = {}
         n = int(rate_hz * seconds)
         period = 1.0 / rate_hz
+        mag_every = max(int(round(rate_hz / mag_hz)), 1) if mag_hz > 0 else 0
         start = time.monotonic()
         for k in range(n):
             m = self.Imu()
@@ -94,6 +100,13 @@ class Driver:
             m.header.frame_id = frame
             m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = w
             m.orientation_covariance[0] = -1.0
+            if mag_every:
+                m.linear_acceleration.z = 9.81
+                if k % mag_every == 0:
+                    f = self.MagneticField()
+                    f.header.stamp, f.header.frame_id = m.header.stamp, frame
+                    f.magnetic_field.x, f.magnetic_field.z = 0.2e-4, -0.4e-4     # north and down, level, flu
+                    self.mag_pub.publish(f)
             good = True
             if bad is not None:
                 good = bad(k, m)

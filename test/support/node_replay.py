@@ -106,11 +106,13 @@ class Recorder:
             self.node.destroy_subscription(s)
 
 
-def through_node(ros, bag, params, received, play_args=()):
+def through_node(ros, bag, params, received, play_args=(), env=None):
     """The node's outputs (raw, by topic), last diagnostics values and log for ``bag`` played
-    into it (``play_args`` to frames-kin-play), once it has received ``received`` IMU messages."""
+    into it (``play_args`` to frames-kin-play; ``env``: the node's extra environment), once it
+    has received ``received`` IMU messages."""
     rec = Recorder(ros)
-    proc = NodeProcess('--params-file', str(params), '-p', 'use_sim_time:=true', '-p', 'diagnostics_period:=0.2')
+    proc = NodeProcess('--params-file', str(params), '-p', 'use_sim_time:=true', '-p', 'diagnostics_period:=0.2',
+                       env=env)
     try:
         assert proc.wait_up(), proc.err
         pose_sub = next(s for s in rec.subs if s.topic_name == '/attitude/pose')

@@ -359,6 +359,8 @@ class AttitudeFilter:
         it = self.it
         if not self.on:
             return it.update(stamp_ns, rate, accel, rates_valid)
+        if accel is not None:             # read before any state changes (an unreadable one raises)
+            fx, fy, fz = (float(v) for v in accel)
         t_prev = it.stamp_ns
         if self._mags and t_prev is not None:
             self._apply_mags(t_prev)
@@ -382,7 +384,6 @@ class AttitudeFilter:
         self.rest.gyro((float(w[0]), float(w[1]), float(w[2])), dt)
         ok = accel is not None
         if ok:
-            fx, fy, fz = (float(v) for v in accel)
             s = abs(fx) + abs(fy) + abs(fz)
             ok = 0.0 < s < math.inf
         if ok:
