@@ -12,12 +12,14 @@ read (Fast CDR leaves them uninitialised).
 """
 import struct
 
-__all__ = ['IMU_DOUBLES', 'ImuView', 'StampedEncoder', 'TfEncoder', 'data_offset', 'decode_imu', 'decode_stamped',
+__all__ = ['IMU_DOUBLES', 'MAG_DOUBLES', 'ImuView', 'StampedEncoder', 'TfEncoder', 'data_offset', 'decode_imu', 'decode_stamped',
            'decode_tf', 'encode_tf', 'header_block', 'imu_in_frame', 'imu_with_orientation']
 
 #: Doubles of sensor_msgs/Imu after the header: orientation (4, x y z w), its covariance (9),
 #: angular_velocity (3), its covariance (9), linear_acceleration (3), its covariance (9).
 IMU_DOUBLES = 37
+#: Doubles of sensor_msgs/MagneticField after the header: magnetic_field (3), its covariance (9).
+MAG_DOUBLES = 12
 _HEAD = struct.Struct('<iII')        # sec, nanosec, frame id length (with its NUL)
 _ENCAPSULATION = b'\x00\x01\x00\x00'
 
@@ -180,7 +182,7 @@ def imu_in_frame(view, encoder, q_xyzw, cov9):
 
 def decode_stamped(raw, n_doubles):
     """``(stamp_ns, frame_id, doubles)`` of a ``header + n doubles`` message (PoseStamped 7,
-    TwistStamped 6, Vector3Stamped 3), or None when the bytes are not that layout."""
+    TwistStamped 6, Vector3Stamped 3, MagneticField 12), or None when the bytes are not that layout."""
     h = _header(raw, n_doubles)
     if h is None:
         return None

@@ -39,6 +39,11 @@ def test_stamped_messages_as_rosbags_writes_them(frame):
     v3 = T['geometry_msgs/msg/Vector3Stamped'](_header(T, stamp, frame), V3(*v[:3]))
     assert cdr.StampedEncoder(frame, 3).encode(stamp, v[:3].tolist()) == bytes(
         ts.serialize_cdr(v3, 'geometry_msgs/msg/Vector3Stamped'))
+    # a MagneticField as rosbags writes it reads back (the node's imu/mag decoder)
+    cov = rng.normal(size=9)
+    mag = T['sensor_msgs/msg/MagneticField'](_header(T, stamp, frame), V3(*v[:3]), cov)
+    got = cdr.decode_stamped(bytes(ts.serialize_cdr(mag, 'sensor_msgs/msg/MagneticField')), cdr.MAG_DOUBLES)
+    assert got[0] == stamp and got[1] == frame and np.array_equal(got[2], np.concatenate((v[:3], cov)))
 
 
 @pytest.mark.parametrize('parent,child', [('enu', 'flu'), ('a', 'abcd'), ('base_link', 'imu_link'), ('x' * 9, 'y')])

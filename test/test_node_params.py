@@ -81,12 +81,15 @@ def test_the_shipped_params_file_lists_every_parameter_at_its_default():
             assert 'read-only' in line or 'read-only' in section, line
 
 
-@pytest.mark.parametrize('pure', [False, True], ids=['compiled', 'pure_python'])
-def test_parameter_changes_while_streaming_never_kill_the_node(ros, pure):
+@pytest.mark.parametrize('pure,correction', [(False, 'none'), (True, 'none'), (False, 'gravity_mag')],
+                         ids=['compiled', 'pure_python', 'compiled_gravity_mag'])
+def test_parameter_changes_while_streaming_never_kill_the_node(ros, pure, correction):
     # Found in use: SetParameters max_rate / integrator while IMU data flowed answered
     # successful, then the node died on the next sample (AttributeError, IndexError).
+    # gravity_mag: the compiled filter step across every change (the gate hands it to the
+    # Python step and back: test_filter_kernel holds the two equal across the same changes)
     env = {'FRAMES_KIN_PURE_PYTHON': '1'} if pure else {}
-    n = Running(ros, env=env)
+    n = Running(ros, '-p', f'correction:={correction}', env=env)
     try:
         c = n.c
         t0 = T0

@@ -307,16 +307,21 @@ class AttitudeBody:
     def _on_mag(self, raw):
         """One serialized MagneticField from the pump: rotated into the body, queued by stamp."""
         self._mag_rx += 1
-        try:
-            m = deserialize_message(raw, MagneticField)
-        except Exception as exc:
-            self.rejected['mag_malformed'] += 1
-            self._events.event('mag_malformed', f'{type(exc).__name__}: {exc}')
-            return
-        f = m.magnetic_field
-        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        d = cdr.decode_stamped(raw, cdr.MAG_DOUBLES)      # the fixed layout without a message class
+        if d is not None:
+            stamp, frame, v = d
+            field = v[:3]
+        else:
+            try:
+                m = deserialize_message(raw, MagneticField)
+            except Exception as exc:
+                self.rejected['mag_malformed'] += 1
+                self._events.event('mag_malformed', f'{type(exc).__name__}: {exc}')
+                return
+            f, frame = m.magnetic_field, m.header.frame_id
+            stamp, field = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, (f.x, f.y, f.z)
         with self._lock:
-            self.proc.mag(stamp, m.header.frame_id, (f.x, f.y, f.z))
+            self.proc.mag(stamp, frame, field)
 
     def _decode_slow(self, raw):
         # Not little-endian CDR of the fixed layout: rclpy's deserializer, same fields.
