@@ -12,8 +12,8 @@ read (Fast CDR leaves them uninitialised).
 """
 import struct
 
-__all__ = ['IMU_DOUBLES', 'MAG_DOUBLES', 'ImuView', 'StampedEncoder', 'TfEncoder', 'data_offset', 'decode_imu', 'decode_stamped',
-           'decode_tf', 'encode_tf', 'header_block', 'imu_in_frame', 'imu_with_orientation']
+__all__ = ['IMU_DOUBLES', 'MAG_DOUBLES', 'ImuView', 'StampedEncoder', 'TfEncoder', 'data_offset', 'decode_imu',
+           'decode_stamped', 'decode_tf', 'encode_tf', 'header_block', 'imu_in_frame', 'imu_with_orientation']
 
 #: Doubles of sensor_msgs/Imu after the header: orientation (4, x y z w), its covariance (9),
 #: angular_velocity (3), its covariance (9), linear_acceleration (3), its covariance (9).
