@@ -62,8 +62,10 @@ def covariance(stddev, orientation_stddev):
     1-sigma in rad, or ``orientation_stddev`` rad on each axis when ``stddev`` is None."""
     if stddev is None:
         vx = vy = vz = orientation_stddev ** 2
-    else:
-        vx, vy, vz = orientation_variances(stddev).tolist()
+    else:                      # orientation_variances for one sample, without numpy (it squares as x * x)
+        si, sh = stddev
+        vx = vy = si * si
+        vz = sh * sh
     return (vx, 0.0, 0.0, 0.0, vy, 0.0, 0.0, 0.0, vz)
 
 
