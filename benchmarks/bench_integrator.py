@@ -263,9 +263,10 @@ def realdata_table():
               "mean (the data README's set-up; the harness reproduces its figures to 0.01 deg), for both sample "
               'models '
               'with and without the gyro_time_offset estimated from the recording. In brackets: the same with the '
-              "constant bias fitted to the truth for each method (what is left is the integration). The issue's "
-              'target: the default no worse than exp (within 1e-3 deg) with the rest bias. With the fitted bias the '
-              'default is within exp + 1e-3 deg in every row (held by the tests).')
+              'constant bias fitted to the truth for each method (what is left is the integration). The rule '
+              '(issue 29 item 4, option (a)): the default no worse than exp (within 1e-3 deg) with the fitted bias, '
+              "which separates the integrator's error from the bias estimate's; with the rest bias a guard: no worse "
+              "than exp by more than 0.1 % of exp's RMS. Both held by test/test_realdata.py in every row.")
     if not DATA.is_dir():
         t.add('the recordings', 'absent', '-', '-', '-', None)
         return t
@@ -282,7 +283,8 @@ def realdata_table():
                     target = m == DEFAULT
                     t.add(f'{name.split("_")[0]}_{name.split("_")[1]}, {model}, {label}, {m}',
                           f'{e:.4f} ({ef:.4f})', f'exp {ex:.4f} ({exf:.4f})', f'{e - ex:+.4f} ({ef - exf:+.4f})',
-                          '<= exp + 1e-3 (rest bias)' if target else '-', e <= ex + 1e-3 if target else None)
+                          '(fitted) <= exp + 1e-3; rest <= exp + 0.1 %' if target else '-',
+                          (ef <= exf + 1e-3 and e <= ex * 1.001) if target else None)
     return t
 
 

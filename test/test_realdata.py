@@ -41,10 +41,15 @@ def test_default_no_worse_than_exp_once_the_bias_is_fitted(rec, model, with_offs
     assert ours <= ref + 1e-3, (rec.name, model, off, ours, ref)
 
 
-def test_default_no_worse_than_exp_with_the_rest_bias(rec):
-    # the reading of the integrator issue, as tested before: instantaneous samples, no offset
-    ours, ref = rec.rms(rec.run(DEFAULT)), rec.rms(rec.run('exp'))
-    assert ours <= ref + 1e-3, (rec.name, ours, ref)
+@pytest.mark.parametrize('model', ['instantaneous', 'average'])
+@pytest.mark.parametrize('with_offset', [False, True])
+def test_default_guard_against_exp_with_the_rest_bias(rec, model, with_offset):
+    # The rule is judged above, with the fitted bias (issue 29 item 4, option (a)). With the
+    # rest-period bias the default keeps a guard: no worse than exp by more than 0.1 % of exp's
+    # RMS, in every sample model and with or without the offset.
+    off = rec.time_offset(model) if with_offset else 0.0
+    ours, ref = rec.rms(rec.run(DEFAULT, model, off)), rec.rms(rec.run('exp', model, off))
+    assert ours <= ref * 1.001, (rec.name, model, off, ours, ref)
 
 
 def test_default_against_the_readme_figures(rec):
