@@ -23,7 +23,7 @@ if [ "$busy" = 1 ]; then
   echo "[test] one core kept busy by PID $hog"
 fi
 set +e
-python -m pytest test -p no:cacheprovider -q -m "not soak" ${args[@]+"${args[@]}"}
+python -m pytest test -p no:cacheprovider -q -m "not soak" --durations=25 ${args[@]+"${args[@]}"}
 rc=$?
 set -e
 if [ -n "$hog" ]; then kill "$hog" 2>/dev/null || true; fi
