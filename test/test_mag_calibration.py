@@ -235,3 +235,22 @@ def test_defaults_touch_no_field_and_settings_are_warned_about():
     c = mc.from_params(cal)
     rows = np.stack(mc.correct(c, f[:, 0], f[:, 1], f[:, 2]), axis=1)
     assert all(tuple(rows[k]) == mc.correct(c, *map(float, f[k])) for k in range(5))
+
+
+def test_both_forms_correct_as_numpy_and_leave_a_zero_field_zero():
+    # S (m - h) by numpy; a zero field (a driver's "no reading") stays zero in both forms, so the
+    # filter counts it as mag_invalid instead of taking -S h for a field
+    rng = np.random.default_rng(7)
+    fields = rng.normal(0.0, 30e-6, (50, 3))
+    fields[[3, 17]] = 0.0
+    S = np.linalg.inv(D)
+    cal = (tuple(H), tuple(S.ravel()))
+    want = (fields - H) @ S.T
+    want[[3, 17]] = 0.0
+    got = mc.correct_fields(cal, fields)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-18)
+    assert np.array_equal(got[[3, 17]], np.zeros((2, 3)))
+    one = np.array([mc.correct_field(cal, tuple(f)) for f in fields.tolist()])
+    assert np.array_equal(one, got)                   # the node's form: the same bits
+    assert mc.correct_field(cal, (0.0, 0.0, 0.0)) == (0.0, 0.0, 0.0)
+    assert not np.shares_memory(got, fields)

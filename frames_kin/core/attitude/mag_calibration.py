@@ -21,8 +21,9 @@ import numpy as np
 
 from ..errors import FramesKinError
 
-__all__ = ['apply', 'CalibrationError', 'cell_centres', 'correct', 'coverage', 'Coverage', 'fibonacci_directions',
-           'fit', 'Fit', 'from_params', 'MAX_AXIS_RATIO', 'MIN_CELLS_SHARE', 'MIN_EIGEN_RATIO', 'MIN_SAMPLES']
+__all__ = ['apply', 'CalibrationError', 'cell_centres', 'correct', 'correct_field', 'correct_fields', 'coverage',
+           'Coverage', 'fibonacci_directions', 'fit', 'Fit', 'from_params', 'MAX_AXIS_RATIO', 'MIN_CELLS_SHARE',
+           'MIN_EIGEN_RATIO', 'MIN_SAMPLES']
 
 #: Fewest valid fields the fit takes (nine unknowns, and noise to average).
 MIN_SAMPLES = 100
@@ -87,6 +88,21 @@ def correct(cal, x, y, z):
     return (s[0] * dx + s[1] * dy + s[2] * dz,
             s[3] * dx + s[4] * dy + s[5] * dz,
             s[6] * dx + s[7] * dy + s[8] * dz)
+
+
+def correct_field(cal, field):
+    """One field (x, y, z) floats through ``correct``; an all-zero field stays zero, so that the
+    filter still counts it as ``mag_invalid`` (the node's form of ``correct_fields``)."""
+    return correct(cal, field[0], field[1], field[2]) if any(field) else field
+
+
+def correct_fields(cal, fields):
+    """(M, 3) fields through ``correct``, the rows that are all zero left as they are (the
+    replay's form of ``correct_field``); a new array."""
+    fields = np.array(fields, dtype=float)
+    nz = np.any(fields != 0.0, axis=1)
+    fields[nz] = np.stack(correct(cal, fields[nz, 0], fields[nz, 1], fields[nz, 2]), axis=1)
+    return fields
 
 
 def apply(hard_iron, soft_iron, fields):

@@ -19,7 +19,7 @@ from .stream import NODE_REJECTS, shown_counts
 from .tf_out import TfOut
 from ..attitude.batch import filter_run, propagate
 from ..attitude.integrator import ACCEPTED_STATUSES
-from ..attitude.mag_calibration import correct, from_params
+from ..attitude.mag_calibration import correct_fields, from_params
 from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
 from ..frames.frames_config import load_frames
 from ..frames.tf_ingest import for_params, published_static, replaced_text, static_edges, TfRejected
@@ -141,9 +141,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
             mq, mk = mounts.rows(sensor_frames(mag.frame_ids, override))
             fields, cal = mag.fields[mk], from_params(p)
             if cal is not None:         # in the message's frame, before the mounting (stream.Processor.mag)
-                nz = np.any(fields != 0.0, axis=1)          # a zero field stays one (mag_invalid)
-                fields = fields.copy()
-                fields[nz] = np.stack(correct(cal, fields[nz, 0], fields[nz, 1], fields[nz, 2]), axis=1)
+                fields = correct_fields(cal, fields)
             ms, mf = mag.stamps[mk], rotate_rows(mq[mk], fields)
             n_mag_unknown = int(np.count_nonzero(~mk))
             mb = _arrival(imu, idx, mag, mk)

@@ -16,7 +16,7 @@ from .startup import check_frames
 from .tf_out import TfOut
 from ..attitude.aiding import AttitudeFilter, FILTER_COUNTS
 from ..attitude.integrator import ACCEPTED_STATUSES
-from ..attitude.mag_calibration import correct, from_params
+from ..attitude.mag_calibration import correct_field, from_params
 from ..config import aiding_config, explicit_initial, integrator_config
 from ..errors import FramesKinError
 
@@ -146,8 +146,8 @@ class Processor:
         m = self._mount(self._frame(header_frame, override, 'imu/mag', name), stamp, 'mag_unknown_frame')
         if m is None:
             return
-        if self.mag_cal is not None and any(field):      # a zero field stays one (mag_invalid)
-            field = correct(self.mag_cal, field[0], field[1], field[2])
+        if self.mag_cal is not None:
+            field = correct_field(self.mag_cal, field)
         status = self.filter.add_mag(stamp, rotate(m[0], field))
         if status != 'queued':
             self.events(status)
