@@ -139,7 +139,8 @@ def test_node_equals_replay_full_matrix(ros_node, faulted_bag, tmp_path, name):
 
 def _stream(values, bag):
     """The node's single-sample form over the bag's messages in record order (as play sends
-    them), with the node's own decoder: (stamps, q, w, imu q and covariance, enu q, tf, counts)."""
+    them), with the node's own decoder: (stamps, q, w, imu q and covariance, enu q, tf, linear
+    accelerations in the sensor's frame and the world, counts)."""
     from frames_kin.core.config import defaults
     from frames_kin.core.frames.frames_config import load_frames
     from frames_kin.core.processing import Processor
@@ -157,9 +158,11 @@ def _stream(values, bag):
             view, w, cov0, a = cdr.decode_imu(bytes(raw))
             s = proc.imu(view.stamp_ns, view.frame_id, w, a, cov0 != -1.0)
             if s is not None:
-                rows.append((s.stamp, s.q, s.w, proc.imu_data.q(s.q, s.q_mount, s.static, s.frame, s.stamp),
-                             covariance(proc.stddev(), p['orientation_stddev']),
-                             proc.enu.q(s.q, s.stamp) if proc.enu.on else None, proc.tf.edge(s.q, s.stamp)))
+                qi = proc.imu_data.q(s.q, s.q_mount, s.static, s.frame, s.stamp)
+                la = proc.lin_acc.sensor(s.q, s.q_mount, s.f) if proc.lin_acc.on else None
+                rows.append((s.stamp, s.q, s.w, qi, covariance(proc.stddev(), p['orientation_stddev']),
+                             proc.enu.q(s.q, s.stamp) if proc.enu.on else None, proc.tf.edge(s.q, s.stamp),
+                             la, None if la is None else proc.lin_acc.world(qi, la)))
     return rows, proc.counts()
 
 
@@ -190,3 +193,10 @@ def test_single_sample_form_equals_array_form(faulted_bag, name):
     if out.tf is not None:
         assert np.abs(np.array([x[6][0] for x in rows]) - out.tf[0]).max() < 1e-12
         assert np.abs(np.array([x[6][1] for x in rows]) - out.tf[1]).max() < 1e-12
+    # the linear accelerations: bit for bit (the same operations in both forms)
+    if out.lin_acc is None:
+        assert values.get('correction', 'none') == 'none' and all(x[7] is None for x in rows)
+    else:
+        assert [x[7] is not None for x in rows] == out.lin_ok.tolist() and out.lin_ok.all()
+        np.testing.assert_array_equal(np.array([x[7] for x in rows]), out.lin_acc)
+        np.testing.assert_array_equal(np.array([x[8] for x in rows]), out.lin_acc_world)

@@ -4,7 +4,8 @@
 
 Subscribes ``imu/data_raw`` (and ``imu/mag`` with ``correction: gravity_mag``); publishes
 ``attitude/pose``, ``attitude/euler``, ``attitude/twist``, ``imu/data``, ``attitude/pose_enu``
-(optional) and ``/diagnostics``;
+(optional), ``imu/linear_acceleration`` and ``imu/linear_acceleration_world`` (correction on)
+and ``/diagnostics``;
 serves ``transform_vector``, ``set_attitude``, ``reset_attitude`` and ``list_frames``.
 Topics, parameters, QoS and the stream rules: docs/node.md.
 
@@ -18,7 +19,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
+from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockChange, ClockType, JumpThreshold
@@ -111,6 +112,10 @@ class AttitudeBody:
         self.pub_twist = out(TwistStamped, 'attitude/twist')
         self.pub_imu = out(Imu, 'imu/data')
         self.pub_enu = out(PoseStamped, 'attitude/pose_enu')
+        self.pub_lin = self.pub_lin_world = None
+        if self.proc.lin_acc.on:               # correction is read-only: decided once
+            self.pub_lin = out(AccelStamped, 'imu/linear_acceleration')
+            self.pub_lin_world = out(AccelStamped, 'imu/linear_acceleration_world')
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._fast = fast_transform_vector(TransformVector)
         # keep the handle: rcl calls back into it, and a collected handle crashes the node
@@ -165,7 +170,8 @@ class AttitudeBody:
     def _release(self):
         """Every entity and the state of ``_setup`` (the parameters stay declared)."""
         self._close_input()
-        for name in ('pub_pose', 'pub_euler', 'pub_twist', 'pub_imu', 'pub_enu', 'pub_diag'):
+        for name in ('pub_pose', 'pub_euler', 'pub_twist', 'pub_imu', 'pub_enu', 'pub_lin', 'pub_lin_world',
+                     'pub_diag'):
             pub = getattr(self, name, None)
             if pub is not None:
                 self.destroy_publisher(pub)
@@ -279,6 +285,8 @@ class AttitudeBody:
         self._enc_twist = cdr.StampedEncoder(p['body_frame'], 6)
         self._enc_enu = cdr.StampedEncoder('enu', 7)
         self._enc_imu = {}                 # imu/data under imu_frame, by frame id
+        self._enc_lin = {}                 # imu/linear_acceleration, by frame id
+        self._enc_lin_world = cdr.StampedEncoder(p['imu_data_world_frame'], 6)
 
     def _on_raw(self, raw):
         """One serialized Imu from the pump."""
@@ -341,11 +349,11 @@ class AttitudeBody:
         self.pub_euler.publish(self._enc_euler.encode(stamp, euler321_from_quaternion(q)))
         self.pub_twist.publish(self._enc_twist.encode(stamp, (0.0, 0.0, 0.0) + tuple(out.w)))
         if view is not None:
-            qi = proc.imu_data.q(q, out.q_mount, out.static, out.frame, stamp)
-            if qi is None:
+            qw = proc.imu_data.q(q, out.q_mount, out.static, out.frame, stamp)
+            if qw is None:
                 qi, cov = UNKNOWN
             else:
-                qi, cov = (qi[1], qi[2], qi[3], qi[0]), covariance(proc.stddev(), self._p['orientation_stddev'])
+                qi, cov = (qw[1], qw[2], qw[3], qw[0]), covariance(proc.stddev(), self._p['orientation_stddev'])
             if out.frame == view.frame_id:
                 self.pub_imu.publish(cdr.imu_with_orientation(view, qi, cov))
             else:                     # imu_frame: the message says the frame its values are in
@@ -353,6 +361,8 @@ class AttitudeBody:
                 if enc is None:
                     enc = self._enc_imu[out.frame] = cdr.StampedEncoder(out.frame, cdr.IMU_DOUBLES)
                 self.pub_imu.publish(cdr.imu_in_frame(view, enc, qi, cov))
+            if self.pub_lin is not None:
+                self._publish_linear(out, qw)
         if self.tf is not None and self.tf.pub is not None:
             edge = proc.tf.edge(q, stamp)
             self.tf.publish(stamp, edge, None if edge is not None else proc.tf.why)
@@ -360,6 +370,20 @@ class AttitudeBody:
             qe = proc.enu.q(q, stamp)
             if qe is not None:
                 self.pub_enu.publish(self._enc_enu.encode(stamp, (0.0, 0.0, 0.0, qe[1], qe[2], qe[3], qe[0])))
+
+    def _publish_linear(self, out, qw):
+        # imu/linear_acceleration in the sample's frame, and in imu/data's world through its
+        # orientation qw (w, x, y, z; None: not known); angular zero (not estimated)
+        a = self.proc.lin_acc.sensor(out.q, out.q_mount, out.f)
+        if a is None:
+            return
+        enc = self._enc_lin.get(out.frame)
+        if enc is None:
+            enc = self._enc_lin[out.frame] = cdr.StampedEncoder(out.frame, 6)
+        self.pub_lin.publish(enc.encode(out.stamp, a + (0.0, 0.0, 0.0)))
+        if qw is not None:
+            aw = self.proc.lin_acc.world(qw, a)
+            self.pub_lin_world.publish(self._enc_lin_world.encode(out.stamp, aw + (0.0, 0.0, 0.0)))
 
     def _on_pump_error(self, exc):
         self.get_logger().error(f'internal error (a sample or request dropped): {type(exc).__name__}: {exc}',
@@ -590,7 +614,8 @@ class AttitudeNode(AttitudeBody, Node):
 USAGE = """usage: ros2 run frames_kin attitude_node [--ros-args [-p NAME:=VALUE]... [--params-file FILE]]
 
 The attitude from imu/data_raw (and imu/mag with correction gravity_mag), published on
-attitude/pose, attitude/euler, attitude/twist, imu/data, /diagnostics; frame services
+attitude/pose, attitude/euler, attitude/twist, imu/data, /diagnostics (with correction on also
+imu/linear_acceleration and imu/linear_acceleration_world); frame services
 transform_vector, set_attitude, reset_attitude, list_frames.
 
 Parameters (name, default, range, unit): docs/parameters.md, or every one at its default in

@@ -23,6 +23,7 @@ POSE = 'geometry_msgs/msg/PoseStamped'
 QSTAMPED = 'geometry_msgs/msg/QuaternionStamped'
 V3STAMPED = 'geometry_msgs/msg/Vector3Stamped'
 TWIST = 'geometry_msgs/msg/TwistStamped'
+ACCEL = 'geometry_msgs/msg/AccelStamped'
 MAG = 'sensor_msgs/msg/MagneticField'
 TF = 'tf2_msgs/msg/TFMessage'
 

@@ -20,10 +20,11 @@ import numpy as np
 from . import bagio
 from .errors import ToolError
 from .. import __version__
+from ..core.geometry.earth import STANDARD_GRAVITY
 from ..core.geometry.quaternion import rotate_vector
 from ..core.motions import SCENARIOS
 
-G = 9.80665
+G = STANDARD_GRAVITY
 MAG_NED = 50e-6 * np.array([math.cos(math.radians(60.0)), 0.0, math.sin(math.radians(60.0))])
 
 

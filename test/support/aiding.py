@@ -17,9 +17,9 @@ BROAD = ('broad_02_undisturbed_slow_rotation_B', 'broad_11_undisturbed_slow_tran
 
 
 def simulate(seconds, hz=200.0, omega=lambda t: (0.0, 0.0, 0.0), accel_ned=None, bias=(0.0, 0.0, 0.0),
-             mag_ned=None, R0=None):
-    """Stamps, gyro (+ bias), specific force and field in frd, and the true R_frd_ned at each
-    stamp. The rate omega(t) is held over each interval (sample k = the rate over the interval
+             mag_ned=None, R0=None, g=G):
+    """Stamps, gyro (+ bias), specific force (gravity ``g`` m/s^2) and field in frd, and the true
+    R_frd_ned at each stamp. The rate omega(t) is held over each interval (sample k = the rate over the interval
     before it), so `average` propagation is exact and the truth is a product of exponentials."""
     n = int(seconds * hz)
     dt = 1.0 / hz
@@ -34,7 +34,7 @@ def simulate(seconds, hz=200.0, omega=lambda t: (0.0, 0.0, 0.0), accel_ned=None,
         gyro.append(w + bias)
     Rt = Rotation.concatenate(Rs)
     a = np.zeros((n, 3)) if accel_ned is None else np.array([accel_ned(x) for x in t])
-    f = Rt.inv().apply(a - np.array([0.0, 0.0, G]))             # f = R^T (a - g), g down in NED
+    f = Rt.inv().apply(a - np.array([0.0, 0.0, g]))             # f = R^T (a - g), g down in NED
     m = Rt.inv().apply(np.array([mag_ned(x) if mag_ned else M_NED for x in t]))
     stamps = (1_000_000_000 + np.round(t * 1e9)).astype(np.int64)
     return stamps, np.array(gyro), f, m, Rt

@@ -4,6 +4,7 @@
 frames-kin-replay, and the two compared on every output topic (stamps, frame ids, values to
 1e-9, the diagnostics' counts against the replay's): test_node_equals_replay and
 test_mag_streams."""
+import functools
 import re
 import subprocess
 import sys
@@ -24,7 +25,9 @@ STAMPED = (('/attitude/pose', 'geometry_msgs/msg/PoseStamped', 7),
            ('/attitude/euler', 'geometry_msgs/msg/Vector3Stamped', 3),
            ('/attitude/twist', 'geometry_msgs/msg/TwistStamped', 6),
            ('/imu/data', 'sensor_msgs/msg/Imu', 37),
-           ('/attitude/pose_enu', 'geometry_msgs/msg/PoseStamped', 7))
+           ('/attitude/pose_enu', 'geometry_msgs/msg/PoseStamped', 7),
+           ('/imu/linear_acceleration', 'geometry_msgs/msg/AccelStamped', 6),
+           ('/imu/linear_acceleration_world', 'geometry_msgs/msg/AccelStamped', 6))
 
 
 def params_file(path, values):
@@ -51,12 +54,18 @@ def read_bag(path):
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def _typestore():
+    # one store: bagio.typestore() builds a new one, whose first TF decode compiles (0.1 s a message)
+    return bagio.typestore()
+
+
 def _decode(topic, raw):
     """(stamp ns, frame id(s), values) of one message, the same decoder for both sides."""
     for t, _, n in STAMPED:
         if t == topic:
             return cdr.decode_stamped(raw, n)
-    msg = bagio.typestore().deserialize_cdr(raw, bagio.TF)
+    msg = _typestore().deserialize_cdr(raw, bagio.TF)
     return [(x.header.stamp.sec * 10 ** 9 + x.header.stamp.nanosec, x.header.frame_id, x.child_frame_id,
              (x.transform.translation.x, x.transform.translation.y, x.transform.translation.z,
               x.transform.rotation.x, x.transform.rotation.y, x.transform.rotation.z, x.transform.rotation.w))
@@ -68,12 +77,13 @@ class Recorder:
 
     def __init__(self, node):
         from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
+        from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped, Vector3Stamped
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import Imu
         from tf2_msgs.msg import TFMessage
         types = {'geometry_msgs/msg/PoseStamped': PoseStamped, 'geometry_msgs/msg/Vector3Stamped': Vector3Stamped,
-                 'geometry_msgs/msg/TwistStamped': TwistStamped, 'sensor_msgs/msg/Imu': Imu}
+                 'geometry_msgs/msg/TwistStamped': TwistStamped, 'sensor_msgs/msg/Imu': Imu,
+                 'geometry_msgs/msg/AccelStamped': AccelStamped}
         self.node, self.got, self.diag = node, {}, {}
         qos = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,

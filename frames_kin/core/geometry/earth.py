@@ -5,11 +5,13 @@ import math
 
 from .quaternion import quaternion_from_matrix
 
-__all__ = ['WGS84_A', 'WGS84_F', 'R_ecef_ned', 'R_ecef_ned_quaternion', 'ecef_from_geodetic']
+__all__ = ['STANDARD_GRAVITY', 'WGS84_A', 'WGS84_F', 'R_ecef_ned', 'R_ecef_ned_quaternion', 'ecef_from_geodetic']
 
 WGS84_A = 6378137.0                # m, semi-major axis
 WGS84_F = 1.0 / 298.257223563      # flattening
 _E2 = WGS84_F * (2.0 - WGS84_F)
+#: m/s^2, standard gravity (the CGPM's g_n): the one |g| of the package (simulation, imu/linear_acceleration)
+STANDARD_GRAVITY = 9.80665
 
 
 def ecef_from_geodetic(lat, lon, alt):

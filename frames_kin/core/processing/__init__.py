@@ -7,6 +7,7 @@ by side, and the two drivers that apply them in the node's order.
 - ``mounting``: the sensor's frame and its mounting in the body (rates, specific force, fields);
 - ``imu_data``: the orientation and covariance written into ``imu/data``;
 - ``enu``: ``attitude/pose_enu``; ``tf_out``: the ``/tf`` edge; ``decimation``: which samples go out;
+- ``linear_accel``: ``imu/linear_acceleration`` and ``_world`` (correction on);
 - ``services``: transform_vector and set_attitude requests checked and answered;
 - ``stream.Processor``: a sample at a time (attitude_node);
 - ``arrays.run``: a recording at once (frames-kin-replay), the same numbers.

@@ -13,6 +13,7 @@ import numpy as np
 from . import decimation
 from .enu import EnuPose
 from .imu_data import covariance_rows, ImuDataOrientation
+from .linear_accel import LinearAccel
 from .mounting import FrameWait, mag_override, Mounts, override_warnings, rotate_rows, sensor_frames
 from .startup import check_frames
 from .stream import NODE_REJECTS, shown_counts
@@ -33,8 +34,9 @@ _INTEGRATED = ('accepted', 'time_jump_reset', 'gap_restart')
 
 class Result:
     """Every accepted sample: ``index`` into the input, ``stamps``, ``q`` (N, 4) q_frd_ned,
-    ``w`` (N, 3) rad/s, ``frames`` and ``q_mount`` of the sensor, ``q_imu_world`` (the sensor
-    frame in world_frame, for truth comparisons), ``stddev`` (N, 2) rad or None; ``counts``
+    ``w`` (N, 3) rad/s, ``frames`` and ``q_mount`` of the sensor, ``accel`` (N, 3) m/s^2 the
+    specific force in the sensor's frame, ``q_imu_world`` (the sensor frame in world_frame, for
+    truth comparisons), ``stddev`` (N, 2) rad or None; ``counts``
     (the node's ``count_*``), ``integrated``, ``params``, ``tree``, ``static_out`` (the /tf_static
     edges of publish_tf_static: the frames file's less those the input's /tf_static has), ``warnings``."""
 
@@ -51,7 +53,8 @@ class Outputs:
     """What the node publishes for the kept samples ``keep`` (indices into the Result):
     ``stamps``, ``q``, ``w``, ``euler`` (N, 3) rad, ``index`` into the input, ``frames``,
     ``imu_q`` (N, 4) and ``imu_cov`` (N, 9) of imu/data, ``enu_q`` (N, 4) or None,
-    ``tf`` ((N, 3), (N, 4)) or None."""
+    ``tf`` ((N, 3), (N, 4)) or None; with correction on ``lin_acc`` and ``lin_acc_world``
+    (N, 3) m/s^2 and ``lin_ok`` (N,) the rows that go out (else all three None)."""
 
     def __init__(self, res, keep):
         """Computed with the same rule objects as the node's (``imu_data``, ``enu``, ``tf_out``)."""
@@ -66,6 +69,10 @@ class Outputs:
         enu = EnuPose(tree, p)
         self.enu_q = enu.rows(self.q) if enu.on else None
         self.tf = TfOut(tree, p).rows(self.q) if p['publish_tf'] else None
+        self.lin_acc = self.lin_acc_world = self.lin_ok = None
+        if LinearAccel(p).on:
+            self.lin_acc, self.lin_ok = LinearAccel.rows(self.q, res.q_mount[keep], res.accel[keep])
+            self.lin_acc_world = LinearAccel.world_rows(self.imu_q, self.lin_acc)
 
 
 def _tree(p, frames_file, tf_static, counts, warnings):
@@ -166,7 +173,7 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     q, w = q[pub], w[pub]
     q_mount = q_m[out_idx]
     return Result(index=out_idx, stamps=imu.stamps[out_idx], q=q, w=w, frames=frames[out_idx],
-                  q_mount=q_mount, q_imu_world=multiply_arrays(q, q_mount),
+                  q_mount=q_mount, accel=imu.accel[out_idx], q_imu_world=multiply_arrays(q, q_mount),
                   stddev=None if stddev is None else stddev[pub],
                   counts=counts, integrated=int(np.count_nonzero(np.isin(status, _INTEGRATED))), params=p,
                   tree=tree, static_out=static_out, warnings=warnings)

@@ -11,6 +11,7 @@ whole recording; test/test_node_equals_replay.py holds the two equal over real D
 from . import decimation
 from .enu import EnuPose
 from .imu_data import ImuDataOrientation
+from .linear_accel import LinearAccel
 from .mounting import FrameWait, mag_override, Mounts, override_warning, rotate, sensor_frame
 from .startup import check_frames
 from .tf_out import TfOut
@@ -28,13 +29,15 @@ NODE_REJECTS = ('unknown_frame', 'mag_unknown_frame')
 
 class Sample:
     """One accepted sample's state: stamp (ns), ``q`` q_frd_ned, ``w`` bias-corrected w_frd_ned
-    (rad/s, frd), the sensor ``frame`` and its mounting ``q_mount`` (``static`` or moving)."""
+    (rad/s, frd), the sensor ``frame`` and its mounting ``q_mount`` (``static`` or moving), and
+    ``f`` the specific force of the message (m/s^2, in ``frame``; None after a set)."""
 
-    __slots__ = ('stamp', 'q', 'w', 'frame', 'q_mount', 'static')
+    __slots__ = ('stamp', 'q', 'w', 'frame', 'q_mount', 'static', 'f')
 
-    def __init__(self, stamp, q, w, frame, q_mount, static):
+    def __init__(self, stamp, q, w, frame, q_mount, static, f=None):
         """Plain fields."""
         self.stamp, self.q, self.w, self.frame, self.q_mount, self.static = stamp, q, w, frame, q_mount, static
+        self.f = f
 
 
 class Processor:
@@ -62,6 +65,7 @@ class Processor:
         self.mag_cal = from_params(p)
         self.imu_data = ImuDataOrientation(self.tree, p)
         self.enu = EnuPose(self.tree, p)
+        self.lin_acc = LinearAccel(p)
         self.tf = TfOut(self.tree, p)
         self._override_warned = set()
         if self.enu.warning:
@@ -128,7 +132,7 @@ class Processor:
         self.n_accepted += 1
         if not decimation.published(self.n_accepted, self.p['output_decimation']):
             return None
-        return Sample(stamp, q, w, frame, q_m, static)
+        return Sample(stamp, q, w, frame, q_m, static, a_sensor)
 
     def set_body(self, stamp, q, w):
         """The body edge of the tree at ``stamp`` (history cleared when the stamp goes back)."""

@@ -58,7 +58,8 @@ def parser():
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('in_bag', help='input bag folder or file (rosbag2 sqlite3/MCAP, or ROS 1 .bag)')
     ap.add_argument('--output', '-o', help='output rosbag2 bag to write (/attitude/pose, /attitude/euler, '
-                    '/attitude/twist, /imu/data, /attitude/pose_enu); omit for compare-only')
+                    '/attitude/twist, /imu/data, /attitude/pose_enu; with correction on /imu/linear_acceleration and '
+                    '/imu/linear_acceleration_world); omit for compare-only')
     ap.add_argument('--params', help='ROS parameter YAML of attitude_node (default: the installed '
                     'config/params.yaml)')
     ap.add_argument('--node', metavar='FQN', help='node whose section of --params applies, e.g. '

@@ -32,6 +32,23 @@ class Progress:
             sys.stderr.flush()
 
 
+def _linear(out, world_frame):
+    # imu/linear_acceleration (each sample's frame) and _world: n messages, None where none goes out
+    n = len(out.stamps)
+    res = []
+    for topic, acc, frames in (('/imu/linear_acceleration', out.lin_acc, out.frames),
+                               ('/imu/linear_acceleration_world', out.lin_acc_world, np.full(n, world_frame, object))):
+        dbl = np.zeros((n, 6))
+        dbl[:, :3] = acc
+        msgs = [None] * n
+        for f in set(frames.tolist()):
+            sel = np.nonzero((frames == f) & out.lin_ok)[0]
+            for i, m in zip(sel, bagio.encode_stamped(out.stamps[sel], f, dbl[sel])):
+                msgs[i] = m
+        res.append((topic, msgs))
+    return res
+
+
 def write_outputs(writer, imu, res, quiet=False):
     """The node's output topics, same stamps as the inputs, into the atomic bag: what
     ``core.processing`` says the node publishes (``Result.outputs``), encoded as it encodes it."""
@@ -68,6 +85,10 @@ def write_outputs(writer, imu, res, quiet=False):
             for i, m in zip(sel, bagio.encode_stamped(out.stamps[sel], f, imu_d[sel])):
                 by_frame[i] = m
         encoded.append(('/imu/data', [by_frame[i] for i in range(n)]))
+        if out.lin_acc is not None:
+            for topic, msgs in _linear(out, p['imu_data_world_frame']):
+                w.add(topic, bagio.ACCEL)
+                encoded.append((topic, msgs))
         if out.tf is not None:
             w.add('/tf', bagio.TF)
             encoded.append(('/tf', bagio.encode_tf(out.stamps, p['tf_parent_frame'], p['tf_child_frame'],
@@ -79,5 +100,6 @@ def write_outputs(writer, imu, res, quiet=False):
         stamps = out.stamps.tolist()
         for k in range(n):
             for topic, msgs in encoded:
-                w.write(topic, stamps[k], msgs[k])
+                if msgs[k] is not None:          # the linear accelerations of a finite specific force only
+                    w.write(topic, stamps[k], msgs[k])
             bar(k + 1)
