@@ -28,6 +28,20 @@ class Lifecycle:
         self.cs = ros.create_client(ChangeState, f'{fqn}/change_state')
         self.gs = ros.create_client(GetState, f'{fqn}/get_state')
         assert c.spin(20.0, lambda: self.cs.service_is_ready() and self.gs.service_is_ready())
+        # service_is_ready says the node's request readers see us; on a loaded machine the node
+        # may not yet see our response readers, and Fast DDS then drops its reply ("failed to
+        # send response (timeout)"). Probe both services with requests that change nothing (a
+        # get_state; a transition label that does not exist) until each is answered once.
+        probe = ChangeState.Request()
+        probe.transition.label = 'no_such_transition'
+        for client, req in ((self.gs, GetState.Request()), (self.cs, probe)):
+            assert any(self._answered(client, req) for _ in range(10)), f'{client.srv_name} never answered'
+
+    def _answered(self, client, req, timeout=2.0):
+        import rclpy
+        fut = client.call_async(req)
+        rclpy.spin_until_future_complete(self.ros, fut, timeout_sec=timeout)
+        return fut.done()
 
     def state(self):
         return self.c.call(self.gs, self.GetState.Request()).current_state.label

@@ -641,6 +641,9 @@ def main(args=None):
     return run(args, AttitudeNode, _start, 'attitude_node')
 
 
+_SPIN_WAKE_S = 0.2
+
+
 def run(args, make, start, name):
     """Make the node, ``start(node)``, spin until shut down (both executables)."""
     if _wants_help(list(sys.argv[1:] if args is None else args[1:])):
@@ -656,7 +659,11 @@ def run(args, make, start, name):
         node = make()
         executor.add_node(node)
         start(node)
-        executor.spin()
+        # spin() waits without a timeout and leaves it only on the wake-up of a shutdown; under
+        # load a SIGTERM after a lifecycle transition was seen to leave it waiting for good
+        # (the test's faulthandler dump). Look at the context every 0.2 s, as the pump does.
+        while executor.context.ok():
+            executor.spin_once(timeout_sec=_SPIN_WAKE_S)
     except FramesKinError as exc:
         print(f'{name}: configuration error: {exc}', file=sys.stderr)
         return 2
