@@ -38,9 +38,8 @@ class Lifecycle:
             assert any(self._answered(client, req) for _ in range(10)), f'{client.srv_name} never answered'
 
     def _answered(self, client, req, timeout=2.0):
-        import rclpy
         fut = client.call_async(req)
-        rclpy.spin_until_future_complete(self.ros, fut, timeout_sec=timeout)
+        self.c.spin(timeout, fut.done)
         return fut.done()
 
     def state(self):

@@ -161,7 +161,17 @@ def test_service_fuzz(ros):
     known = {**world, **body}
     names = list(known) + ['', 'x' * 5000, 'nö_ünïcode_帧', '/ned', 'ned ', '\t']
     vals = [0.0, 1.0, -2.5, 1e3, -1e308, 1e308, math.nan, math.inf, -math.inf, 1e-320]
+    from rclpy.executors import SingleThreadedExecutor
     node = ros.create_node('fuzzer')
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+
+    def wait(fut, timeout):
+        # the node's own executor, spun until the reply: rclpy.spin_until_future_complete gets
+        # slower with every call (docs/node.md), 1500 calls took minutes on a loaded machine
+        t_end = time.monotonic() + timeout
+        while not fut.done() and time.monotonic() < t_end:
+            ex.spin_once(timeout_sec=0.05)
     checked = 0
     try:
         cli = node.create_client(TransformVector, 'transform_vector')
@@ -172,7 +182,7 @@ def test_service_fuzz(ros):
         # node answers before the fuzzing counts anything.
         for _ in range(10):
             fut = cli.call_async(TransformVector.Request(source_frame='ned', target_frame='enu'))
-            ros.spin_until_future_complete(node, fut, timeout_sec=2)
+            wait(fut, 2.0)
             if fut.done():
                 break
             cli.remove_pending_request(fut)
@@ -191,7 +201,7 @@ def test_service_fuzz(ros):
                 r.point.x, r.point.y, r.point.z = (rng.choice(vals) for _ in range(3))
             r.stamp.sec, r.stamp.nanosec = rng.choice([0, 0, 0, 1, 2 ** 31 - 1]), rng.choice([0, 999_999_999])
             fut = cli.call_async(r)
-            ros.spin_until_future_complete(node, fut, timeout_sec=5)
+            wait(fut, 5.0)
             res = fut.result()
             assert res is not None, f'request {k} unanswered'
             answered += 1
@@ -221,6 +231,7 @@ def test_service_fuzz(ros):
         assert answered == 1500 and proc.proc.poll() is None
         assert checked > 300, checked                             # valid requests were in the mix
     finally:
+        ex.shutdown()
         node.destroy_node()
         _, rc, out, err = proc.stop()
     assert 'Traceback' not in err

@@ -136,9 +136,10 @@ class Client:
 
     def call(self, client, req, timeout=10.0):
         """One service call, waited on."""
-        import rclpy
         fut = client.call_async(req)
-        rclpy.spin_until_future_complete(self.node, fut, timeout_sec=timeout)
+        # spun as ``spin`` spins: rclpy.spin_until_future_complete leaves a task on the
+        # executor at every call and gets slower with each (docs/node.md)
+        self.spin(timeout, fut.done)
         assert fut.done(), 'service call timed out'
         return fut.result()
 
