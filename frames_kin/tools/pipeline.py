@@ -11,10 +11,10 @@ from ..core.processing import Result, run as _run
 __all__ = ['Result', 'run']
 
 
-def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=(), prog='frames-kin-replay'):
+def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=(), prog='frames-kin-replay', offline=False):
     """``core.processing.run`` for a tool (see there); warnings go to stderr."""
     try:
-        res = _run(imu, params, frames_file, initial_q=initial_q, mag=mag, tf_static=tf_static)
+        res = _run(imu, params, frames_file, initial_q=initial_q, mag=mag, tf_static=tf_static, offline=offline)
     except FramesKinError as exc:
         raise ToolError(str(exc)) from None
     for w in res.warnings:

@@ -7,6 +7,10 @@ start-up checks; the sensor frame and its mounting (an unknown frame is counted,
 value passes to the integrator's and the filter's own rules); the integrator (``correction:
 none``) or the filter, in C where built (bit for bit the per-sample path); the outputs of
 every accepted sample and the ``output_decimation`` choice of those that go out.
+
+``offline=True`` (frames-kin-replay --offline) puts ``attitude.offline.offline_run`` in the
+filter's place: the same samples accepted, every attitude estimated from the whole recording
+(acausal), every other rule as above.
 """
 import numpy as np
 
@@ -20,7 +24,9 @@ from .tf_out import TfOut
 from ..attitude.batch import filter_run, propagate
 from ..attitude.integrator import ACCEPTED_STATUSES
 from ..attitude.mag_calibration import correct, from_params
+from ..attitude.offline import offline_run
 from ..config import aiding_config, config_errors, defaults, explicit_initial, integrator_config
+from ..errors import ConfigError
 from ..frames.frames_config import load_frames
 from ..frames.tf_ingest import for_params, published_static, replaced_text, static_edges, TfRejected
 from ..geometry.euler import euler321_from_quaternion
@@ -36,7 +42,8 @@ class Result:
     ``w`` (N, 3) rad/s, ``frames`` and ``q_mount`` of the sensor, ``q_imu_world`` (the sensor
     frame in world_frame, for truth comparisons), ``stddev`` (N, 2) rad or None; ``counts``
     (the node's ``count_*``), ``integrated``, ``params``, ``tree``, ``static_out`` (the /tf_static
-    edges of publish_tf_static: the frames file's less those the input's /tf_static has), ``warnings``."""
+    edges of publish_tf_static: the frames file's less those the input's /tf_static has), ``warnings``,
+    ``offline`` (the attitudes are the acausal estimate of ``attitude.offline``)."""
 
     def __init__(self, **kw):
         """Plain attribute bag."""
@@ -96,7 +103,7 @@ def _arrival(imu, idx, mag, keep):
     return np.maximum.accumulate(np.searchsorted(ri[idx], rm[keep], side='right'))
 
 
-def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
+def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=(), offline=False):
     """A recording through the node's rules; returns a ``Result``.
 
     ``imu``: columns of an Imu topic (``stamps`` (N,) int ns, ``rates``, ``accel`` (N, 3) in the
@@ -105,7 +112,8 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
     one; ``mag``: columns of a MagneticField topic (``stamps``, ``fields``, ``frame_ids``) for
     ``gravity_mag``, queued as they arrive (their ``record_ns`` against the IMU's, where both
     have them: as ``frames-kin-play`` delivers them to a node); ``tf_static``: (parent, child,
-    p, q) edges taken as the node takes /tf_static with ``tf_listen``. Raises FramesKinError
+    p, q) edges taken as the node takes /tf_static with ``tf_listen``; ``offline``: the
+    offline estimate instead of the filter (needs a correction). Raises FramesKinError
     (ConfigError for parameters and frames).
     """
     p = defaults()
@@ -116,6 +124,9 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
         p['initial_euler_deg'] = [0.0, 0.0, 0.0]
     cfg, aid = integrator_config(p), aiding_config(p)
     config_errors(p)
+    if offline and aid.correction == 'none':
+        raise ConfigError("offline: needs correction 'gravity' or 'gravity_mag' (with none there is "
+                          'nothing to smooth: the gyro alone is the same forward or backward)')
     counts, warnings = {}, []
     tree, static_out = _tree(p, frames_file, tf_static if p['tf_listen'] else (), counts, warnings)
     check_frames(tree, p)
@@ -147,10 +158,11 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
             ms, mf = mag.stamps[mk], rotate_rows(mq[mk], fields)
             n_mag_unknown = int(np.count_nonzero(~mk))
             mb = _arrival(imu, idx, mag, mk)
-        q, status, w, stddev, c = filter_run(
+        out = (offline_run if offline else filter_run)(
             imu.stamps[idx], rates, cfg, aid, accel=accel, rates_valid=imu.rates_valid[idx],
             mag_stamps=ms, mag_fields=mf, explicit_initial=explicit_initial(p), initial_q=initial_q,
             mag_before=mb)
+        q, status, w, stddev, c = out[:5]
         counts.update(c)
         counts['mag_unknown_frame'] = n_mag_unknown
     status = status.astype(str)
@@ -169,4 +181,4 @@ def run(imu, params, frames_file, initial_q=None, mag=None, tf_static=()):
                   q_mount=q_mount, q_imu_world=multiply_arrays(q, q_mount),
                   stddev=None if stddev is None else stddev[pub],
                   counts=counts, integrated=int(np.count_nonzero(np.isin(status, _INTEGRATED))), params=p,
-                  tree=tree, static_out=static_out, warnings=warnings)
+                  tree=tree, static_out=static_out, warnings=warnings, offline=bool(offline))

@@ -19,6 +19,7 @@ EPILOG = """examples:
   frames-kin-replay in_bag --truth-topic /ground_truth/pose --init-from-truth \\
       --bias-from-rest 30 --tolerance-deg 9 --at 46,66,96,156 --plot err.png
   frames-kin-replay in_bag --truth-topic /ground_truth/pose --estimate-time-offset
+  frames-kin-replay in_bag --offline --output reference_bag    # correction on in --params
 """
 
 
@@ -81,6 +82,10 @@ def parser():
     ap.add_argument('--bias-from-rest', type=_positive, metavar='SECONDS',
                     help='estimate the gyro bias over this rest period at the start of the bag '
                     '(sets bias_estimation_duration)')
+    ap.add_argument('--offline', action='store_true',
+                    help='the offline (acausal) estimate: every attitude from the whole bag, future samples '
+                    'included (forward-backward bias, smoothed inclination and heading); a reference for '
+                    'bags without truth, not what the node publishes (needs correction gravity or gravity_mag)')
     ap.add_argument('--estimate-time-offset', action='store_true',
                     help='estimate gyro_time_offset against --truth-topic and print it (alone: only that)')
     ap.add_argument('--tolerance-deg', type=_nonneg, default=None,

@@ -26,6 +26,8 @@ def compare_outputs(args, res, truth, others=()):
     else:
         ref_t, ref_q, _ = truth
         est_q, label = res.q_imu_world, f'truth {args.truth_topic}'
+    if getattr(res, 'offline', False):
+        label += ' (offline estimate, acausal)'
     measure = compared(args, res.params)
     if measure == 'inclination':
         label += ' (inclination only: with correction gravity the heading is unobservable)'

@@ -86,11 +86,13 @@ def replay(args):
     q0 = None
     if args.init_from_truth:
         q0, imu = start_from_truth(args, imu, truth, params, frames)
-    res = pipeline.run(imu, params, frames, initial_q=q0, mag=mag, tf_static=tf_static)
+    res = pipeline.run(imu, params, frames, initial_q=q0, mag=mag, tf_static=tf_static, offline=args.offline)
     corr = res.params['correction']
     print(f'frames-kin-replay: {len(imu.stamps)} IMU messages, {len(res.stamps)} attitudes '
           f'({res.params["integrator"]}, {resolved_rate_model(res.params)} rates'
-          + (f', correction {corr}' if corr != 'none' else '') + '); counts: '
+          + (f', correction {corr}' if corr != 'none' else '')
+          + (', OFFLINE: acausal, each attitude from the whole bag (not what the node publishes)'
+             if res.offline else '') + '); counts: '
           + ', '.join(f'{k} {v}' for k, v in sorted(res.counts.items()) if v))
     if args.bias_from_rest is not None and res.integrated == 0:
         span = (imu.stamps[-1] - imu.stamps[0]) * 1e-9 if len(imu.stamps) else 0.0
