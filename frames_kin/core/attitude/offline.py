@@ -14,8 +14,7 @@ The steps, each over the whole recording (arrays in, arrays out):
 3. the gyro re-integrated with that bias (``batch.propagate``, the integrator's own rules):
    a strapdown attitude ``q_frd_gyr`` whose error is a slowly varying rotation;
 4. inclination: the specific force rotated into the strapdown frame and smoothed there with a
-   zero-phase (two-sided) kernel, shorter while the body turns fast, each sample turned so
-   that the smoothed direction is up;
+   zero-phase (two-sided) kernel, each sample turned so that the smoothed direction is up;
 5. heading: the field levelled with that 6D attitude, samples whose norm or dip is off the
    recording's own median dropped, its horizontal direction smoothed the same way, and the
    attitude turned about down to the declination.
@@ -41,28 +40,24 @@ _SEGMENT_START = ('time_jump_reset', 'gap_restart')
 
 @dataclass(frozen=True)
 class OfflineOptions:
-    """The smoother's time scales (s, 1-sigma of the zero-phase near-Gaussian kernels).
+    """The smoother's time scales (s, 1-sigma of its zero-phase near-Gaussian kernels).
 
     ``bias_smoothing``: of the fused gyro bias; ``incl_smoothing``: of the specific-force
-    direction in the strapdown frame while still, ``incl_smoothing_rotating`` while turning
-    fast (gyro scale and axis errors grow with the angle turned, so the strapdown frame is
-    trusted over less time; the two are mixed with weight ``|w| / (|w| + rotation_rate)``,
-    ``rotation_rate`` rad/s, |w| smoothed); ``heading_smoothing``: of the levelled field's
-    direction (longer than a causal filter's: the two-pass bias keeps the heading from
-    drifting, and magnetic errors that change with the attitude average out).
+    direction in the strapdown frame (VQF's accelerometer time constant, 3 s: without lag the
+    same window tracks the strapdown drift better); ``heading_smoothing``: of the levelled
+    field's direction, much longer than a causal filter's: the two-pass bias keeps the heading
+    from drifting, and magnetic errors that change with the attitude average out over it.
     """
 
     bias_smoothing: float = 5.0
     incl_smoothing: float = 3.0
-    incl_smoothing_rotating: float = 1.5
-    rotation_rate: float = 1.0
     heading_smoothing: float = 30.0
 
     def __post_init__(self):
-        """Every time scale finite and >= 0, the rate > 0 (ConfigError naming the field)."""
+        """Every time scale a finite number >= 0 (ConfigError naming the field)."""
         for k, v in vars(self).items():
-            if not (isinstance(v, (int, float)) and 0.0 <= v < math.inf) or (k == 'rotation_rate' and v <= 0.0):
-                raise ConfigError(f'OfflineOptions.{k} = {v!r}: must be a finite number >= 0 (rotation_rate > 0)')
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and 0.0 <= v < math.inf):
+                raise ConfigError(f'OfflineOptions.{k} = {v!r}: must be a finite number of seconds >= 0')
 
 
 def offline_run(stamps_ns, rates, config, aiding, accel, rates_valid=None, mag_stamps=None, mag_fields=None,
@@ -153,7 +148,7 @@ def _segment(st, r, f, ms, mf, q0, b_f, sd_f, s_f, config, aiding, opt):
     sd = 1.0 / np.sqrt(1.0 / np.maximum(sd_f, 1e-12) ** 2 + 1.0 / np.maximum(sd_b[::-1], 1e-12) ** 2)
     cfg = replace(config, gyro_bias=(0.0, 0.0, 0.0), bias_estimation_duration=0.0)
     q_g, _, w = propagate(st, r - bias, cfg, initial_q=tuple(q0), with_rates=True)
-    q = multiply_arrays(_incl_correction(q_g, f, w, sigma, opt), q_g)
+    q = multiply_arrays(_incl_correction(q_g, f, sigma(opt.incl_smoothing)), q_g)
     if ms is not None:
         q = multiply_arrays(_heading_correction(st, q, ms, mf, aiding, sigma(opt.heading_smoothing)), q)
     return q, w, sd, bias
@@ -178,13 +173,10 @@ def _box(x, half):
     return (c[2 * half + 1:] - c[:n]) / (2 * half + 1)
 
 
-def _incl_correction(q_g, f, w, sigma, opt):
+def _incl_correction(q_g, f, sigma):
     # (N, 4) rotations from the left that turn the smoothed strapdown specific-force direction
-    # up (-z): the short and long smoothings mixed by how fast the body turns
-    u = rotate_vector(np.ascontiguousarray(q_g), np.ascontiguousarray(f))
-    rate = _smooth(np.linalg.norm(w, axis=1)[:, None], sigma(opt.incl_smoothing))
-    k = rate / (rate + opt.rotation_rate)
-    u = k * _smooth(u, sigma(opt.incl_smoothing_rotating)) + (1.0 - k) * _smooth(u, sigma(opt.incl_smoothing))
+    # up (-z): there the accelerations of a body that comes back average out
+    u = _smooth(rotate_vector(np.ascontiguousarray(q_g), np.ascontiguousarray(f)), sigma)
     u /= np.linalg.norm(u, axis=1)[:, None]
     cw = np.sqrt(np.maximum(0.5 * (1.0 - u[:, 2]), 1e-18))
     return np.stack((cw, -0.5 * u[:, 1] / cw, 0.5 * u[:, 0] / cw, np.zeros(len(u))), axis=1)
