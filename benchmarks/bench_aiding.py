@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Issue 15: gravity and magnetometer aiding on the shared BROAD trials, side by side with vqf,
 imufusion and ahrs (Madgwick, Mahony; Madgwick at beta 0.1 stands for imu_tools' node), with
-BROAD's metrics; and the cost per sample against correction none."""
+BROAD's metrics; and the cost per sample against correction none. Issue 29: the offline
+(acausal) estimate against vqf's offline mode and our online filter, same runs."""
 import math
 import pathlib
 import time
@@ -133,6 +134,13 @@ def run():
                    'sample with truth): inclination for the 6D estimators (frames_kin gravity), total for the 9D ones '
                    '(frames_kin gravity_mag); the same runs as above. Plotted for every estimator: '
                    '[broad_02](figures/aiding_broad_02.png), [broad_11](figures/aiding_broad_11.png).')
+    off_t = Table('Offline estimate (issue 29)',
+                  "frames-kin-replay --offline (core.attitude.offline) on the BROAD trials, BROAD's metrics as above "
+                  '(RMS deg over the movement samples with truth), through the replay pipeline with the shipped '
+                  'defaults and `correction` as the only setting; against vqf.offlineVQF with its defaults and our '
+                  'online filter, in the same run. Targets: ahead of vqf offline (ratio < 1) and at least 10% better '
+                  'than online (<= 0.9x). Speed: samples per second of the whole offline estimate (both passes, '
+                  'the re-integration, the smoothing) on the core arrays of broad_02, gravity_mag, best of 3.')
     figures = HERE.parent / 'docs' / 'figures'
     figures.mkdir(exist_ok=True)
     frames = share_file('config', 'frames.yaml')
@@ -146,6 +154,10 @@ def run():
             R = R_ENU_NED * _wxyz(res.q_imu_world)
             ours[corr] = score(imu.stamps, R, truth, meta, res.index)
             curves.append((f'frames_kin {corr}', over_time(res.stamps, R, truth), int(corr == 'gravity_mag')))
+        offline = {}
+        for corr in ('gravity', 'gravity_mag'):
+            res = pipeline.run(imu, {'correction': corr}, frames, mag=mag, offline=True)
+            offline[corr] = score(imu.stamps, R_ENU_NED * _wxyz(res.q_imu_world), truth, meta, res.index)
         rotations = peers(imu, mag, meta)
         figs = {k: (score(imu.stamps, r9, truth, meta), score(imu.stamps, r6, truth, meta))
                 for k, (r9, r6) in rotations.items()}
@@ -187,6 +199,15 @@ def run():
             acc_t.add(f'{short} gravity_mag total / heading; gravity inclination',
                       f'{gm[0]:.3f} / {gm[1]:.3f}; {g:.3f}', f'{k}: {f9[0]:.3f} / {f9[1]:.3f}; {f6[2]:.3f}',
                       f'{gm[0] / f9[0]:.2f}x / {gm[1] / f9[1]:.2f}x; {g / f6[2]:.2f}x', '-', None)
+        vo9, vo6 = figs['vqf offline (acausal)']
+        og, ogm = offline['gravity'][2], offline['gravity_mag']
+        for label, o, on_, v in (('gravity: inclination', og, g, vo6[2]),
+                                 ('gravity_mag: total', ogm[0], gm[0], vo9[0]),
+                                 ('gravity_mag: heading', ogm[1], gm[1], vo9[1])):
+            off_t.add(f'{short} offline {label}', f'{o:.4f}', f'vqf offline {v:.4f}', f'{o / v:.3f}x', '< 1.0x',
+                      o < v)
+            off_t.add(f'{short} offline {label}', f'{o:.4f}', f'ours online {on_:.4f}', f'{o / on_:.3f}x',
+                      '<= 0.9x', o <= 0.9 * on_)
         if name != BROAD[0]:
             continue
         body = Rotation.from_rotvec([math.pi, 0.0, 0.0])
@@ -212,6 +233,18 @@ def run():
         vqf.VQF(1.0 / meta['timing']['sample_rate_hz']).updateBatch(
             np.ascontiguousarray(imu.rates), np.ascontiguousarray(imu.accel), np.ascontiguousarray(mag.fields * 1e6))
         vqf_s = (time.perf_counter() - t0) / n
+        from frames_kin.core.attitude.offline import offline_run
+        aid_gm = AidingConfig(correction='gravity_mag')
+        off_s = per_run(lambda: offline_run(imu.stamps, rates, cfg, aid_gm, acc, mag_stamps=mag.stamps,
+                                            mag_fields=mag_b), repeat=3)[0]
+        t0 = time.perf_counter()
+        vqf.offlineVQF(np.ascontiguousarray(imu.rates), np.ascontiguousarray(imu.accel),
+                       np.ascontiguousarray(mag.fields * 1e6), 1.0 / meta['timing']['sample_rate_hz'])
+        vqf_off_s = time.perf_counter() - t0
+        off_t.add('offline gravity_mag, samples/s', f'{n / off_s:.0f}', f'vqf offline {n / vqf_off_s:.0f}',
+                  f'{vqf_off_s / off_s:.2f}x faster', '>= 100 000 /s', n / off_s >= 1e5)
+        off_t.add('offline gravity_mag against the online filter (time per sample)', f'{off_s / n * 1e6:.2f} us',
+                  f'online {gm_t[0] / n * 1e6:.2f} us', f'{off_s / gm_t[0]:.2f}x', '-', None)
         for label, t in (('gravity', grav_t), ('gravity_mag', gm_t)):
             cost_t.add(f'correction {label}', f'{t[0] / n * 1e6:.2f} us', f'none {none_t[0] / n * 1e6:.2f} us',
                        f'{t[0] / none_t[0]:.2f}x', '<= 2x', t[0] <= 2 * none_t[0])
@@ -220,4 +253,4 @@ def run():
         cost_t.add('correction gravity_mag, compiled loop against the Python loop (one run)',
                    f'{gm_t[0] / n * 1e6:.2f} us', f'Python {py_s / n * 1e6:.1f} us', f'{py_s / gm_t[0]:.0f}x faster',
                    '-', None)
-    return [acc_t, time_t, cost_t]
+    return [acc_t, time_t, cost_t, off_t]

@@ -86,10 +86,10 @@ def offline_run(stamps_ns, rates, config, aiding, accel, rates_valid=None, mag_s
     st = np.asarray(stamps_ns, dtype=np.int64)
     r, f = np.asarray(rates, dtype=float), np.asarray(accel, dtype=float)
     bias = r - w
-    ok = np.nonzero(np.isin(status, _USED))[0]
+    ok = np.nonzero(_any_of(status, _USED))[0]
     good = np.all(np.isfinite(r[ok]), axis=1) & np.all(np.isfinite(f[ok]), axis=1) & (np.abs(f[ok]).sum(axis=1) > 0.0)
     ok = ok[good]                         # accepted, with a usable specific force
-    starts = np.nonzero(np.isin(status[ok], _SEGMENT_START))[0]
+    starts = np.nonzero(_any_of(status[ok], _SEGMENT_START))[0]
     bounds = np.concatenate(([0], starts[starts > 0], [len(ok)]))
     use_mag = aiding.correction == 'gravity_mag' and mag_stamps is not None and len(mag_stamps) > 0
     ms = np.asarray(mag_stamps, dtype=np.int64) if use_mag else None
@@ -109,6 +109,14 @@ def offline_run(stamps_ns, rates, config, aiding, accel, rates_valid=None, mag_s
 _USED = ACCEPTED_STATUSES + ('awaiting_heading',)
 #: statuses where the filter started again: the estimate is made in separate stretches
 _SEGMENT_START = ('time_jump_reset', 'gap_restart')
+
+
+def _any_of(status, names):
+    # (N,) bool: the status is one of ``names`` (a few comparisons: faster than np.isin on strings)
+    out = np.zeros(len(status), dtype=bool)
+    for name in names:
+        out |= status == name
+    return out
 
 
 def _segment_mag(st, ms, mf):
@@ -136,7 +144,7 @@ def _segment(st, r, f, ms, mf, q0, b_f, sd_f, s_f, config, aiding, opt):
     kw = {} if ms is None else {'mag_stamps': mirror - ms[::-1], 'mag_fields': mf[::-1]}
     _, s_b, w_b, sd_b, _ = filter_run(mirror - st[::-1], -r[::-1], cfg_b, aiding, accel=f[::-1], **kw)
     b_b = (r[::-1] + w_b)[::-1]                         # its bias is -b: -(-r - w)
-    ok_f, ok_b = np.isin(s_f, ACCEPTED_STATUSES), np.isin(s_b, ACCEPTED_STATUSES)[::-1]
+    ok_f, ok_b = _any_of(s_f, ACCEPTED_STATUSES), _any_of(s_b, ACCEPTED_STATUSES)[::-1]
     # each pass's weight: the information it has gathered since it began, which saturates at
     # the bias forgetting time (an estimator that forgets holds about that much of the past)
     T = max(aiding.bias_forgetting_time, 1e-3)
@@ -199,7 +207,8 @@ def _heading_correction(st, q6, ms, mf, aiding, sigma):
     if not use.any():
         return np.tile([1.0, 0.0, 0.0, 0.0], (len(st), 1))
     acc = np.zeros((len(st), 3))          # sums of unit horizontal directions at the IMU samples, and counts
-    np.add.at(acc, k[use], np.stack((m[use, 0] / h[use], m[use, 1] / h[use], np.ones(int(use.sum()))), axis=1))
+    for j, v in enumerate((m[use, 0] / h[use], m[use, 1] / h[use], np.ones(int(use.sum())))):
+        acc[:, j] = np.bincount(k[use], weights=v, minlength=len(st))
     acc = _smooth(acc, sigma)
     have = np.nonzero(acc[:, 2] > 1e-9)[0]
     i = np.arange(len(st))
