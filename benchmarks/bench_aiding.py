@@ -242,7 +242,7 @@ def run():
                        np.ascontiguousarray(mag.fields * 1e6), 1.0 / meta['timing']['sample_rate_hz'])
         vqf_off_s = time.perf_counter() - t0
         off_t.add('offline gravity_mag, samples/s', f'{n / off_s:.0f}', f'vqf offline {n / vqf_off_s:.0f}',
-                  f'{vqf_off_s / off_s:.2f}x faster', '>= 100 000 /s', n / off_s >= 1e5)
+                  f'{off_s / vqf_off_s:.2f}x its time', '>= 100 000 /s', n / off_s >= 1e5)
         off_t.add('offline gravity_mag against the online filter (time per sample)', f'{off_s / n * 1e6:.2f} us',
                   f'online {gm_t[0] / n * 1e6:.2f} us', f'{off_s / gm_t[0]:.2f}x', '-', None)
         for label, t in (('gravity', grav_t), ('gravity_mag', gm_t)):

@@ -86,15 +86,13 @@ def offline_run(stamps_ns, rates, config, aiding, accel, rates_valid=None, mag_s
     st = np.asarray(stamps_ns, dtype=np.int64)
     r, f = np.asarray(rates, dtype=float), np.asarray(accel, dtype=float)
     bias = r - w
-    ok = np.nonzero(_any_of(status, _USED))[0]
-    good = np.all(np.isfinite(r[ok]), axis=1) & np.all(np.isfinite(f[ok]), axis=1) & (np.abs(f[ok]).sum(axis=1) > 0.0)
-    ok = ok[good]                         # accepted, with a usable specific force
+    fn = np.abs(f).sum(axis=1)            # accepted, with a usable specific force
+    ok = np.nonzero(_any_of(status, _USED) & np.isfinite(r.sum(axis=1)) & np.isfinite(fn) & (fn > 0.0))[0]
     starts = np.nonzero(_any_of(status[ok], _SEGMENT_START))[0]
     bounds = np.concatenate(([0], starts[starts > 0], [len(ok)]))
     use_mag = aiding.correction == 'gravity_mag' and mag_stamps is not None and len(mag_stamps) > 0
     ms = np.asarray(mag_stamps, dtype=np.int64) if use_mag else None
     mf = np.asarray(mag_fields, dtype=float) if use_mag else None
-    q, w, sd = q.copy(), w.copy(), sd.copy()
     for a, b in zip(bounds[:-1], bounds[1:]):
         seg = ok[a:b]
         if len(seg) < 3:
