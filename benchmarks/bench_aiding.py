@@ -140,7 +140,8 @@ def run():
                   'defaults and `correction` as the only setting; against vqf.offlineVQF with its defaults and our '
                   'online filter, in the same run. Targets: ahead of vqf offline (ratio < 1) and at least 10% better '
                   'than online (<= 0.9x). Speed: samples per second of the whole offline estimate (both passes, '
-                  'the re-integration, the smoothing) on the core arrays of broad_02, gravity_mag, best of 3.')
+                  'the re-integration, the smoothing) on the core arrays of broad_02, gravity_mag, best of 3 (vqf '
+                  'offline likewise).')
     figures = HERE.parent / 'docs' / 'figures'
     figures.mkdir(exist_ok=True)
     frames = share_file('config', 'frames.yaml')
@@ -237,10 +238,8 @@ def run():
         aid_gm = AidingConfig(correction='gravity_mag')
         off_s = per_run(lambda: offline_run(imu.stamps, rates, cfg, aid_gm, acc, mag_stamps=mag.stamps,
                                             mag_fields=mag_b), repeat=3)[0]
-        t0 = time.perf_counter()
-        vqf.offlineVQF(np.ascontiguousarray(imu.rates), np.ascontiguousarray(imu.accel),
-                       np.ascontiguousarray(mag.fields * 1e6), 1.0 / meta['timing']['sample_rate_hz'])
-        vqf_off_s = time.perf_counter() - t0
+        vqf_in = [np.ascontiguousarray(x) for x in (imu.rates, imu.accel, mag.fields * 1e6)]
+        vqf_off_s = per_run(lambda: vqf.offlineVQF(*vqf_in, 1.0 / meta['timing']['sample_rate_hz']), repeat=3)[0]
         off_t.add('offline gravity_mag, samples/s', f'{n / off_s:.0f}', f'vqf offline {n / vqf_off_s:.0f}',
                   f'{off_s / vqf_off_s:.2f}x its time', '>= 100 000 /s', n / off_s >= 1e5)
         off_t.add('offline gravity_mag against the online filter (time per sample)', f'{off_s / n * 1e6:.2f} us',
