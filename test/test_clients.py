@@ -114,6 +114,51 @@ def test_no_server_and_timeout_are_typed(ros):
         fc.destroy()
 
 
+def test_a_late_reply_is_not_the_answer_to_the_next_call(ros):
+    # a stand-in transform_vector server in this process that answers its first call after the
+    # client's timeout: the second call must get its own answer (its vector echoed), not the
+    # late reply to the first, which arrives while it waits
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from frames_kin.ros.client import FrameClient, ServiceTimeout
+    from frames_kin_interfaces.srv import TransformVector
+    server = rclpy.create_node('late_transform_vector', context=ros.context)
+    calls = []
+
+    def answer(req, res):
+        calls.append(req.vector.x)
+        if len(calls) == 1:
+            time.sleep(1.5)                      # past the first call's 0.3 s
+        res.success = True
+        res.vector.x, res.vector.y, res.vector.z = req.vector.x, req.vector.y, req.vector.z
+        return res
+    server.create_service(TransformVector, 'late_tv', answer)
+    ex = SingleThreadedExecutor(context=ros.context)
+    ex.add_node(server)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ex.spin_once(timeout_sec=0.05)
+    th = threading.Thread(target=spin, daemon=True)
+    th.start()
+    fc = FrameClient(ros, service='late_tv')
+    try:
+        assert fc.wait_for_service(10.0)
+        with pytest.raises(ServiceTimeout):
+            fc.transform_vector('a', 'b', (1.0, 0.0, 0.0), timeout=0.3)
+        # sent while the server still sleeps on the first: its reply to the first comes first
+        assert fc.transform_vector('a', 'b', (2.0, 0.0, 0.0), timeout=10.0) == (2.0, 0.0, 0.0)
+        assert fc.transform_vector('a', 'b', (3.0, 0.0, 0.0), timeout=10.0) == (3.0, 0.0, 0.0)
+        assert calls == [1.0, 2.0, 3.0]
+    finally:
+        fc.destroy()
+        stop.set()
+        th.join(timeout=5)
+        ex.remove_node(server)
+        server.destroy_node()
+
+
 def test_frame_listener_answers_locally_like_the_service(ros, running):
     from frames_kin.ros.client import FrameListener
     c = running.c
