@@ -105,7 +105,7 @@ def test_gravity_mag_node_equals_the_batch_path(ros, with_mag):
             took = [s for s in seen if s is not None and not s.startswith('no imu/mag samples')]
             assert took and took[-1] in ('applied', 'disturbed: rejected'), seen
             assert v['mag_status'] in took[-1:] + [f'no imu/mag samples in the last period ({len(stamps)} before): '
-                                                  'gravity only'], v['mag_status']
+                                                   'gravity only'], v['mag_status']
             taken = int(v['count_mag_applied']) + int(v['count_mag_rejected'])
             assert taken == counts['mag_applied'] + counts['mag_rejected']
         else:
