@@ -18,14 +18,14 @@
   edits:
     - {file: frames_kin/core/attitude/mag_heading.py, old: "k /= self.rejection_factor", new: "k *= self.rejection_factor"}
     - {file: frames_kin/core/_filter.c, old: "k /= g->rejection_factor;", new: "k *= g->rejection_factor;"}
-  tests: [test/test_mag_heading.py, test/test_filter_kernel.py]
+  tests: [test/test_mag_heading.py]
 - id: mag-rejection-payback-sign
   kind: filter branch only a long disturbance reaches
   why: undisturbed time adds to the spent budget instead of paying it back
   edits:
     - {file: frames_kin/core/attitude/mag_heading.py, old: "self.reject_t = max(self.reject_t - self.rejection_factor * dt, 0.0)", new: "self.reject_t = max(self.reject_t + self.rejection_factor * dt, 0.0)"}
     - {file: frames_kin/core/_filter.c, old: "g->reject_t = PMAX(g->reject_t - g->rejection_factor * dt, 0.0);", new: "g->reject_t = PMAX(g->reject_t + g->rejection_factor * dt, 0.0);"}
-  tests: [test/test_mag_heading.py, test/test_aiding.py::test_a_magnetic_disturbance_is_rejected, test/test_filter_kernel.py]
+  tests: [test/test_mag_heading.py, test/test_aiding.py::test_a_magnetic_disturbance_is_rejected]
 - id: mag-norm-threshold-unscaled
   kind: threshold read wrongly
   why: the relative norm threshold compared as an absolute one (no factor of the reference norm)
@@ -40,10 +40,11 @@
   tests: [test/test_mag_heading.py, test/test_aiding.py::test_a_magnetic_disturbance_is_rejected]
 - id: mag-declination-sign
   kind: sign
-  why: the declination subtracted instead of added
+  why: the declination subtracted instead of added (both twins)
   edits:
     - {file: frames_kin/core/attitude/mag_heading.py, old: "dis = _wrap(self.declination - math.atan2(m[1], m[0]) - self.delta)", new: "dis = _wrap(-self.declination - math.atan2(m[1], m[0]) - self.delta)"}
-  tests: [test/test_aiding.py::test_declination_turns_the_heading, test/test_mag_heading.py]
+    - {file: frames_kin/core/_filter.c, old: "double dis = wrap(g->declination - atan2(m[1], m[0]) - g->delta);", new: "double dis = wrap(-g->declination - atan2(m[1], m[0]) - g->delta);"}
+  tests: [test/test_aiding.py::test_declination_turns_the_heading, test/test_mag_heading.py::test_the_declination_turns_the_heading]
 # -- core/attitude: rest detector (rest.py and its C twin) ----------------------------------------
 - id: rest-accel-threshold-unsquared
   kind: threshold read wrongly
@@ -51,28 +52,28 @@
   edits:
     - {file: frames_kin/core/attitude/rest.py, old: "if d0 * d0 + d1 * d1 + d2 * d2 >= self.accel_threshold * self.accel_threshold:", new: "if d0 * d0 + d1 * d1 + d2 * d2 >= self.accel_threshold:"}
     - {file: frames_kin/core/_filter.c, old: "if (d0 * d0 + d1 * d1 + d2 * d2 >= r->accel_threshold * r->accel_threshold) {", new: "if (d0 * d0 + d1 * d1 + d2 * d2 >= r->accel_threshold) {"}
-  tests: [test/test_rest.py, test/test_filter_kernel.py]
+  tests: [test/test_rest.py]
 - id: rest-gyro-threshold-unsquared
   kind: threshold read wrongly
   why: a squared distance compared with the unsquared gyro threshold
   edits:
     - {file: frames_kin/core/attitude/rest.py, old: "if (d0 * d0 + d1 * d1 + d2 * d2 >= self.gyro_threshold * self.gyro_threshold", new: "if (d0 * d0 + d1 * d1 + d2 * d2 >= self.gyro_threshold"}
     - {file: frames_kin/core/_filter.c, old: "if (d0 * d0 + d1 * d1 + d2 * d2 >= r->gyro_threshold * r->gyro_threshold", new: "if (d0 * d0 + d1 * d1 + d2 * d2 >= r->gyro_threshold"}
-  tests: [test/test_rest.py, test/test_filter_kernel.py]
+  tests: [test/test_rest.py]
 - id: rest-min-duration-halved
   kind: threshold read wrongly
   why: rest declared after half of rest_min_duration
   edits:
     - {file: frames_kin/core/attitude/rest.py, old: "if self.steady_t >= self.min_duration:", new: "if self.steady_t >= 0.5 * self.min_duration:"}
     - {file: frames_kin/core/_filter.c, old: "if (r->steady_t >= r->min_duration)", new: "if (r->steady_t >= 0.5 * r->min_duration)"}
-  tests: [test/test_rest.py, test/test_filter_kernel.py]
+  tests: [test/test_rest.py]
 - id: rest-max-rate-ignored
   kind: threshold read wrongly
   why: a slow steady turn taken for rest (the max_rate bound ten times too wide)
   edits:
     - {file: frames_kin/core/attitude/rest.py, old: "m = self.max_rate", new: "m = 10.0 * self.max_rate"}
     - {file: frames_kin/core/_filter.c, old: "double m = r->max_rate;", new: "double m = 10.0 * r->max_rate;"}
-  tests: [test/test_rest.py, test/test_filter_kernel.py]
+  tests: [test/test_rest.py]
 # -- core/attitude: aiding (aiding.py and its C twin) ---------------------------------------------
 - id: cov-heading-growth-doubled
   kind: covariance too large
@@ -87,28 +88,28 @@
   edits:
     - {file: frames_kin/core/attitude/aiding.py, old: "self._P_incl += 0.5 * sh * dt * dt + 2.0 * math.sqrt(0.5 * sh * self._P_incl) * dt", new: "self._P_incl += 2.0 * sh * dt * dt + 2.0 * math.sqrt(2.0 * sh * self._P_incl) * dt"}
     - {file: frames_kin/core/_filter.c, old: "F->P_incl += 0.5 * sh * dt * dt + 2.0 * sqrt(0.5 * sh * F->P_incl) * dt;", new: "F->P_incl += 2.0 * sh * dt * dt + 2.0 * sqrt(2.0 * sh * F->P_incl) * dt;"}
-  tests: [test/test_aiding_covariance.py, test/test_filter_kernel.py]
+  tests: [test/test_aiding_covariance.py]
 - id: cov-inclination-growth-halved
   kind: covariance too small
   why: the inclination sigma grows at half the rate
   edits:
     - {file: frames_kin/core/attitude/aiding.py, old: "self._P_incl += 0.5 * sh * dt * dt + 2.0 * math.sqrt(0.5 * sh * self._P_incl) * dt", new: "self._P_incl += 0.125 * sh * dt * dt + 2.0 * math.sqrt(0.125 * sh * self._P_incl) * dt"}
     - {file: frames_kin/core/_filter.c, old: "F->P_incl += 0.5 * sh * dt * dt + 2.0 * sqrt(0.5 * sh * F->P_incl) * dt;", new: "F->P_incl += 0.125 * sh * dt * dt + 2.0 * sqrt(0.125 * sh * F->P_incl) * dt;"}
-  tests: [test/test_aiding_covariance.py, test/test_filter_kernel.py]
+  tests: [test/test_aiding_covariance.py]
 - id: cov-heading-floor-doubled
   kind: covariance too large
   why: the aided heading variance drawn towards twice the mag_stddev_floor_deg sigma
   edits:
     - {file: frames_kin/core/attitude/aiding.py, old: "floor = (a.mag_stddev_floor_deg * _D2R) ** 2", new: "floor = (2.0 * a.mag_stddev_floor_deg * _D2R) ** 2"}
     - {file: frames_kin/core/_filter.c, old: "F->P_head += k * (F->mag_floor - F->P_head);", new: "F->P_head += k * (4.0 * F->mag_floor - F->P_head);"}
-  tests: [test/test_aiding_covariance.py, test/test_aiding.py::test_published_covariance_is_honest_on_broad, test/test_filter_kernel.py]
+  tests: [test/test_aiding_covariance.py, test/test_aiding.py::test_published_covariance_is_honest_on_broad]
 - id: cov-inclination-floor-doubled
   kind: covariance too large
   why: the aided inclination variance drawn towards twice the accel_stddev_floor_deg sigma
   edits:
     - {file: frames_kin/core/attitude/aiding.py, old: "floor = (a.accel_stddev_floor_deg * _D2R) ** 2", new: "floor = (2.0 * a.accel_stddev_floor_deg * _D2R) ** 2"}
     - {file: frames_kin/core/_filter.c, old: "F->P_incl += k * (F->acc_floor - F->P_incl);", new: "F->P_incl += k * (4.0 * F->acc_floor - F->P_incl);"}
-  tests: [test/test_aiding_covariance.py, test/test_aiding.py::test_published_covariance_is_honest_on_broad, test/test_filter_kernel.py]
+  tests: [test/test_aiding_covariance.py, test/test_aiding.py::test_published_covariance_is_honest_on_broad]
 - id: accel-excursion-time-ignored
   kind: filter branch only an acceleration held for seconds reaches
   why: a lasting excursion is never dropped (its time compared with ten times accel_rejection_time)
@@ -132,13 +133,14 @@
   why: the rest measurement weighted with the motion sigma (the bias follows slowly at rest)
   edits:
     - {file: frames_kin/core/attitude/gyro_bias.py, old: "s = self.sigma_rest * self.sigma_rest", new: "s = self.sigma_motion * self.sigma_motion"}
-  tests: [test/test_aiding.py::test_a_bias_step_is_tracked_in_motion_and_at_rest]
-- id: bias-clip-dropped
-  kind: threshold
-  why: the disagreement clipped to ten times bias_clip
+    - {file: frames_kin/core/_filter.c, old: "double s = k->sigma_rest * k->sigma_rest;", new: "double s = k->sigma_motion * k->sigma_motion;"}
+  tests: [test/test_gyro_bias.py, test/test_aiding.py::test_a_bias_step_is_tracked_in_motion_and_at_rest]
+- id: bias-update-sign
+  kind: filter branch
+  why: the Kalman update subtracts the correction
   edits:
-    - {file: frames_kin/core/attitude/gyro_bias.py, old: "e = [min(max(x, -c), c) for x in e]", new: "e = [min(max(x, -10 * c), 10 * c) for x in e]"}
-  tests: [test/test_aiding.py::test_a_bias_step_is_tracked_in_motion_and_at_rest, test/test_aiding.py::test_tilt_from_gravity_under_pure_rotation]
+    - {file: frames_kin/core/attitude/gyro_bias.py, old: "b[i] = min(max(b[i] + K[i][0] * e[0]", new: "b[i] = min(max(b[i] - K[i][0] * e[0]"}
+  tests: [test/test_aiding.py::test_a_bias_step_is_tracked_in_motion_and_at_rest]
 # -- core/attitude: integrator and Magnus (integrator.py, magnus.py, _integrator.c) ----------------
 - id: exp-holds-the-new-rate
   kind: what exp holds over a step
@@ -146,38 +148,50 @@
   edits:
     - {file: frames_kin/core/attitude/integrator.py, old: "self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)", new: "self.q = _q_times_exp(self.q, wx * dt, wy * dt, wz * dt)"}
     - {file: frames_kin/core/_integrator.c, old: "fk_q_times_exp(self->q, prev[1] * dt, prev[2] * dt, prev[3] * dt);", new: "fk_q_times_exp(self->q, wx * dt, wy * dt, wz * dt);"}
-  tests: [test/test_integrator.py, test/test_kernels.py]
+  tests: [test/test_integrator.py::test_what_exp_holds_over_a_step, test/test_integrator.py::test_causal_output_uses_no_future_sample, test/test_kernels.py::test_hot_path_is_bit_identical_to_python]
+- id: exp-holds-the-new-rate-python-twin
+  kind: what exp holds over a step (the Python twin only, which the compiled hot path hides)
+  why: the pure-Python hot path's exp steps with the new rate
+  edits:
+    - {file: frames_kin/core/attitude/integrator.py, old: "self.q = _q_times_exp(self.q, prev[1] * dt, prev[2] * dt, prev[3] * dt)", new: "self.q = _q_times_exp(self.q, wx * dt, wy * dt, wz * dt)"}
+  tests: [test/test_integrator.py::test_what_exp_holds_over_a_step, test/test_kernels.py::test_hot_path_is_bit_identical_to_python]
+- id: magnus4-commutator-halved-python-twin
+  kind: integrator (the Python twin only)
+  why: the 4th-order Magnus commutator term at half its weight (coning becomes second order)
+  edits:
+    - {file: frames_kin/core/attitude/magnus.py, old: "    k = _K2 * h", new: "    k = 0.5 * _K2 * h"}
+  tests: [test/test_integrator.py::test_the_pure_python_hot_path_has_the_same_orders, test/test_kernels.py::test_hot_path_is_bit_identical_to_python]
 - id: exp-slow-path-holds-the-new-rate
   kind: what exp holds over a step
   why: the slow path (earth rate, constant_dt, the non-Magnus methods) treats every sample as an average
   edits:
     - {file: frames_kin/core/attitude/integrator.py, old: "if self._average:                 # the sample is the mean over this interval", new: "if True:                 # the sample is the mean over this interval"}
-  tests: [test/test_integrator.py]
+  tests: [test/test_integrator.py::test_what_exp_holds_over_a_step, test/test_integrator.py::test_convergence_order]
 - id: magnus-spacing-rule-ignored
   kind: sample periods that change
   why: the full polynomial is used on unevenly spaced stamps
   edits:
     - {file: frames_kin/core/attitude/magnus.py, old: "if d_min >= SPACING_RATIO[kk >= 5] * d_max:", new: "if True:"}
     - {file: frames_kin/core/_integrator.c, old: "if (d_min >= (kk >= 5 ? RATIO6 : RATIO4) * d_max)", new: "if (1)"}
-  tests: [test/test_sampling.py, test/test_kernels.py]
+  tests: [test/test_sampling.py::test_magnus_never_much_worse_than_exp_on_any_stamp_pattern, test/test_sampling.py::test_spacing_rule_falls_back_and_keeps_order_on_even_stamps, test/test_kernels.py::test_hot_path_is_bit_identical_to_python]
 - id: magnus-spacing-min-max-swapped
   kind: sample periods that change
   why: the spacing rule read upside down (longest over shortest interval)
   edits:
     - {file: frames_kin/core/attitude/magnus.py, old: "        if d_min >= SPACING_RATIO[kk >= 5] * d_max:", new: "        if d_max >= SPACING_RATIO[kk >= 5] * d_min:"}
-  tests: [test/test_sampling.py]
+  tests: [test/test_sampling.py::test_magnus_never_much_worse_than_exp_on_any_stamp_pattern, test/test_sampling.py::test_spacing_rule_falls_back_and_keeps_order_on_even_stamps]
 - id: gap-restart-threshold-doubled
   kind: threshold read wrongly
   why: a gap restarts integration only beyond twice max_dt
   edits:
     - {file: frames_kin/core/attitude/integrator.py, old: "if last is not None and stamp_ns - last > self._max_dt_ns and self._cdt == 0.0:", new: "if last is not None and stamp_ns - last > 2 * self._max_dt_ns and self._cdt == 0.0:"}
-  tests: [test/test_integrator.py, test/test_integrator_thresholds.py]
+  tests: [test/test_integrator_thresholds.py, test/test_integrator.py::test_gap_restarts_and_time_jump_resets]
 - id: time-jump-threshold-halved
   kind: threshold read wrongly
   why: a small step back taken for a time jump (reset) at half time_jump_threshold
   edits:
     - {file: frames_kin/core/attitude/integrator.py, old: "if last - stamp_ns <= self._jump_ns:", new: "if last - stamp_ns <= 0.5 * self._jump_ns:"}
-  tests: [test/test_integrator.py, test/test_integrator_thresholds.py]
+  tests: [test/test_integrator_thresholds.py, test/test_integrator.py::test_gap_restarts_and_time_jump_resets]
 - id: stationarity-variance-against-std
   kind: threshold read wrongly
   why: the rest period's gyro variance compared with the std limit stationarity_max_std
@@ -189,32 +203,32 @@
   why: the z rate is not checked against max_rate
   edits:
     - {file: frames_kin/core/attitude/integrator.py, old: "if abs(wx) > mr or abs(wy) > mr or abs(wz) > mr:", new: "if abs(wx) > mr or abs(wy) > mr:"}
-  tests: [test/test_integrator.py]
+  tests: [test/test_integrator_thresholds.py::test_saturation_beyond_max_rate_on_every_axis, test/test_integrator.py::test_bad_sample_never_changes_the_attitude]
 - id: rk4-weights
   kind: integrator
   why: RK4's weights 1-2-2-1 written 1-2-1-2
   edits:
     - {file: frames_kin/core/attitude/integrator.py, old: "out = [q[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in range(4)]", new: "out = [q[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + k3[i] + 2.0 * k4[i]) for i in range(4)]"}
-  tests: [test/test_integrator.py]
+  tests: [test/test_integrator.py::test_convergence_order]
 - id: level-roll-sign
   kind: sign
   why: roll levelled from +fy
   edits:
     - {file: frames_kin/core/attitude/integrator.py, old: "return quaternion_from_euler321(math.atan2(-fy, -fz), math.atan2(fx, math.hypot(fy, fz)), yaw)", new: "return quaternion_from_euler321(math.atan2(fy, -fz), math.atan2(fx, math.hypot(fy, fz)), yaw)"}
-  tests: [test/test_integrator.py]
+  tests: [test/test_integrator.py::test_accelerometer_levelling]
 # -- core/processing and core/config ---------------------------------------------------------------
 - id: output-decimation-ignored
   kind: a node option that does nothing
   why: every accepted sample is published whatever output_decimation says
   edits:
     - {file: frames_kin/core/processing/decimation.py, old: "return n_accepted % every == 0", new: "return True"}
-  tests: [test/test_output_decimation.py, test/test_node_equals_replay.py]
+  tests: [test/test_output_decimation.py]
 - id: output-decimation-first-kept
   kind: a node option applied wrongly
   why: the replay keeps samples 1, N+1, ... where the node publishes N, 2N, ...
   edits:
     - {file: frames_kin/core/processing/decimation.py, old: "return np.arange(every - 1, n, every)", new: "return np.arange(0, n, every)"}
-  tests: [test/test_output_decimation.py, test/test_node_equals_replay.py]
+  tests: [test/test_output_decimation.py]
 - id: params-file-sections-reversed
   kind: overlapping params-file sections applied in the wrong order
   why: a later section no longer overrides an earlier one
@@ -232,13 +246,13 @@
   why: the /tf rotation's sign is not made w >= 0 (rows)
   edits:
     - {file: frames_kin/core/processing/tf_out.py, old: "return p, np.where(q[:, :1] < 0.0, -q, q)", new: "return p, q"}
-  tests: [test/test_tf.py::test_replay_writes_tf_matching_pose_enu]
+  tests: [test/test_tf_out.py, test/test_tf.py::test_replay_writes_tf_matching_pose_enu]
 - id: tf-out-child-offset-unrotated
   kind: TF
   why: the child's offset in the body added without rotating it by the attitude
   edits:
     - {file: frames_kin/core/processing/tf_out.py, old: "            r = rotate(a, bc.p)", new: "            r = bc.p"}
-  tests: [test/test_tf.py::test_tf_out_equals_pose_enu_and_follows_the_frame_names, test/test_robot_tf.py]
+  tests: [test/test_tf_out.py, test/test_tf.py::test_tf_out_equals_pose_enu_and_follows_the_frame_names]
 - id: aiding-status-all-lost-threshold
   kind: status
   why: the accelerometer WARN needs one more lost sample than were accepted (never)
@@ -250,19 +264,19 @@
   why: imu_frame no longer overrides header.frame_id
   edits:
     - {file: frames_kin/core/processing/mounting.py, old: "    return imu_frame or header_frame", new: "    return header_frame or imu_frame"}
-  tests: [test/test_node_params.py, test/test_robot_tf.py]
+  tests: [test/test_node_params.py::test_runtime_changes_change_behaviour]
 # -- core/frames ------------------------------------------------------------------------------------
 - id: frame-tree-interp-fraction
   kind: TF
   why: the interpolation fraction measured from the later sample
   edits:
     - {file: frames_kin/core/frames/frame_tree.py, old: "f = (t - a[0]) / (b[0] - a[0])", new: "f = (b[0] - t) / (b[0] - a[0])"}
-  tests: [test/test_frame_tree.py]
-- id: tf-ingest-norm-unchecked
+  tests: [test/test_frame_tree.py::test_interpolation_off_the_middle_against_scipy, test/test_frame_tree.py::test_interpolation_slerp_and_linear]
+- id: tf-ingest-protected-static-only
   kind: TF
-  why: a TF quaternion of any norm is taken
+  why: a dynamic /tf edge may overwrite the integrator's own edge (only static ones refused)
   edits:
-    - {file: frames_kin/core/frames/tf_ingest.py, old: "if abs(n - 1.0) > QUATERNION_NORM_TOLERANCE:", new: "if abs(n - 1.0) > 1e6:"}
+    - {file: frames_kin/core/frames/tf_ingest.py, old: "        if child in self.protected:", new: "        if child in self.protected and static:"}
   tests: [test/test_tf.py::test_ingest_takes_new_edges_and_refuses_what_tf2_refuses]
 # -- ros/ ---------------------------------------------------------------------------------------------
 - id: client-takes-a-late-reply
@@ -270,7 +284,7 @@
   why: the response's sequence number is not compared with the call's
   edits:
     - {file: frames_kin/ros/client.py, old: "if header.request_id.sequence_number == seq:", new: "if header is not None:"}
-  tests: [test/test_clients.py]
+  tests: [test/test_clients.py::test_a_late_reply_is_not_the_answer_to_the_next_call, test/test_clients.py::test_frame_client_equals_the_service_and_raises_typed_errors]
 - id: listener-stale-never
   kind: client
   why: the listener's staleness check compares with max_age_s in ms
@@ -312,7 +326,7 @@
   why: the /tf edge another node publishes is never given back after tf_yield_timeout
   edits:
     - {file: frames_kin/ros/tf_bridge.py, old: "if self.other is not None and now - self.other[1] >= self.timeout:", new: "if self.other is not None and now - self.other[1] >= 1e9 * self.timeout:"}
-  tests: [test/test_robot_tf.py]
+  tests: [test/test_robot_tf.py::test_a_localiser_stops_the_nodes_edge_and_tf_keeps_one_parent]
 # -- tools/ -------------------------------------------------------------------------------------------
 - id: regress-rms-is-a-mean
   kind: suite runner figures
@@ -337,4 +351,4 @@
   why: an --at time past the last compared sample is reported at the last one
   edits:
     - {file: frames_kin/tools/compare.py, old: "        if target > t_s[-1]:", new: "        if target > t_s[-1] + 1e9:"}
-  tests: [test/test_tools.py, test/test_regress.py::test_figures_in_the_json_and_junit_are_numpys_on_the_cases_errors]
+  tests: [test/test_tools.py::test_bad_options_exit_2_before_writing_anything, test/test_tools.py::test_readme_main_job_demo]

@@ -109,7 +109,7 @@ def rebuild(tree, env, log):
     return r.returncode == 0 and 'error:' not in r.stderr
 
 
-def run_tests(tree, tests, env, timeout, log):
+def run_tests(tree, tests, env, timeout, run_timeout, log):
     """(failed node ids, rc, seconds): the listed tests under pytest in the scratch tree (its own
     process group, ended as a whole when the run overruns)."""
     t0 = time.monotonic()
@@ -118,13 +118,13 @@ def run_tests(tree, tests, env, timeout, log):
     p = subprocess.Popen(cmd, cwd=tree, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                          text=True, start_new_session=True)
     try:
-        out, _ = p.communicate(timeout=timeout * max(len(tests), 1) + 60)
+        out, _ = p.communicate(timeout=run_timeout)
         rc = p.returncode
     except subprocess.TimeoutExpired:
         os.killpg(p.pid, signal.SIGKILL)
         out, _ = p.communicate()
         log.write(out)
-        return {'<whole run timed out>'}, -9, time.monotonic() - t0
+        return None, -9, time.monotonic() - t0
     except BaseException:
         os.killpg(p.pid, signal.SIGKILL)
         p.communicate()
@@ -150,6 +150,7 @@ def main(argv=None):
     ap.add_argument('--list', default=str(ROOT / 'scripts' / 'mutants.yaml'))
     ap.add_argument('--only', nargs='*', help='run only these mutant ids')
     ap.add_argument('--timeout', type=int, default=300, help='per test (s)')
+    ap.add_argument('--run-timeout', type=int, default=1200, help="per mutant's whole pytest run (s)")
     ap.add_argument('--min-score', type=float, default=95.0)
     ap.add_argument('--no-baseline', action='store_true', help='skip the run of every listed test on the clean tree')
     ap.add_argument('--keep', action='store_true', help='keep the scratch tree (its path is printed)')
@@ -191,7 +192,10 @@ def _run(a, mutants, tree):
             key = tuple(sorted((m.get('env') or {}).items()))
             by_env.setdefault(key, set()).update(m['tests'])
         for key, tests in by_env.items():
-            failed, rc, secs = run_tests(tree, sorted(tests), scratch_env(tree, dict(key)), a.timeout, log)
+            failed, rc, secs = run_tests(tree, sorted(tests), scratch_env(tree, dict(key)), a.timeout,
+                                         a.run_timeout, log)
+            if failed is None:
+                failed = {f'<the run took longer than {a.run_timeout} s>'}
             print(f'[mutate] baseline {dict(key) or ""}: {len(tests)} test ids, {secs:.0f} s, '
                   f'{"pass" if not failed else "FAILED: " + ", ".join(sorted(failed))}', flush=True)
             if failed:
@@ -212,10 +216,13 @@ def _run(a, mutants, tree):
             if c_edit and not rebuild(tree, env, log):
                 verdict, detail = 'caught', 'the mutant does not compile'
             else:
-                failed, rc, _ = run_tests(tree, m['tests'], env, a.timeout, log)
-                own = sorted(f for f in failed if not is_twin(f))
-                twin = sorted(f for f in failed if is_twin(f))
-                if own:
+                failed, rc, _ = run_tests(tree, m['tests'], env, a.timeout, a.run_timeout, log)
+                failed = failed if failed is not None else {None}
+                own = sorted(f for f in failed if f is not None and not is_twin(f))
+                twin = sorted(f for f in failed if f is not None and is_twin(f))
+                if None in failed:      # not known: an error, never counted as caught
+                    verdict, detail = 'timeout', f'the run took longer than {a.run_timeout} s'
+                elif own:
                     verdict, detail = 'caught', ', '.join(own)
                 elif twin:
                     verdict, detail = 'twin-only', ', '.join(twin)
@@ -235,14 +242,14 @@ def _run(a, mutants, tree):
 def report(results, min_score):
     n = len(results)
     caught = sum(v == 'caught' for _, v, _ in results)
-    stale = [m['id'] for m, v, _ in results if v == 'stale']
+    stale = [m['id'] for m, v, _ in results if v in ('stale', 'timeout')]
     missed = [m['id'] for m, v, _ in results if v == 'missed']
     twin = [m['id'] for m, v, _ in results if v == 'twin-only']
     score = 100.0 * caught / n if n else 0.0
     print(f'\n[mutate] caught {caught} of {n} ({score:.1f} %); missed {len(missed)} {missed}; '
-          f'caught only by twin tests (counted missed) {len(twin)} {twin}; stale {len(stale)} {stale}')
+          f'caught only by twin tests (counted missed) {len(twin)} {twin}; stale or timed out {len(stale)} {stale}')
     ok = score >= min_score and not stale
-    print(f'[mutate] {"PASS" if ok else "FAIL"} (need {min_score:g} % caught and none stale)')
+    print(f'[mutate] {"PASS" if ok else "FAIL"} (need {min_score:g} % caught, none stale or timed out)')
     return 0 if ok else 1
 
 

@@ -150,6 +150,24 @@ def test_interpolation_slerp_and_linear():
     assert t.lookup('a', 'b').stamp_ns == 3 * S
 
 
+@pytest.mark.parametrize('frac', [0.1, 0.25, 0.8])
+def test_interpolation_off_the_middle_against_scipy(frac):
+    # away from the midpoint, where a fraction measured from the wrong end would agree
+    from scipy.spatial.transform import Slerp
+    t = FrameTree()
+    t.add_frame('b', 'a', dynamic=True)
+    q0, q1 = rand_q(), rand_q()
+    p0, p1 = np.array([1.0, -2.0, 0.5]), np.array([3.0, 4.0, -6.0])
+    t.set_dynamic('b', 10 * S, q0, p=tuple(p0))
+    t.set_dynamic('b', 12 * S, q1, p=tuple(p1))
+    stamp = 10 * S + int(round(frac * 2 * S))
+    m = t.lookup('a', 'b', stamp)
+    want = Slerp([0.0, 1.0], Rotation.from_quat([np.roll(q0, -1), np.roll(q1, -1)]))([frac])[0]
+    got = Rotation.from_quat(np.roll(m.q, -1))
+    assert (want.inv() * got).magnitude() < 1e-12
+    assert m.p == pytest.approx(tuple(p0 + frac * (p1 - p0)), abs=1e-12)
+
+
 def test_history_is_bounded():
     t = FrameTree(history_s=1.0)
     t.add_frame('b', 'a', dynamic=True)

@@ -5,9 +5,10 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from frames_kin.core.attitude.batch import propagate
-from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig, METHODS
+from frames_kin.core.attitude.integrator import AttitudeIntegrator, IntegratorConfig, METHODS, PurePythonIntegrator
 from frames_kin.core.errors import ConfigError, StationarityError
 from frames_kin.core.geometry import quaternion as Q
 from support.motions import coning, MOTIONS
@@ -15,13 +16,13 @@ from support.motions import coning, MOTIONS
 T0 = 1_000_000_000_000
 
 
-def run(method, motion, hz, seconds=60.0, **kw):
+def run(method, motion, hz, seconds=60.0, cls=AttitudeIntegrator, **kw):
     n = int(seconds * hz)
     t = np.arange(n + 1) / hz
     q_true, w = MOTIONS[motion](t)
     cfg = IntegratorConfig(integrator=method, initial_attitude_source='quaternion',
                            initial_quaternion=tuple(q_true[0]), **kw)
-    it = AttitudeIntegrator(cfg)
+    it = cls(cfg)
     for k in range(n + 1):
         assert it.update(T0 + round(t[k] * 1e9), tuple(w[k])) == 'accepted'
     return Q.angle_between(it.q, tuple(q_true[-1]))
@@ -54,6 +55,41 @@ def test_convergence_order(method, motion):
 @pytest.mark.parametrize('method', ['exp', 'magnus4'])
 def test_constant_rate_exact(method):
     assert math.degrees(run(method, 'constant_rate', 100)) < 1e-9
+
+
+@pytest.mark.parametrize('method', ['exp', 'magnus4', 'magnus6'])
+@pytest.mark.parametrize('motion', ['fixed_axis', 'coning'])
+def test_the_pure_python_hot_path_has_the_same_orders(method, motion):
+    # the twin of the compiled hot path, judged on its own against the analytic motions (the
+    # twin tests hold the two equal; a bug in both would pass them, not this)
+    e100 = run(method, motion, 100, seconds=20.0, cls=PurePythonIntegrator)
+    e400 = run(method, motion, 400, seconds=20.0, cls=PurePythonIntegrator)
+    p = math.log(e100 / e400, 4)
+    assert abs(p - ORDER[method][motion]) < 0.35, (e100, e400, p)
+    if method != 'magnus6':
+        assert math.degrees(run(method, 'constant_rate', 100, seconds=20.0, cls=PurePythonIntegrator)) < 1e-9
+
+
+@pytest.mark.parametrize('cls', [AttitudeIntegrator, PurePythonIntegrator], ids=['compiled', 'python'])
+@pytest.mark.parametrize('model', ['instantaneous', 'average'])
+@pytest.mark.parametrize('path', ['hot', 'slow'])
+def test_what_exp_holds_over_a_step(cls, model, path):
+    # the rate steps from 0 to w at sample j. instantaneous: a sample is the rate at its stamp,
+    # exp holds the previous one over the interval, so the turn starts at stamp j; average: a
+    # sample is the mean over the interval before it, so the turn starts at stamp j - 1.
+    # Exact (a fixed axis): the angle is |w| times the time turned
+    hz, j, n = 100.0, 10, 30
+    w = np.array([0.3, -0.2, 0.5])
+    stamps = T0 + np.round(np.arange(n) / hz * 1e9).astype(np.int64)
+    extra = {'constant_dt': 1.0 / hz} if path == 'slow' else {}    # constant_dt: the full classification
+    it = cls(IntegratorConfig(integrator='exp', rate_model=model, **extra))
+    for k in range(n):
+        assert it.update(int(stamps[k]), tuple(w) if k >= j else (0.0, 0.0, 0.0)) == 'accepted'
+    start = j if model == 'instantaneous' else j - 1
+    turned = (stamps[-1] - stamps[start]) * 1e-9
+    q = it.q_at_stamp
+    err = Rotation.from_rotvec(w * turned).inv() * Rotation.from_quat([q[1], q[2], q[3], q[0]])
+    assert err.magnitude() < 1e-12
 
 
 def test_magnus_accuracy_on_coning_figures():

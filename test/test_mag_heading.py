@@ -95,3 +95,12 @@ def test_norm_and_dip_thresholds(what, factor, pure_python):
         assert counts['mag_rejected'] == 0 and counts['mag_applied'] >= 25.0 * HZ - 2, counts
     else:       # all but the few samples the norm and dip's low-pass (current_tau) takes to follow
         assert counts['mag_rejected'] >= 0.95 * 5.0 * HZ, counts
+
+
+@PATHS
+@pytest.mark.parametrize('declination_deg', [-12.0, 25.0])
+def test_the_declination_turns_the_heading(declination_deg, pure_python):
+    # the field points to magnetic north, declination_deg east of true north; the body faces
+    # magnetic north, so its heading from true north is the declination
+    t, yaw, _ = _run(lambda s: M_NED, 20.0, pure_python, magnetic_declination_deg=declination_deg)
+    assert math.degrees(yaw[-1]) == pytest.approx(declination_deg, abs=0.05)

@@ -28,8 +28,10 @@ def test_the_node_publishes_every_nth_sample_over_dds(ros_node):
         assert c.send_stream(samples, expect=len(_kept(len(samples), every)))
         c.spin(0.5)                              # nothing more comes
         keep = _kept(len(samples), every)
-        for topic in (c.pose, c.euler, c.imu, c.enu, c.twist):
-            assert [stamp_ns(m.header) for m in topic] == [samples[k][0] for k in keep]
+        for name, topic in (('pose', c.pose), ('euler', c.euler), ('imu/data', c.imu), ('pose_enu', c.enu),
+                            ('twist', c.twist)):
+            got = [stamp_ns(m.header) for m in topic]
+            assert got == [samples[k][0] for k in keep], (name, len(got))
         ref, _ = offline(samples, integrator='magnus4')
         for m, k in zip(c.pose, keep):
             assert np.abs(np.array(quat(m.pose.orientation)) - ref[k][0]).max() < 1e-12

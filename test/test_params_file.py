@@ -15,12 +15,12 @@ from frames_kin.core.config.schema import PARAMETERS
 from support.env import require_ros
 
 CASES = {
-    'wildcard then node': ('/**:\n  ros__parameters: {output_decimation: 2, max_rate: 10.0}\n'
+    'wildcard-then-node': ('/**:\n  ros__parameters: {output_decimation: 2, max_rate: 10.0}\n'
                            'attitude_node:\n  ros__parameters: {output_decimation: 3}\n', '/attitude_node'),
-    'node then wildcard': ('attitude_node:\n  ros__parameters: {output_decimation: 3, max_rate: 12.0}\n'
+    'node-then-wildcard': ('attitude_node:\n  ros__parameters: {output_decimation: 3, max_rate: 12.0}\n'
                            '/**:\n  ros__parameters: {output_decimation: 2}\n', '/attitude_node'),
-    'any namespace, none': ('/**/attitude_node:\n  ros__parameters: {output_decimation: 4}\n'
-                            '"*":\n  ros__parameters: {max_rate: 11.0}\n', '/attitude_node'),
+    'any-namespace-none': ('/**/attitude_node:\n  ros__parameters: {output_decimation: 4}\n'
+                           '"*":\n  ros__parameters: {max_rate: 11.0}\n', '/attitude_node'),
     'namespace': ('/robot1/attitude_node:\n  ros__parameters: {output_decimation: 5, max_rate: 9.0}\n'
                   '/**:\n  ros__parameters: {max_rate: 8.0}\n'
                   '/robot2/attitude_node:\n  ros__parameters: {output_decimation: 6}\n', '/robot1/attitude_node'),
