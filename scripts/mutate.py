@@ -9,7 +9,7 @@ miss the same bug put in both twins; a mutant that only they catch counts as mis
 whose original text is not found (the code moved on) is ``stale``: an error, never caught.
 
 The working tree is never touched: the scratch copy (``git ls-files`` of the tree, its built
-kernels beside) lives in a temporary directory removed at exit, also on Ctrl-C. A mutant of a
+kernels beside) lives in a temporary directory under .stamps/ removed at exit, also on Ctrl-C. A mutant of a
 ``.c``/``.h`` file rebuilds the kernels there (``setup.py build_ext --inplace``); the clean
 build is copied back after it. Usage (scripts/mutate.sh sets up the environment)::
 
@@ -131,8 +131,10 @@ def run_tests(tree, tests, env, timeout, run_timeout, log):
         raise
     log.write(out)
     failed = set(re.findall(r'^(?:FAILED|ERROR) (\S+)', out, re.M))
-    if rc not in (0, 1) and not failed:       # collection error, usage error, no tests
-        failed = {f'<pytest exit {rc}>'}
+    if rc == 2 and not failed:                # collection failed: the mutant breaks an import
+        failed = {'<collection error>'}
+    elif rc not in (0, 1, 2):                 # internal or usage error, no tests: not a catch
+        return None, rc, time.monotonic() - t0
     return failed, rc, time.monotonic() - t0
 
 
@@ -162,7 +164,9 @@ def main(argv=None):
         if unknown:
             raise SystemExit(f'no such mutant: {", ".join(sorted(unknown))}')
         mutants = [m for m in mutants if m['id'] in a.only]
-    tree = pathlib.Path(tempfile.mkdtemp(prefix='frames_kin-mutate-'))
+    # in the repository's git-ignored .stamps/: a scratch tree in /tmp vanished mid-run on the shared machine
+    (ROOT / '.stamps').mkdir(exist_ok=True)
+    tree = pathlib.Path(tempfile.mkdtemp(prefix='mutate-', dir=ROOT / '.stamps'))
 
     def cleanup(*_):
         if not a.keep:
@@ -204,6 +208,9 @@ def _run(a, mutants, tree):
     results = []
     for m in mutants:
         t0 = time.monotonic()
+        if not (tree / 'pytest.ini').is_file():
+            print(f'[mutate] the scratch tree {tree} vanished: stopping', file=sys.stderr)
+            return 1
         try:
             originals = apply(tree, m['edits'])
         except LookupError as exc:
@@ -221,7 +228,8 @@ def _run(a, mutants, tree):
                 own = sorted(f for f in failed if f is not None and not is_twin(f))
                 twin = sorted(f for f in failed if f is not None and is_twin(f))
                 if None in failed:      # not known: an error, never counted as caught
-                    verdict, detail = 'timeout', f'the run took longer than {a.run_timeout} s'
+                    verdict, detail = 'error', (f'the run took longer than {a.run_timeout} s' if rc == -9 else
+                                                f'pytest exit {rc} (usage or internal error)')
                 elif own:
                     verdict, detail = 'caught', ', '.join(own)
                 elif twin:
@@ -242,14 +250,14 @@ def _run(a, mutants, tree):
 def report(results, min_score):
     n = len(results)
     caught = sum(v == 'caught' for _, v, _ in results)
-    stale = [m['id'] for m, v, _ in results if v in ('stale', 'timeout')]
+    stale = [m['id'] for m, v, _ in results if v in ('stale', 'error')]
     missed = [m['id'] for m, v, _ in results if v == 'missed']
     twin = [m['id'] for m, v, _ in results if v == 'twin-only']
     score = 100.0 * caught / n if n else 0.0
     print(f'\n[mutate] caught {caught} of {n} ({score:.1f} %); missed {len(missed)} {missed}; '
-          f'caught only by twin tests (counted missed) {len(twin)} {twin}; stale or timed out {len(stale)} {stale}')
+          f'caught only by twin tests (counted missed) {len(twin)} {twin}; stale or in error {len(stale)} {stale}')
     ok = score >= min_score and not stale
-    print(f'[mutate] {"PASS" if ok else "FAIL"} (need {min_score:g} % caught, none stale or timed out)')
+    print(f'[mutate] {"PASS" if ok else "FAIL"} (need {min_score:g} % caught, none stale or in error)')
     return 0 if ok else 1
 
 
