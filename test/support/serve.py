@@ -12,7 +12,10 @@ def spin(node, banner):
     ex.add_node(node)
     print(banner, flush=True)
     try:
-        ex.spin()
+        # with a wake-up, as attitude_node's run(): a SIGTERM was seen to leave spin() waiting
+        # for good (this server, in a benchmark run)
+        while ex.context.ok():
+            ex.spin_once(timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
