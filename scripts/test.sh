@@ -23,7 +23,11 @@ if [ "$busy" = 1 ]; then
   echo "[test] one core kept busy by PID $hog"
 fi
 set +e
-python -m pytest test -p no:cacheprovider -q -m "not soak" --durations=25 ${args[@]+"${args[@]}"}
+# two worker processes (pytest-xdist): most cases wait on real time, DDS or child processes, so
+# two share the machine's cores well; each has a DDS domain of its own (test/conftest.py).
+# FRAMES_KIN_TEST_WORKERS=0 runs everything in this one process.
+python -m pytest test -p no:cacheprovider -q -m "not soak" --durations=25 \
+  -n "${FRAMES_KIN_TEST_WORKERS:-2}" --dist loadgroup ${args[@]+"${args[@]}"}
 rc=$?
 set -e
 if [ -n "$hog" ]; then kill "$hog" 2>/dev/null || true; fi

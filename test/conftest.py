@@ -7,11 +7,16 @@ import random
 
 import pytest
 
-from support.env import require_ros, unavailable
+from support.env import require_ros, unavailable, worker
 
 # Every rclpy process of the test session (this one and the nodes it starts) stays on loopback.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(10, 99)))
+# Each pytest-xdist worker (scripts/test.sh runs two) gets a domain of its own, the session's
+# moved by a fixed share of 10..99 per worker: two workers' nodes never meet on DDS.
+if 'PYTEST_XDIST_WORKER' in os.environ:
+    _i, _n = worker()
+    os.environ['ROS_DOMAIN_ID'] = str(10 + (int(os.environ['ROS_DOMAIN_ID']) - 10 + _i * (90 // _n)) % 90)
 
 
 @pytest.fixture

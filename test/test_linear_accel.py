@@ -124,11 +124,15 @@ def test_with_the_filters_attitude_the_error_is_what_the_inclination_error_impli
         assert err[late].max() < 0.1 * np.abs(a_ned).max(), err[late].max()
 
 
-def test_the_node_publishes_both_topics_as_the_array_form_over_dds(ros_node, frames):
+@pytest.mark.parametrize('topics', [('/imu/linear_acceleration', '/imu/linear_acceleration_world'),
+                                    ('/imu/linear_acceleration_world',)], ids=['both', 'world_only'])
+def test_the_node_publishes_both_topics_as_the_array_form_over_dds(ros_node, frames, topics):
+    # the node builds a topic only while it has a subscription: the world topic alone still
+    # needs the sensor-frame vector it is rotated from
     from geometry_msgs.msg import AccelStamped
     stamps, gyro, f_s, _, _ = truth(5.0)
     f_s[NAN_AT] = math.nan
-    got = {'/imu/linear_acceleration': [], '/imu/linear_acceleration_world': []}
+    got = {t: [] for t in topics}
     subs = [ros_node.create_subscription(AccelStamped, t, got[t].append, 5000) for t in got]
     n = Running(ros_node, '-p', 'correction:=gravity', '-p', f'frames_file:={frames}')
     try:
@@ -150,6 +154,8 @@ def test_the_node_publishes_both_topics_as_the_array_form_over_dds(ros_node, fra
     assert not k.all() and len(out.stamps) == len(stamps)
     for topic, frame, want in (('/imu/linear_acceleration', 'imu_odd', out.lin_acc[k]),
                                ('/imu/linear_acceleration_world', 'enu', out.lin_acc_world[k])):
+        if topic not in got:
+            continue
         msgs = got[topic]
         assert [stamp_ns(m.header) for m in msgs] == out.stamps[k].tolist(), topic
         assert {m.header.frame_id for m in msgs} == {frame}, topic

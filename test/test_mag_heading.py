@@ -104,3 +104,22 @@ def test_the_declination_turns_the_heading(declination_deg, pure_python):
     # magnetic north, so its heading from true north is the declination
     t, yaw, _ = _run(lambda s: M_NED, 20.0, pure_python, magnetic_declination_deg=declination_deg)
     assert math.degrees(yaw[-1]) == pytest.approx(declination_deg, abs=0.05)
+
+
+@PATHS
+@pytest.mark.parametrize('rate_x, ratio_x, refused', [(15.0, 0.8, False), (15.0, 1.2, True), (1.2, 2.0 / 1.5, True),
+                                                      (0.8, 2.0 / 1.5, False)],
+                         ids=['ratio_0.8x', 'ratio_1.2x', 'rate_1.2x', 'rate_0.8x'])
+def test_the_axes_check_at_its_two_thresholds(pure_python, rate_x, ratio_x, refused):
+    # a field whose azimuth turns along with the body at ratio_x * AXES_RATIO of the turn, the
+    # body turning at rate_x * AXES_MIN_RATE about down: refused (mag_wrong_axes) once a quarter
+    # turn is made faster than AXES_MIN_RATE with the azimuth over AXES_RATIO of it; below the
+    # rate the comparison pauses (at rest the heading's jitter is noise)
+    w = rate_x * mag_heading.AXES_MIN_RATE
+    k = ratio_x * mag_heading.AXES_RATIO
+    seconds = 1.3 * mag_heading.AXES_TURN / (1.2 * mag_heading.AXES_MIN_RATE) if rate_x < 2.0 else 10.0
+    stamps, gyro, f, m, _ = simulate(seconds, hz=HZ, omega=lambda t: (0.0, 0.0, w),
+                                     mag_ned=lambda t: Rotation.from_rotvec([0.0, 0.0, k * w * t]).apply(M_NED))
+    counts = filter_run(stamps, gyro, IntegratorConfig(rate_model='average'), AidingConfig(correction='gravity_mag'),
+                        accel=f, mag_stamps=stamps, mag_fields=m, pure_python=pure_python)[4]
+    assert (counts['mag_wrong_axes'] > 0) == refused, counts

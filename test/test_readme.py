@@ -4,13 +4,15 @@
 says whether it runs here (``<!-- readme-test: run -->``) or why not
 (``<!-- readme-test: skip (reason) -->``); a block without a marker fails this test."""
 import os
-import random
 import re
 import subprocess
 
 import pytest
 
-from support.env import REPO, require_data, require_ros
+from support.env import domain_id, REPO, require_data, require_ros
+
+# the blocks write under out/ in the repository as a user's shell would: one worker runs them all
+pytestmark = pytest.mark.xdist_group('readme')
 
 FENCE = re.compile(r'(?:<!-- readme-test: (run|skip \(([^)]*)\)) -->\n)?```(bash|python)\n(.*?)```', re.S)
 #: The README's first block: the two commands a newcomer needs. The second is this suite.
@@ -28,7 +30,7 @@ def fresh_env():
     env = {k: os.environ[k] for k in ('HOME', 'LANG', 'TERM', 'CI') if k in os.environ}
     env['PATH'] = '/usr/local/bin:/usr/bin:/bin'
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['ROS_DOMAIN_ID'] = str(random.randint(100, 200))
+    env['ROS_DOMAIN_ID'] = str(domain_id(100, 100))       # apart from the session's and the other worker's
     return env
 
 

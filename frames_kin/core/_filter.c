@@ -377,15 +377,16 @@ wrap(double a)
     return a;
 }
 
-/* mag_heading.AXES_TURN, AXES_RATIO */
+/* mag_heading.AXES_TURN, AXES_RATIO, AXES_MIN_RATE */
 #define AXES_TURN (0.5 * M_PI)
-#define AXES_RATIO 1.0
+#define AXES_RATIO 1.5
+#define AXES_MIN_RATE (2.0 * M_PI / 180.0)
 
 static void
-check_axes(Mag *g, const double *m, double yaw)
+check_axes(Mag *g, const double *m, double yaw, double gyro_lp_norm)
 {
     double az = atan2(m[1], m[0]);
-    if (g->has_yaw) {
+    if (g->has_yaw && gyro_lp_norm >= AXES_MIN_RATE) {
         double dy = wrap(yaw - g->yaw), da = wrap(az - g->az);
         if (dy > 0.0) {
             g->turn += dy;
@@ -407,7 +408,7 @@ check_axes(Mag *g, const double *m, double yaw)
 static void
 mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm, double yaw)
 {
-    check_axes(g, m, yaw);
+    check_axes(g, m, yaw, gyro_lp_norm);
     double n = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
     double k = gain(g->tau, dt, &g->k_memo);
     if (g->reject) {

@@ -378,15 +378,21 @@ class AttitudeBody:
 
     def _publish_linear(self, out, qw):
         # imu/linear_acceleration in the sample's frame, and in imu/data's world through its
-        # orientation qw (w, x, y, z; None: not known); angular zero (not estimated)
+        # orientation qw (w, x, y, z; None: not known); angular zero (not estimated). Built only
+        # for a topic with a matched subscription (about 1 us to ask, against 10-15 us to build
+        # and send both): a recorder or a controller that subscribes gets every sample from then on
+        sensor, world = self.pub_lin.get_subscription_count(), self.pub_lin_world.get_subscription_count()
+        if not (sensor or world):
+            return
         a = self.proc.lin_acc.sensor(out.q, out.q_mount, out.f)
         if a is None:
             return
-        enc = self._enc_lin.get(out.frame)
-        if enc is None:
-            enc = self._enc_lin[out.frame] = cdr.StampedEncoder(out.frame, 6)
-        self.pub_lin.publish(enc.encode(out.stamp, a + (0.0, 0.0, 0.0)))
-        if qw is not None:
+        if sensor:
+            enc = self._enc_lin.get(out.frame)
+            if enc is None:
+                enc = self._enc_lin[out.frame] = cdr.StampedEncoder(out.frame, 6)
+            self.pub_lin.publish(enc.encode(out.stamp, a + (0.0, 0.0, 0.0)))
+        if world and qw is not None:
             aw = self.proc.lin_acc.world(qw, a)
             self.pub_lin_world.publish(self._enc_lin_world.encode(out.stamp, aw + (0.0, 0.0, 0.0)))
 

@@ -188,7 +188,14 @@ class Pump:
             if not self._take(s, heads):
                 return False
             if not heads:
-                break
+                # the other topics once more: a driver sends the field just before its IMU
+                # sample, which has often come meanwhile (one wake-up for both, not two)
+                for t in self._subs:
+                    if t is not s and not self._take(t, heads):
+                        return False
+                if not heads:
+                    break
+                continue
             # a burst (the driver, or this thread, fell behind): a request that came meanwhile
             # is answered between two samples once _POLL_S has passed, not after the burst (a
             # poll of the services costs about 2 us each), and the topics found empty are looked

@@ -33,3 +33,18 @@ def require_ros():
         from frames_kin_interfaces.srv import TransformVector  # noqa: F401
     except ImportError as exc:
         unavailable(f'ROS 2 environment not available ({exc}); run scripts/test.sh')
+
+
+def worker():
+    """(index, count) of this pytest-xdist worker, (0, 1) without xdist."""
+    name = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
+    return int(name[2:]), int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+
+
+def domain_id(base, span):
+    """A ROS domain in ``[base, base + span)`` that no other worker of this run uses: the span is
+    split between the workers, and the caller's part taken at random."""
+    import random
+    i, n = worker()
+    part = max(1, span // n)
+    return base + i * part + random.randrange(part)

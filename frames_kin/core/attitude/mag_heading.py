@@ -29,7 +29,8 @@ Axes: a field read in axes other than the IMU's (FRD values stamped with a FLU f
 magnetometer mounted apart from the IMU with the IMU's frame_id) does not stay still in the
 levelled frame when the body turns: its azimuth turns with the body's heading (twice as fast
 for a half-turn mix-up), where a field in the right axes keeps its azimuth. Over each
-``AXES_TURN`` of heading change, the azimuth's change along the turn is compared with the
+``AXES_TURN`` of heading change made turning at ``AXES_MIN_RATE`` or faster (at rest the heading's
+jitter is noise, which the field's need not follow), the azimuth's change along the turn is compared with the
 turn; at more than ``AXES_RATIO`` of it the fields are refused (``wrong_axes``) until a later
 turn agrees again.
 """
@@ -37,7 +38,8 @@ import math
 
 from .lowpass import LowPass
 
-__all__ = ['AXES_RATIO', 'AXES_TURN', 'CURRENT_TAU', 'MagHeading', 'MIN_UNDISTURBED_TIME', 'NEW_FIRST_TIME', 'NEW_TIME',
+__all__ = ['AXES_MIN_RATE', 'AXES_RATIO', 'AXES_TURN', 'CURRENT_TAU', 'MagHeading', 'MIN_UNDISTURBED_TIME',
+           'NEW_FIRST_TIME', 'NEW_TIME',
            'REF_TAU', 'REJECTION_FACTOR']
 
 # VQF's constants of the disturbance rejection (Laidig & Seel 2023, its published defaults); not
@@ -58,10 +60,14 @@ REJECTION_FACTOR = 2.0
 
 #: heading change (rad) over which the field's azimuth is compared with the body's turn
 AXES_TURN = 0.5 * math.pi
+#: the low-passed rate (rad/s) below which the comparison pauses: at rest and in the slowest turns
+#: the heading's changes are noise and bias, which a field in the right axes need not follow
+AXES_MIN_RATE = math.radians(2.0)
 #: the azimuth's change along the turn, as a share of the turn, beyond which the field's axes are
-#: not the IMU's (a field in the right axes: about 0; a half-turn mix-up of two axes: 2; a hard-iron
-#: offset of 30 % of the horizontal field: under 0.4)
-AXES_RATIO = 1.0
+#: not the IMU's (a field in the right axes: about 0, up to 1.2 in the BROAD trials' fast motions, a
+#: tilt error moving the field's azimuth under a steep dip; a half-turn mix-up of two axes: 2; a
+#: hard-iron offset of 30 % of the horizontal field: under 0.4)
+AXES_RATIO = 1.5
 
 _TWO_PI = 2.0 * math.pi
 
@@ -139,10 +145,10 @@ class MagHeading:
         self._turn = 0.0               # |heading change| summed over the current comparison (rad)
         self._along = 0.0              # the azimuth's change along the turn, summed (rad)
 
-    def _check_axes(self, m, yaw):
+    def _check_axes(self, m, yaw, gyro_lp_norm):
         # compare the field's azimuth change with the body's turn (see the module's Axes)
         az = math.atan2(m[1], m[0])
-        if self._yaw is not None:
+        if self._yaw is not None and gyro_lp_norm >= AXES_MIN_RATE:
             dy = _wrap(yaw - self._yaw)
             da = _wrap(az - self._az)
             if dy > 0.0:
@@ -160,7 +166,7 @@ class MagHeading:
         """One field sample ``m`` (any unit, levelled NED axes) ``dt`` s after the previous one;
         ``yaw``: the body's heading in the levelled frame (rad), for the axes check (None: none)."""
         if yaw is not None:
-            self._check_axes(m, yaw)
+            self._check_axes(m, yaw, gyro_lp_norm)
         n = math.sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2])
         k = gain(self.tau, dt)
         if self.reject:
