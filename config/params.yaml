@@ -48,6 +48,9 @@
     magnetic_declination_deg: 0.0             # magnetic north east of true north [deg; -180 to 180]
     accel_time_constant: 3.0                  # of the inclination correction (gravity) [s; 0.001 to 10000]
     mag_time_constant: 9.0                    # of the heading correction (gravity_mag) [s; 0.001 to 10000]
+    # of the vertical gyro bias learned from the heading corrections (gravity_mag, online_bias): the
+    # heading loop's integral term; 0 = off [s; 0 to 100000]
+    mag_bias_time_constant: 9.0
     # off the estimate that starts an acceleration excursion (held back, dropped when lasting); 0 =
     # off [deg; 0 to 89]
     accel_rejection_deg: 0.0

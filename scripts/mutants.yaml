@@ -352,3 +352,40 @@
   edits:
     - {file: frames_kin/tools/compare.py, old: "        if target > t_s[-1]:", new: "        if target > t_s[-1] + 1e9:"}
   tests: [test/test_tools.py::test_bad_options_exit_2_before_writing_anything, test/test_tools.py::test_readme_main_job_demo]
+
+# -- the heading loop's integral term (aiding._heading_bias and its C twin; issue 32 item 3) -------
+- id: heading-bias-sign
+  kind: integrator (bias) sign
+  why: the vertical bias moves with the disagreement instead of against it (a positive feedback)
+  edits:
+    - {file: frames_kin/core/attitude/aiding.py, old: "step = -e * dt / (T * T) * min(pv / (s0 * s0), 1.0)", new: "step = e * dt / (T * T) * min(pv / (s0 * s0), 1.0)"}
+    - {file: frames_kin/core/_filter.c, old: "double step = -e * dt / (T * T) * PMIN(pv / (s0 * s0), 1.0);", new: "double step = e * dt / (T * T) * PMIN(pv / (s0 * s0), 1.0);"}
+  tests: [test/test_mag_streams.py]
+- id: heading-bias-unclipped
+  kind: threshold read wrongly
+  why: the disagreement is not clipped, so a disturbance's first fields are learned as bias
+  edits:
+    - {file: frames_kin/core/attitude/aiding.py, old: "e = min(max(g.last_disagreement, -HEADING_BIAS_CLIP), HEADING_BIAS_CLIP)", new: "e = g.last_disagreement"}
+    - {file: frames_kin/core/_filter.c, old: "double e = PMIN(PMAX(g->last_dis, -HEADING_BIAS_CLIP), HEADING_BIAS_CLIP);", new: "double e = g->last_dis;"}
+  tests: [test/test_aiding.py::test_a_magnetic_disturbance_is_rejected]
+- id: heading-bias-at-any-rate
+  kind: filter branch
+  why: the bias is learned in fast motion too, where the disagreement is the tilt error under the dip
+  edits:
+    - {file: frames_kin/core/attitude/aiding.py, old: "or not mh.AXES_MIN_RATE <= gyro_lp_norm < HEADING_BIAS_MAX_RATE:", new: "or not mh.AXES_MIN_RATE <= gyro_lp_norm:"}
+    - {file: frames_kin/core/_filter.c, old: "!(AXES_MIN_RATE <= gyro_lp_norm && gyro_lp_norm < HEADING_BIAS_MAX_RATE))", new: "!(AXES_MIN_RATE <= gyro_lp_norm))"}
+  tests: [test/test_aiding_heading_bias.py]
+- id: heading-bias-full-gain-after-rest
+  kind: covariance ignored
+  why: the gain does not shrink with what a rest measured of the bias
+  edits:
+    - {file: frames_kin/core/attitude/aiding.py, old: "step = -e * dt / (T * T) * min(pv / (s0 * s0), 1.0)", new: "step = -e * dt / (T * T)"}
+    - {file: frames_kin/core/_filter.c, old: "double step = -e * dt / (T * T) * PMIN(pv / (s0 * s0), 1.0);", new: "double step = -e * dt / (T * T);"}
+  tests: [test/test_aiding_heading_bias.py]
+- id: axes-check-at-rest
+  kind: threshold read wrongly
+  why: the axes comparison runs at rest, where the heading's jitter and the levelling transient are noise
+  edits:
+    - {file: frames_kin/core/attitude/mag_heading.py, old: "if self._yaw is not None and gyro_lp_norm >= AXES_MIN_RATE:", new: "if self._yaw is not None:"}
+    - {file: frames_kin/core/_filter.c, old: "if (g->has_yaw && gyro_lp_norm >= AXES_MIN_RATE) {", new: "if (g->has_yaw) {"}
+  tests: [test/test_mag_heading.py]

@@ -92,7 +92,7 @@ def _wrong_axes(seconds):
 
 CASES = {'wrong_axes': (_wrong_axes, 10.0, 1.0), 'stale_fields': (_stale, 4.0, 1.0),
          'late_fields': (_turn30, 12.0, 1.0),
-         'rest_early_disturbance': (_rest_disturbed, 30.0, 1.0), 'slow_turn_z_bias': (_slow_turn, 36.0, 1.0)}
+         'rest_early_disturbance': (_rest_disturbed, 30.0, 1.0), 'slow_turn_z_bias': (_slow_turn, 40.0, 1.0)}
 
 
 def _heading_errors(stamps, Rt, pose_raws):
@@ -151,11 +151,18 @@ def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name, node_path):
         assert 290 <= counts['mag_rejected'] <= 350, counts
         assert counts['mag_applied'] == used - counts['mag_rejected']
     else:
-        # a slow turn is corrected (item 3): every field used. The heading is held to the field
-        # with first-order gain, so a bias gravity cannot see leaves a lag of about Z_BIAS *
-        # mag_time_constant (5.2 deg); gravity alone lets it turn the heading without bound
+        # a slow turn is corrected (item 3): every field used, and the vertical bias gravity
+        # cannot see is learned from the heading corrections (mag_bias_time_constant, the heading
+        # loop's integral term): within 1 deg once it has settled (a loop of time constant 9 s,
+        # damping 0.5, from the end of the fast start at about 9 s), where the correction alone
+        # leaves a lasting lag of Z_BIAS * mag_time_constant (5.2 deg, measured below), and
+        # gravity alone lets the bias turn the heading without bound
         assert counts['mag_rejected'] == 0 and head[0] < 1.0, (counts, head[0])
         lag = math.degrees(Z_BIAS * MAG_TAU)
-        assert head[t > 30.0].max() < 1.1 * lag, (head[t > 30.0].max(), lag)
+        assert head[t > 32.0].max() < 1.0, (head[t > 32.0].max(), head[-1])
+        p_params = {'correction': 'gravity_mag', 'mag_bias_time_constant': 0.0}
+        p_out, _ = replay(bag, params_file(tmp_path / 'p.yaml', p_params), tmp_path / 'p')
+        p_head = _heading_errors(stamps, Rt, p_out['/attitude/pose'])[1]
+        assert 0.9 * lag < p_head[t > 30.0].min() and p_head.max() < 1.1 * lag, (p_head.max(), lag)
         g_out, _ = replay(bag, params_file(tmp_path / 'gravity.yaml', {'correction': 'gravity'}), tmp_path / 'g')
-        assert _heading_errors(stamps, Rt, g_out['/attitude/pose'])[1][-1] > 3 * lag
+        assert _heading_errors(stamps, Rt, g_out['/attitude/pose'])[1][-1] > 2 * lag

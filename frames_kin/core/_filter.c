@@ -326,8 +326,8 @@ typedef struct {
         new_first_time, new_min_rate, min_undisturbed_time, max_rejection_time, rejection_factor;
     int reject;
     LP lp;
-    double delta, k_init;
-    int disturbed, rejected, provisional, wrong_axes, has_yaw;
+    double delta, k_init, last_dis;
+    int disturbed, rejected, provisional, wrong_axes, axes_ok, has_yaw;
     double ref_norm, ref_dip, undisturbed_t, reject_t, cand_norm, cand_dip, cand_t, cand_steady_t;
     double yaw, az, turn, along;    /* the axes check (mag_heading.MagHeading._check_axes) */
     Memo k_memo, kref_memo;
@@ -346,7 +346,8 @@ mag_reset(Mag *g, double delta, int known)
     g->cand_dip = g->cand_t = g->cand_steady_t = 0.0;
     g->provisional = 0;
     g->rejected = 0;
-    g->wrong_axes = g->has_yaw = 0;
+    g->last_dis = 0.0;
+    g->wrong_axes = g->axes_ok = g->has_yaw = 0;
     g->az = g->turn = g->along = 0.0;
 }
 
@@ -397,6 +398,7 @@ check_axes(Mag *g, const double *m, double yaw, double gyro_lp_norm)
         }
         if (g->turn >= AXES_TURN) {
             g->wrong_axes = g->along > AXES_RATIO * g->turn || -g->along > AXES_RATIO * g->turn;
+            g->axes_ok = !g->wrong_axes;
             g->turn = g->along = 0.0;
         }
     }
@@ -481,6 +483,7 @@ mag_update(Mag *g, const double *m, double dt, double gyro_lp_norm, double yaw)
         g->rejected = 1;
     }
     double dis = wrap(g->declination - atan2(m[1], m[0]) - g->delta);
+    g->last_dis = dis;
     if (g->k_init != 0.0 && !g->rejected) {
         if (k < g->k_init)
             k = g->k_init;
@@ -538,7 +541,8 @@ enum { C_ACCEL_MISSING, C_ACCEL_REJECTED, C_MAG_APPLIED, C_MAG_REJECTED, C_MAG_I
     X(LP_ACC, "lp_acc_tau")                         \
     X(LP_R, "lp_R_tau")                             \
     X(LP_RB, "lp_Rb_tau")                           \
-    X(MAG_JUMP, "mag_jump_ns")
+    X(MAG_JUMP, "mag_jump_ns")                      \
+    X(MAG_BIAS_TAU, "mag_bias_tau")
 
 #define P_ENUM(id, name) P_##id,
 enum { FILTER_PARAMS(P_ENUM) N_PARAMS };
@@ -561,7 +565,7 @@ typedef struct {
 typedef struct {
     Base *it;
     int online_bias, use_mag, known;
-    double acc_tau, mag_tau, acc_floor, mag_floor, mag_max_age, p_incl0, p_head0, mag_jump_ns;
+    double acc_tau, mag_tau, acc_floor, mag_floor, mag_max_age, p_incl0, p_head0, mag_jump_ns, mag_bias_tau;
     LP acc_lp, R_lp, Rb_lp;
     Rest rest;
     Bias kf;
@@ -807,6 +811,33 @@ remember(Filt *F, const double *qa)
     return 0;
 }
 
+/* aiding.HEADING_BIAS_MAX_RATE, HEADING_BIAS_CLIP */
+#define HEADING_BIAS_MAX_RATE (20.0 * M_PI / 180.0)
+#define HEADING_BIAS_CLIP (5.0 * M_PI / 180.0)
+
+/* AttitudeFilter._heading_bias: the heading loop's integral term into the vertical bias */
+static void
+heading_bias(Filt *F, const double *q6, double dt, double gyro_lp_norm)
+{
+    double T = F->mag_bias_tau;
+    Mag *g = &F->mag;
+    if (!(T > 0.0 && dt > 0.0) || !F->online_bias || F->rest.at_rest || g->k_init != 0.0 || !g->axes_ok ||
+        (g->disturbed && g->ref_norm != 0.0) || !(AXES_MIN_RATE <= gyro_lp_norm && gyro_lp_norm < HEADING_BIAS_MAX_RATE))
+        return;
+    double w = q6[0], x = q6[1], y = q6[2], z = q6[3];
+    double d[3] = {2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)};
+    double (*P)[3] = F->kf.P;
+    double pv = (d[0] * (P[0][0] * d[0] + P[0][1] * d[1] + P[0][2] * d[2])
+                 + d[1] * (P[1][0] * d[0] + P[1][1] * d[1] + P[1][2] * d[2])
+                 + d[2] * (P[2][0] * d[0] + P[2][1] * d[1] + P[2][2] * d[2]));
+    double s0 = F->kf.sigma_init;
+    double e = PMIN(PMAX(g->last_dis, -HEADING_BIAS_CLIP), HEADING_BIAS_CLIP);
+    double step = -e * dt / (T * T) * PMIN(pv / (s0 * s0), 1.0);
+    double c = F->kf.clip;
+    for (int i = 0; i < 3; i++)
+        F->kf.b[i] = PMIN(PMAX(F->kf.b[i] + step * d[i], -c), c);
+}
+
 static int
 mag_step(Filt *F, long long s, const double *m, double dt)
 {
@@ -845,6 +876,7 @@ mag_step(Filt *F, long long s, const double *m, double dt)
         if (F->mag.k_init != 0.0)
             k = PMAX(k, F->mag.k_init);
         F->P_head += k * (F->mag_floor - F->P_head);
+        heading_bias(F, q6, dt, g_norm);
     }
     F->pending = 1;
     return 0;
@@ -994,6 +1026,7 @@ setup(Filt *F, const double *p)
     F->mag_floor = p[P_MAG_FLOOR];
     F->mag_max_age = p[P_MAG_MAX_AGE];
     F->mag_jump_ns = p[P_MAG_JUMP];
+    F->mag_bias_tau = p[P_MAG_BIAS_TAU];
     F->p_incl0 = p[P_P_INCL0];
     F->p_head0 = p[P_P_HEAD0];
     Bias *k = &F->kf;

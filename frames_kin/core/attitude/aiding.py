@@ -98,6 +98,10 @@ def orientation_variances(stddev):
 _IDENTITY = (1.0, 0.0, 0.0, 0.0)
 #: the heading variance when nothing is known: uniform over a turn, (2 pi)^2 / 12 rad^2
 _P_HEAD0 = math.pi ** 2 / 3.0
+#: the heading loop's integral term (``mag_bias_time_constant``) learns only while turning slower
+#: than this (rad/s), from a disagreement clipped to HEADING_BIAS_CLIP (rad): _heading_bias
+HEADING_BIAS_MAX_RATE = math.radians(20.0)
+HEADING_BIAS_CLIP = math.radians(5.0)
 #: Diagnostics counters of the filter (besides the integrator's).
 FILTER_COUNTS = ('accel_missing', 'accel_rejected', 'mag_applied', 'mag_rejected',
                  'mag_invalid', 'mag_out_of_order', 'mag_stale', 'awaiting_heading', 'mag_wrong_axes')
@@ -305,6 +309,7 @@ class AttitudeFilter:
         'lp_R_tau': lambda f: f._R_lp.tau,
         'lp_Rb_tau': lambda f: f._Rb_lp.tau,
         'mag_jump_ns': lambda f: f.config.time_jump_threshold * 1e9,
+        'mag_bias_tau': lambda f: f.aiding.mag_bias_time_constant,
     }
     #: their order in the C module (its FILTER_PARAM_NAMES), checked at import: ImportError
     #: unless it has the same names
@@ -549,7 +554,48 @@ class AttitudeFilter:
             self.counts['mag_applied'] += 1
             self._heading_found = True
             self._correct_heading(dt)
+            self._heading_bias(q6, dt, g_norm)
         self.q = self._compose()
+
+    def _heading_bias(self, q6, dt, gyro_lp_norm):
+        # The vertical gyro bias, which gravity cannot see, from the heading the field keeps
+        # taking back: the integral term of a PI loop on the heading (the correction is its
+        # proportional term, gain 1/mag_time_constant), so that a constant vertical bias leaves
+        # no lasting heading error. Gain 1/mag_bias_time_constant^2 per second of disagreement;
+        # the loop's damping is mag_time_constant / (2 mag_bias_time_constant). Not during the
+        # fast start (the first heading is being found), nor from a field the reference calls
+        # disturbed (after mag_max_rejection_time it is used again, but not learned from), nor
+        # before a quarter turn has found the field's axes the IMU's (mag_heading's axes check:
+        # the loop would otherwise learn the turn of a field in wrong axes as bias and hide it), nor at
+        # rest, where the rest detector measures the whole bias itself; only turning between
+        # AXES_MIN_RATE and HEADING_BIAS_MAX_RATE: faster, the disagreement is mostly the tilt
+        # error under the dip (the BROAD trials' fast motions); a slow turn is where it is needed.
+        # The disagreement is clipped to HEADING_BIAS_CLIP: a bias makes it grow slowly, where the
+        # fields of a disturbance's first instants, before it is detected, jump far off.
+        T = self.aiding.mag_bias_time_constant
+        g = self.mag
+        if not (T > 0.0 and dt > 0.0) or not self.aiding.online_bias or self.rest.at_rest or g.k_init != 0.0 or (
+                not g.axes_ok) or (g.disturbed and g.ref_norm != 0.0) or not (
+                mh.AXES_MIN_RATE <= gyro_lp_norm < HEADING_BIAS_MAX_RATE):
+            return
+        w, x, y, z = q6
+        # the levelled frame's down axis in body axes (the last row of R(body -> levelled)): the
+        # axis whose bias turns the heading
+        d = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+        # the gain in proportion to what is not yet known of the bias about it (its variance
+        # against the prior's), as a Kalman gain would be: after a rest has measured the bias the
+        # field's disagreement, mostly magnetic error then, moves it little
+        P = self.bias_kf.P
+        pv = (d[0] * (P[0][0] * d[0] + P[0][1] * d[1] + P[0][2] * d[2])
+              + d[1] * (P[1][0] * d[0] + P[1][1] * d[1] + P[1][2] * d[2])
+              + d[2] * (P[2][0] * d[0] + P[2][1] * d[1] + P[2][2] * d[2]))
+        s0 = self.bias_kf.sigma_init
+        e = min(max(g.last_disagreement, -HEADING_BIAS_CLIP), HEADING_BIAS_CLIP)
+        step = -e * dt / (T * T) * min(pv / (s0 * s0), 1.0)
+        c = self.bias_kf.clip
+        b = self.bias_kf.b
+        for i in range(3):
+            b[i] = min(max(b[i] + step * d[i], -c), c)
 
     # -- uncertainty ------------------------------------------------------------------------
 

@@ -97,7 +97,7 @@ class MagHeading:
                  'min_undisturbed_time', 'max_rejection_time', 'rejection_factor', 'reject',
                  '_lp', 'delta', 'k_init', 'disturbed', 'ref_norm', 'ref_dip', 'undisturbed_t',
                  'reject_t', 'cand_norm', 'cand_dip', 'cand_t', 'cand_steady_t', 'provisional',
-                 'last_disagreement', 'rejected', 'norm', 'dip', 'wrong_axes', '_yaw', '_az', '_turn',
+                 'last_disagreement', 'rejected', 'norm', 'dip', 'wrong_axes', 'axes_ok', '_yaw', '_az', '_turn',
                  '_along')
 
     def __init__(self, tau, declination, current_tau, ref_tau, norm_threshold, dip_threshold,
@@ -140,6 +140,7 @@ class MagHeading:
         self.norm = 0.0
         self.dip = 0.0
         self.wrong_axes = False        # the field turns with the body: refused
+        self.axes_ok = False           # a quarter turn has found the field's axes the IMU's
         self._yaw = None               # the body's heading (6D) and the field's azimuth, last sample
         self._az = 0.0
         self._turn = 0.0               # |heading change| summed over the current comparison (rad)
@@ -159,6 +160,7 @@ class MagHeading:
                 self._along -= da
             if self._turn >= AXES_TURN:
                 self.wrong_axes = self._along > AXES_RATIO * self._turn or -self._along > AXES_RATIO * self._turn
+                self.axes_ok = not self.wrong_axes
                 self._turn = self._along = 0.0
         self._yaw, self._az = yaw, az
 

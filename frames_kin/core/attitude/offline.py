@@ -79,6 +79,11 @@ def offline_run(stamps_ns, rates, config, aiding, accel, rates_valid=None, mag_s
         raise ConfigError('offline: earth_rate is not supported (the backward pass would reverse it)')
     if accel is None:
         raise InvalidInputError('offline: needs the specific force (accel)')
+    # the causal heading loop's vertical bias (mag_bias_time_constant) is not taken: here the
+    # heading comes from the field smoothed over the whole recording, and a bias learned from the
+    # field's disagreement would carry its magnetic errors into the two-pass bias (on BROAD's
+    # broad_11: 9D 0.44 deg without it, 0.66 with it)
+    aiding = replace(aiding, mag_bias_time_constant=0.0)
     q, status, w, sd, counts = filter_run(stamps_ns, rates, config, aiding, accel=accel, rates_valid=rates_valid,
                                           mag_stamps=mag_stamps, mag_fields=mag_fields,
                                           explicit_initial=explicit_initial, initial_q=initial_q,

@@ -86,6 +86,8 @@ PARAMETERS = {
     'magnetic_declination_deg': P(0.0, 'magnetic north east of true north', range=(-180.0, 180.0), unit='deg'),
     'accel_time_constant': P(3.0, 'of the inclination correction (gravity)', range=(1e-3, 1e4), unit='s'),
     'mag_time_constant': P(9.0, 'of the heading correction (gravity_mag)', range=(1e-3, 1e4), unit='s'),
+    'mag_bias_time_constant': P(9.0, 'of the vertical gyro bias learned from the heading corrections (gravity_mag, '
+                                "online_bias): the heading loop's integral term; 0 = off", range=(0.0, 1e5), unit='s'),
     'accel_rejection_deg': P(0.0, 'off the estimate that starts an acceleration excursion (held back, dropped '
                              'when lasting); 0 = off', range=(0.0, 89.0), unit='deg'),
     'accel_rejection_time': P(2.0, 'an excursion may last before it is dropped', range=(0.0, 600.0), unit='s'),
