@@ -360,7 +360,7 @@
   edits:
     - {file: frames_kin/core/attitude/aiding.py, old: "step = -e * dt / (T * T) * min(pv / (s0 * s0), 1.0)", new: "step = e * dt / (T * T) * min(pv / (s0 * s0), 1.0)"}
     - {file: frames_kin/core/_filter.c, old: "double step = -e * dt / (T * T) * PMIN(pv / (s0 * s0), 1.0);", new: "double step = e * dt / (T * T) * PMIN(pv / (s0 * s0), 1.0);"}
-  tests: [test/test_mag_streams.py]
+  tests: [test/test_aiding_heading_bias.py]
 - id: heading-bias-unclipped
   kind: threshold read wrongly
   why: the disagreement is not clipped, so a disturbance's first fields are learned as bias
@@ -372,7 +372,7 @@
   kind: filter branch
   why: the bias is learned in fast motion too, where the disagreement is the tilt error under the dip
   edits:
-    - {file: frames_kin/core/attitude/aiding.py, old: "or not mh.AXES_MIN_RATE <= gyro_lp_norm < HEADING_BIAS_MAX_RATE:", new: "or not mh.AXES_MIN_RATE <= gyro_lp_norm:"}
+    - {file: frames_kin/core/attitude/aiding.py, old: "mh.AXES_MIN_RATE <= gyro_lp_norm < HEADING_BIAS_MAX_RATE):", new: "mh.AXES_MIN_RATE <= gyro_lp_norm):"}
     - {file: frames_kin/core/_filter.c, old: "!(AXES_MIN_RATE <= gyro_lp_norm && gyro_lp_norm < HEADING_BIAS_MAX_RATE))", new: "!(AXES_MIN_RATE <= gyro_lp_norm))"}
   tests: [test/test_aiding_heading_bias.py]
 - id: heading-bias-full-gain-after-rest

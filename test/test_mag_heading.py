@@ -114,11 +114,14 @@ def test_the_axes_check_at_its_two_thresholds(pure_python, rate_x, ratio_x, refu
     # a field whose azimuth turns along with the body at ratio_x * AXES_RATIO of the turn, the
     # body turning at rate_x * AXES_MIN_RATE about down: refused (mag_wrong_axes) once a quarter
     # turn is made faster than AXES_MIN_RATE with the azimuth over AXES_RATIO of it; below the
-    # rate the comparison pauses (at rest the heading's jitter is noise)
+    # rate the comparison pauses (at rest the heading's jitter is noise). A 5 Hz roll wobble of
+    # 6 deg/s keeps the slow turns from passing for rest (a steady turn under 2 deg/s is taken
+    # for bias) while the low-passed rate stays at the turn's
     w = rate_x * mag_heading.AXES_MIN_RATE
     k = ratio_x * mag_heading.AXES_RATIO
-    seconds = 1.3 * mag_heading.AXES_TURN / (1.2 * mag_heading.AXES_MIN_RATE) if rate_x < 2.0 else 10.0
-    stamps, gyro, f, m, _ = simulate(seconds, hz=HZ, omega=lambda t: (0.0, 0.0, w),
+    seconds = 1.3 * mag_heading.AXES_TURN / w       # past a quarter turn, whatever the rate
+    wobble = math.radians(6.0)
+    stamps, gyro, f, m, _ = simulate(seconds, hz=HZ, omega=lambda t: (wobble * math.sin(10.0 * math.pi * t), 0.0, w),
                                      mag_ned=lambda t: Rotation.from_rotvec([0.0, 0.0, k * w * t]).apply(M_NED))
     counts = filter_run(stamps, gyro, IntegratorConfig(rate_model='average'), AidingConfig(correction='gravity_mag'),
                         accel=f, mag_stamps=stamps, mag_fields=m, pure_python=pure_python)[4]
