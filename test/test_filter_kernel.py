@@ -280,6 +280,18 @@ def test_the_step_stays_the_twin_across_resets_set_attitudes_and_parameter_chang
     assert compiled[:8] == [True, True, False, True, True, True, False, True]
 
 
+def test_compiled_filter_is_bit_identical_in_a_slow_turn_with_a_z_bias(need_kernels):
+    # the heading loop's integral term learns only in turns of 2-20 deg/s, after a quarter turn
+    # has found the field's axes: this stream lives there (a roll wobble keeps it off rest)
+    stamps, gyro, f, m, _ = simulate(40.0, hz=100.0, omega=lambda t: (0.2 * math.sin(3.0 * t), 0.0, math.radians(10.0)),
+                                     bias=(0.0, 0.0, 0.01), R0=Rotation.from_euler('ZYX', [40, 3, -2], degrees=True))
+    c, p = both(stamps, gyro, IntegratorConfig(rate_model='average'), AidingConfig(correction='gravity_mag'), accel=f,
+                mag_stamps=stamps[::2], mag_fields=m[::2])
+    assert_identical(c, p)
+    learned = (gyro - c[2])[-1, 2]                       # the bias in use at the end: it ran
+    assert abs(learned - 0.01) < 0.002, learned
+
+
 def test_compiled_filter_is_bit_identical_on_broad(need_kernels):
     imu, mag, _, _ = broad_trial(BROAD[1])
     body = Rotation.from_rotvec([math.pi, 0.0, 0.0])            # imu_link (flu) on frd

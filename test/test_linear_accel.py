@@ -126,7 +126,7 @@ def test_with_the_filters_attitude_the_error_is_what_the_inclination_error_impli
 
 @pytest.mark.parametrize('topics', [('/imu/linear_acceleration', '/imu/linear_acceleration_world'),
                                     ('/imu/linear_acceleration_world',)], ids=['both', 'world_only'])
-def test_the_node_publishes_both_topics_as_the_array_form_over_dds(ros_node, frames, topics):
+def test_the_node_publishes_the_topics_as_the_array_form_over_dds(ros_node, frames, topics):
     # the node builds a topic only while it has a subscription: the world topic alone still
     # needs the sensor-frame vector it is rotated from
     from geometry_msgs.msg import AccelStamped
@@ -162,6 +162,37 @@ def test_the_node_publishes_both_topics_as_the_array_form_over_dds(ros_node, fra
         v = np.array([(m.accel.linear.x, m.accel.linear.y, m.accel.linear.z) for m in msgs])
         assert np.abs(v - want).max() < 1e-9, topic
         assert all((m.accel.angular.x, m.accel.angular.y, m.accel.angular.z) == (0.0, 0.0, 0.0) for m in msgs)
+
+
+def test_a_transient_local_topic_is_sent_with_no_subscriber(ros_node, tmp_path):
+    # built only for a subscriber, except where the durability is overridden to transient_local:
+    # a late subscriber then gets the history of the samples sent before it came
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    f = tmp_path / 'qos.yaml'
+    f.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'correction': 'gravity', 'qos_overrides': {
+        '/imu/linear_acceleration_world': {'publisher': {'durability': 'transient_local', 'depth': 20}}}}}}))
+    n = Running(ros_node, '--params-file', str(f))
+    late, subs = [], []
+    try:
+        c = n.c
+        stamps, gyro, f_s, _, _ = truth(1.0)
+        for k in range(len(stamps)):
+            c.send(int(stamps[k]), gyro[k], accel=tuple(float(x) for x in f_s[k]))
+            c.spin(0.004)
+        assert c.spin(10.0, lambda: len(c.pose) >= len(stamps))
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        subs += [ros_node.create_subscription(AccelStamped, t, late.append, qos)
+                 for t in ('/imu/linear_acceleration_world', '/imu/linear_acceleration')]
+        assert c.spin(10.0, lambda: len(late) >= 20)
+        c.spin(0.5)
+        # the world topic's last 20 samples; the volatile sensor-frame one sent nothing before
+        assert [stamp_ns(m.header) for m in late] == stamps[-20:].tolist()
+        assert {m.header.frame_id for m in late} == {'enu'}
+    finally:
+        n.close()
+        for s in subs:
+            ros_node.destroy_subscription(s)
 
 
 def test_correction_none_publishes_neither_topic(ros_node):

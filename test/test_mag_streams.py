@@ -21,11 +21,15 @@ FLIP = np.array([1.0, -1.0, -1.0])          # frd -> imu_link (flu): the frames 
 EAST_30UT = np.array([0.0, 30e-6, 0.0])
 Z_BIAS = 0.01                               # rad/s
 MAG_TAU = 9.0                               # s, mag_time_constant's default
+# The IMU samples are recorded half a period after their stamps (a driver's latency), the fields
+# at whole periods (0, 5, 15, 200, 600 ms) after theirs: never two messages at one instant, whose
+# order over DDS (two topics, two readers) a busy machine may swap, where the bag has one
+IMU_LATE_NS = int(0.5e9 / 200.0)
 
 
 def _write(path, stamps, gyro, f, m, late_ns):
-    """A bag of Imu (every sample) and MagneticField (every other one, recorded ``late_ns`` after
-    its stamp), both stamped imu_link."""
+    """A bag of Imu (every sample, recorded IMU_LATE_NS after its stamp) and MagneticField (every
+    other one, recorded ``late_ns`` after its stamp), both stamped imu_link."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     n = len(stamps)
     d = np.zeros((n, 37))
@@ -39,7 +43,8 @@ def _write(path, stamps, gyro, f, m, late_ns):
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         ci = w.add_connection('/imu/data_raw', bagio.IMU, typestore=ts)
         cm = w.add_connection('/imu/mag', bagio.MAG, typestore=ts)
-        msgs += [(t, 0, ci, x) for t, x in zip(stamps.tolist(), bagio.encode_stamped(stamps, 'imu_link', d))]
+        msgs += [(t, 0, ci, x) for t, x in zip((stamps + IMU_LATE_NS).tolist(),
+                                               bagio.encode_stamped(stamps, 'imu_link', d))]
         msgs += [(t, 1, cm, x) for t, x in zip((stamps[k] + late_ns[k]).tolist(),
                                                bagio.encode_stamped(stamps[k], 'imu_link', md))]
         for t, _, c, x in sorted(msgs, key=lambda r: r[:2]):
@@ -62,7 +67,7 @@ def _rest_disturbed(seconds):
         return M_NED + (EAST_30UT if 6.0 <= t < 9.0 else 0.0)
     stamps, gyro, f, m, Rt = simulate(seconds, HZ, mag_ned=field,
                                       R0=Rotation.from_euler('ZYX', [-120, 2, 4], degrees=True))
-    return stamps, gyro, f, m, Rt, np.full(len(stamps), 2_000_000)
+    return stamps, gyro, f, m, Rt, np.zeros(len(stamps), dtype=np.int64)
 
 
 def _slow_turn(seconds):
@@ -75,7 +80,7 @@ def _slow_turn(seconds):
     gyro = Rt.inv().apply(up) + np.array([0.0, 0.0, Z_BIAS])  # held over each interval: exact for average
     f = Rt.inv().apply(np.array([0.0, 0.0, -9.81]))
     m = Rt.inv().apply(np.tile(M_NED, (n, 1)))
-    return stamps, gyro, f, m, Rt, np.full(n, 2_000_000)
+    return stamps, gyro, f, m, Rt, np.zeros(n, dtype=np.int64)
 
 
 def _stale(seconds):
@@ -87,7 +92,7 @@ def _stale(seconds):
 def _wrong_axes(seconds):
     # FRD field values stamped imu_link (item 7): read as flu, a half turn about x off
     stamps, gyro, f, m, Rt = simulate(seconds, HZ, omega=lambda t: (0.0, 0.0, 30 * D2R))
-    return stamps, gyro, f, m * FLIP, Rt, np.full(len(stamps), 2_000_000)
+    return stamps, gyro, f, m * FLIP, Rt, np.zeros(len(stamps), dtype=np.int64)
 
 
 CASES = {'wrong_axes': (_wrong_axes, 10.0, 1.0), 'stale_fields': (_stale, 4.0, 1.0),
@@ -140,7 +145,8 @@ def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name, node_path):
     if name == 'late_fields':
         # the first output waits for the first field (200 ms late), then has its heading; the
         # heading holds whatever the delay (item 1: 5.3 deg at 20 s with fields 0.2 s late)
-        assert counts['awaiting_heading'] == np.count_nonzero(stamps - stamps[0] <= late[0]), counts
+        # (every IMU sample recorded before the first field)
+        assert counts['awaiting_heading'] == np.count_nonzero(stamps + IMU_LATE_NS < stamps[0] + late[0]), counts
         assert head[0] < 1.0 and head.max() < 1.0, (head[0], head.max())
     elif name == 'rest_early_disturbance':
         # at rest every clean field is used (item 2), the disturbance is rejected (item 4): what
@@ -164,5 +170,7 @@ def test_mag_stream_in_node_and_replay(ros_node, tmp_path, name, node_path):
         p_out, _ = replay(bag, params_file(tmp_path / 'p.yaml', p_params), tmp_path / 'p')
         p_head = _heading_errors(stamps, Rt, p_out['/attitude/pose'])[1]
         assert 0.9 * lag < p_head[t > 30.0].min() and p_head.max() < 1.1 * lag, (p_head.max(), lag)
+        # gravity alone: the heading drifts on (measured 14 deg at 45 s, under the bias's 26:
+        # the online bias filter's weak vertical row takes a little of it), past twice the lag
         g_out, _ = replay(bag, params_file(tmp_path / 'gravity.yaml', {'correction': 'gravity'}), tmp_path / 'g')
         assert _heading_errors(stamps, Rt, g_out['/attitude/pose'])[1][-1] > 2 * lag

@@ -47,6 +47,7 @@ CHANGES = [
     ('initial_attitude_source', 'euler'), ('bias_estimation_duration', 0.0),
     # the aiding's settings (correction itself is read-only)
     ('magnetic_declination_deg', 3), ('accel_time_constant', 2.0), ('mag_time_constant', 5),
+    ('mag_bias_time_constant', 0.0), ('mag_bias_time_constant', 12),
     ('accel_rejection_deg', 10.0), ('accel_rejection_time', 1.0), ('accel_release_velocity', 0.3),
     ('online_bias', False), ('online_bias', True), ('bias_sigma_init', 0.01), ('bias_forgetting_time', 50),
     ('bias_clip', 0.05), ('bias_sigma_motion', 0.002), ('bias_vertical_factor', 0.001), ('bias_sigma_rest', 0.001),

@@ -116,6 +116,9 @@ class AttitudeBody:
         if self.proc.lin_acc.on:               # correction is read-only: decided once
             self.pub_lin = out(AccelStamped, 'imu/linear_acceleration')
             self.pub_lin_world = out(AccelStamped, 'imu/linear_acceleration_world')
+            # overridden to transient_local, a topic keeps a history for late subscribers: sent always
+            self._lin_always = tuple(pub.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                                     for pub in (self.pub_lin, self.pub_lin_world))
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._fast = fast_transform_vector(TransformVector)
         # keep the handle: rcl calls back into it, and a collected handle crashes the node
@@ -380,8 +383,11 @@ class AttitudeBody:
         # imu/linear_acceleration in the sample's frame, and in imu/data's world through its
         # orientation qw (w, x, y, z; None: not known); angular zero (not estimated). Built only
         # for a topic with a matched subscription (about 1 us to ask, against 10-15 us to build
-        # and send both): a recorder or a controller that subscribes gets every sample from then on
-        sensor, world = self.pub_lin.get_subscription_count(), self.pub_lin_world.get_subscription_count()
+        # and send both): a recorder or a controller that subscribes gets every sample from then
+        # on; a topic overridden to transient_local is sent always (its history is for later ones)
+        keep_s, keep_w = self._lin_always
+        sensor = keep_s or self.pub_lin.get_subscription_count()
+        world = keep_w or self.pub_lin_world.get_subscription_count()
         if not (sensor or world):
             return
         a = self.proc.lin_acc.sensor(out.q, out.q_mount, out.f)

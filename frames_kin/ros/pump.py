@@ -195,11 +195,11 @@ class Pump:
                         return False
                 if not heads:
                     break
-                continue
             # a burst (the driver, or this thread, fell behind): a request that came meanwhile
             # is answered between two samples once _POLL_S has passed, not after the burst (a
             # poll of the services costs about 2 us each), and the topics found empty are looked
-            # at again; one sample per wake-up, the usual case, costs nothing more
+            # at again (also when the topics take turns, a field then its sample: never a loop
+            # that starves the services); one sample per wake-up, the usual case, costs nothing more
             now = time.monotonic()
             if polled is None:
                 polled = now

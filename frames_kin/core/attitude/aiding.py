@@ -561,8 +561,9 @@ class AttitudeFilter:
         # The vertical gyro bias, which gravity cannot see, from the heading the field keeps
         # taking back: the integral term of a PI loop on the heading (the correction is its
         # proportional term, gain 1/mag_time_constant), so that a constant vertical bias leaves
-        # no lasting heading error. Gain 1/mag_bias_time_constant^2 per second of disagreement;
-        # the loop's damping is mag_time_constant / (2 mag_bias_time_constant). Not during the
+        # no lasting heading error. Gain 1/mag_bias_time_constant^2 per second of disagreement:
+        # s^2 + s/mag_time_constant + 1/T^2, natural time constant T = mag_bias_time_constant and
+        # damping T / (2 mag_time_constant), 0.5 with the defaults. Not during the
         # fast start (the first heading is being found), nor from a field the reference calls
         # disturbed (after mag_max_rejection_time it is used again, but not learned from), nor
         # before a quarter turn has found the field's axes the IMU's (mag_heading's axes check:

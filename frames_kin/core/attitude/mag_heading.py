@@ -64,7 +64,7 @@ AXES_TURN = 0.5 * math.pi
 #: the heading's changes are noise and bias, which a field in the right axes need not follow
 AXES_MIN_RATE = math.radians(2.0)
 #: the azimuth's change along the turn, as a share of the turn, beyond which the field's axes are
-#: not the IMU's (a field in the right axes: about 0, up to 1.2 in the BROAD trials' fast motions, a
+#: not the IMU's (a field in the right axes: about 0, up to 1.16 in the BROAD trials' fast motions, a
 #: tilt error moving the field's azimuth under a steep dip; a half-turn mix-up of two axes: 2; a
 #: hard-iron offset of 30 % of the horizontal field: under 0.4)
 AXES_RATIO = 1.5

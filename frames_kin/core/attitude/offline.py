@@ -6,7 +6,8 @@ the samples before and after it (frames-kin-replay --offline).
 The steps, each over the whole recording (arrays in, arrays out):
 
 1. the causal filter (``batch.filter_run``, the node's rules) forward in time, and again
-   backward (stamps mirrored, rates negated, the same aiding): two gyro bias estimates that
+   backward (stamps mirrored, rates negated, the same aiding but ``mag_bias_time_constant``,
+   which is off in both passes): two gyro bias estimates that
    are nearly independent, the forward one good late, the backward one good early;
 2. the bias as a function of time: the two fused with weights from the information each has
    gathered (VQF's offline mode also fuses a forward and a backward bias estimate: Laidig &
@@ -65,7 +66,8 @@ def offline_run(stamps_ns, rates, config, aiding, accel, rates_valid=None, mag_s
     """The offline estimate; arguments as ``batch.filter_run`` (``accel`` required), in frd.
 
     Returns ``(q, status, w, stddev, counts, bias)``, the first five as ``filter_run``'s:
-    (N, 4) ``q_frd_ned``; (N,) statuses and the counts of the forward (causal) pass, so that
+    (N, 4) ``q_frd_ned``; (N,) statuses and the counts of the forward (causal) pass (run with
+    ``mag_bias_time_constant`` 0), so that
     the same samples are accepted; (N, 3) ``w_frd_ned`` rad/s with the offline bias; (N, 2)
     inclination and heading 1-sigma (rad) of the forward and backward passes combined; and
     (N, 3) the offline gyro bias (rad/s, frd). Samples the forward pass did not accept keep
