@@ -124,6 +124,13 @@ def test_with_the_filters_attitude_the_error_is_what_the_inclination_error_impli
         assert err[late].max() < 0.1 * np.abs(a_ned).max(), err[late].max()
 
 
+def _send(c, stamps, gyro, f_s, **kw):
+    """The samples to the node through client ``c``, 4 ms apart."""
+    for k in range(len(stamps)):
+        c.send(int(stamps[k]), gyro[k], accel=tuple(float(x) for x in f_s[k]), **kw)
+        c.spin(0.004)
+
+
 @pytest.mark.parametrize('topics', [('/imu/linear_acceleration', '/imu/linear_acceleration_world'),
                                     ('/imu/linear_acceleration_world',)], ids=['both', 'world_only'])
 def test_the_node_publishes_the_topics_as_the_array_form_over_dds(ros_node, frames, topics):
@@ -138,9 +145,7 @@ def test_the_node_publishes_the_topics_as_the_array_form_over_dds(ros_node, fram
     try:
         c = n.c
         assert c.spin(20.0, lambda: all(s.get_publisher_count() > 0 for s in subs))
-        for k in range(len(stamps)):
-            c.send(int(stamps[k]), gyro[k], frame='imu_odd', accel=tuple(float(x) for x in f_s[k]))
-            c.spin(0.004)
+        _send(c, stamps, gyro, f_s, frame='imu_odd')
         want = len(stamps) - 1
         assert c.spin(20.0, lambda: len(c.pose) >= len(stamps) and all(len(v) >= want for v in got.values()))
         c.spin(0.5)                                 # nothing more comes
@@ -177,9 +182,7 @@ def test_a_transient_local_topic_is_sent_with_no_subscriber(ros_node, tmp_path):
     try:
         c = n.c
         stamps, gyro, f_s, _, _ = truth(1.0)
-        for k in range(len(stamps)):
-            c.send(int(stamps[k]), gyro[k], accel=tuple(float(x) for x in f_s[k]))
-            c.spin(0.004)
+        _send(c, stamps, gyro, f_s)
         assert c.spin(10.0, lambda: len(c.pose) >= len(stamps))
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         subs += [ros_node.create_subscription(AccelStamped, t, late.append, qos)
@@ -204,9 +207,7 @@ def test_correction_none_publishes_neither_topic(ros_node):
     try:
         c = n.c
         stamps, gyro, f_s, _, _ = truth(0.5)
-        for k in range(len(stamps)):
-            c.send(int(stamps[k]), gyro[k], accel=tuple(float(x) for x in f_s[k]))
-            c.spin(0.004)
+        _send(c, stamps, gyro, f_s)
         assert c.spin(10.0, lambda: len(c.pose) >= len(stamps))
         c.spin(0.5)
         assert got == []

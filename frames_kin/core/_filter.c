@@ -824,8 +824,9 @@ heading_bias(Filt *F, const double *q6, double dt, double gyro_lp_norm)
     if (!(T > 0.0 && dt > 0.0) || !F->online_bias || F->rest.at_rest || g->k_init != 0.0 || !g->axes_ok ||
         (g->disturbed && g->ref_norm != 0.0) || !(AXES_MIN_RATE <= gyro_lp_norm && gyro_lp_norm < HEADING_BIAS_MAX_RATE))
         return;
-    double w = q6[0], x = q6[1], y = q6[2], z = q6[3];
-    double d[3] = {2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)};
+    double r[9];
+    fk_qmatrix(q6, r);
+    const double *d = r + 6;    /* the levelled frame's down axis in body axes */
     double (*P)[3] = F->kf.P;
     double pv = (d[0] * (P[0][0] * d[0] + P[0][1] * d[1] + P[0][2] * d[2])
                  + d[1] * (P[1][0] * d[0] + P[1][1] * d[1] + P[1][2] * d[2])

@@ -579,10 +579,9 @@ class AttitudeFilter:
                 not g.axes_ok) or (g.disturbed and g.ref_norm != 0.0) or not (
                 mh.AXES_MIN_RATE <= gyro_lp_norm < HEADING_BIAS_MAX_RATE):
             return
-        w, x, y, z = q6
         # the levelled frame's down axis in body axes (the last row of R(body -> levelled)): the
         # axis whose bias turns the heading
-        d = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+        d = _matrix(q6)[6:]
         # the gain in proportion to what is not yet known of the bias about it (its variance
         # against the prior's), as a Kalman gain would be: after a rest has measured the bias the
         # field's disagreement, mostly magnetic error then, moves it little
